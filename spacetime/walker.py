@@ -7,6 +7,14 @@ heel strike is the textbook inelastic impact: an impulse at the new stance foot 
 with M the floating-base mass matrix and J_c the (x, z) rows of the landing foot's Jacobian; the
 trailing foot gets no impulse and leaves the ground. Then the legs are relabelled: a linear map
 takes the floating coordinates (x, z, pitch, joints) to the next stance model's (q, v).
+
+The impact is solved in the coordinates of the next step (see `Walker.impact`): there the landing
+foot is the floating root, the impulse acts on the root's translation alone, and the other rows of
+the impact law are momentum balances that Pinocchio computes locally, each subtree about its own
+joint. Solved in the old stance foot's coordinates instead, the trailing leg's balance about the
+hip is the difference of terms carrying the hip mass, and the result loses digits in proportion
+to hip mass / leg mass (~1e-7 relative when that is 1e8, even with an exact solve of the rounded
+system).
 """
 
 from __future__ import annotations
@@ -52,6 +60,14 @@ class Walker:
         if self.relabel.shape != (self.model.nv, self.floating.nv):
             raise ModelError(f"relabel map must be {self.model.nv} x {self.floating.nv}, "
                              f"got {self.relabel.shape}")
+        if np.any(self.relabel[:, :2] != 0):
+            raise ModelError("relabel map: its first two columns (the floating x, z) must be zero, since "
+                             "the next stance coordinates cannot depend on where the walker stands; "
+                             f"got {self.relabel[:, :2].tolist()}")
+        joints = self.relabel[:, 2:]
+        if not (np.all(np.isfinite(joints)) and np.linalg.cond(joints) < 1e8):
+            raise ModelError("relabel map: its columns for (pitch, joints) must be invertible, one next "
+                             f"stance coordinate for each; got {joints.tolist()}")
         g = slope_gravity(self.slope)
         self.model.gravity = g
         self.floating.gravity = g
@@ -85,18 +101,69 @@ class Walker:
     def _floating_state(self, q, v):
         return casadi.vertcat(0, 0, q), casadi.vertcat(0, 0, v)
 
+    def _landing_coordinates(self, q):
+        """The next step's floating coordinates at stance configuration q: (configuration, velocity
+        map P). The landing foot is the root, placed at the origin (the mass matrix does not depend
+        on where the walker stands), pitch and joints relabelled; P takes a floating velocity
+        (x, z, pitch, joints) to (landing foot velocity (x, z), relabelled pitch and joint rates)."""
+        J = self.floating.frame_jacobian(self.swing_foot)(casadi.vertcat(0, 0, q))[[0, 2], :]
+        return casadi.vertcat(0, 0, casadi.DM(self.relabel[:, 2:]) @ q), casadi.vertcat(J, self.relabel)
+
+    def _check_interchangeable_legs(self) -> None:
+        """Refuse a walker whose relabel map does not carry the floating model onto itself rooted
+        at the landing foot (unequal legs, or a wrong map): `impact` relies on it.
+
+        Compared: the floating mass matrix M at two configurations against P^T M' P, M' the mass
+        matrix at the relabelled configuration (`_landing_coordinates`). The comparison itself
+        subtracts hip-mass terms to get leg-mass ones, so each entry is allowed 1e-9 of its scale
+        sqrt(M_ii M_jj) plus 1e3 machine epsilons of the largest entry.
+        """
+        q = casadi.SX.sym("q", self.nq)
+        landing = casadi.Function("landing_coordinates", [q], list(self._landing_coordinates(q)))
+        rng = np.random.default_rng(0)
+        for _ in range(2):
+            q_test = rng.uniform(-0.5, 0.5, self.nq)
+            q_landing, P = (np.array(x) for x in landing(q_test))
+            M = np.array(self.floating.mass_matrix(np.r_[0.0, 0.0, q_test]))
+            mismatch = np.abs(M - P.T @ np.array(self.floating.mass_matrix(q_landing.ravel())) @ P)
+            allowed = (1e-9 * np.sqrt(np.outer(np.diag(M), np.diag(M)))
+                       + 1e3 * np.finfo(float).eps * np.abs(M).max())
+            if np.any(mismatch > allowed):
+                raise ModelError(
+                    f"{self.model.source}: the heel strike needs interchangeable legs: the relabel map "
+                    f"{self.relabel.tolist()} does not carry the floating model onto itself rooted at "
+                    f"'{self.swing_foot}' (mass matrices differ by up to {mismatch.max():.3g} at "
+                    f"q = {q_test.tolist()}); a walker with unequal legs needs one model per stance leg")
+
     @property
     def impact(self) -> casadi.Function:
-        """(q, v-) -> (floating v+, impulse (x, z) at the landing foot), in floating coordinates."""
+        """(q, v-) -> (floating v+, impulse (x, z) at the landing foot), in floating coordinates.
+
+        Solved in the next step's floating coordinates (`_landing_coordinates`), rooted at the
+        landing foot: there the contact Jacobian is [I 0], so the root's translation (rows r) stops
+        and gives the impulse, and the rows of pitch and joints (j) are impulse-free momentum
+        balances (the whole walker about the landing foot, each subtree about its joint):
+            M'_jj w = (M' v'-)_j,   impulse = M'_rj w - (M' v'-)_r,
+        with M'_jj the (symmetric positive definite) stance mass matrix, factored by LDL^T, whose
+        rounding does not depend on how unequal the masses are. w is the next stance velocity; the
+        floating v+ follows from the relabel map and the landing foot at rest. Accuracy: a few
+        machine epsilons of |v-| for leg / hip mass ratios from 1e-8 to 1e3 (tests/test_heel_strike).
+        """
         def build():
+            self._check_interchangeable_legs()
             q, v = casadi.SX.sym("q", self.nq), casadi.SX.sym("v", self.nq)
-            qf, vf = self._floating_state(q, v)
-            M = self.floating.mass_matrix(qf)
-            J = self.floating.frame_jacobian(self.swing_foot)(qf)[[0, 2], :]
-            n = self.floating.nv
-            kkt = casadi.blockcat([[M, -J.T], [J, casadi.SX.zeros(2, 2)]])
-            solution = casadi.solve(kkt, casadi.vertcat(M @ vf, casadi.SX.zeros(2)))
-            return casadi.Function("impact", [q, v], [solution[:n], solution[n:]], ["q", "v"],
+            _, vf = self._floating_state(q, v)
+            q_landing, P = self._landing_coordinates(q)
+            M = self.floating.mass_matrix(q_landing)
+            momentum = M @ (P @ vf)
+            D, LT, p = casadi.ldl(M[2:, 2:], False)
+            w = casadi.ldl_solve(momentum[2:], D, LT, p)
+            impulse = M[:2, 2:] @ w - momentum[:2]
+            # Back to the old floating coordinates: relabel inverted, and the landing foot at rest
+            # (the planar-xz base translates the whole model along world x and z: J = [I, J_joints]).
+            joints_after = casadi.DM(np.linalg.inv(self.relabel[:, 2:])) @ w
+            v_after = casadi.vertcat(-P[:2, 2:] @ joints_after, joints_after)
+            return casadi.Function("impact", [q, v], [v_after, impulse], ["q", "v"],
                                    ["v_floating", "impulse"])
         return self._function("impact", build)
 

@@ -1,7 +1,8 @@
 """The walker's model-derived heel strike against independent descriptions of the same impact.
 
 `Walker.heel_strike` solves the floating-base impact M (v+ - v-) = J^T impulse, J v+ = 0 with
-Pinocchio's mass matrix and contact Jacobian, then relabels the legs. It is checked here against
+Pinocchio's mass matrix, in the next step's coordinates (landing foot as the root), then relabels
+the legs. It is checked here against
 
 - Goswami, Thuilot & Espiau's closed-form compass-gait transition (INRIA RR-2996, 1996; also
   "A study of the passive gait of a compass-like biped robot", Int. J. Robotics Research 17(12),
@@ -16,9 +17,9 @@ Pinocchio's mass matrix and contact Jacobian, then relabels the legs. It is chec
   there), and of the trailing leg about the hip (it receives an impulse only at the hip);
 - the geometry of the relabelling: every point mass stays where it was.
 
-Tolerances: both sides are a handful of floating-point operations plus a well-conditioned 6 x 6
-solve on numbers of order one to ten, so 1e-12 relative is rounding with a wide margin; anything
-larger is a modelling error.
+Tolerances: both sides are a handful of floating-point operations plus a 2 x 2 solve (the walker:
+LDL^T of the stance mass matrix; Goswami's form: rows scaled by the leg mass) on numbers of order
+one to ten, so 1e-12 relative is rounding with a wide margin; anything larger is a modelling error.
 """
 
 import math
@@ -26,7 +27,8 @@ import math
 import numpy as np
 import pytest
 
-from spacetime.compass_walker import CompassWalkerParameters
+from spacetime.compass_walker import CompassWalkerParameters, compass_walker_urdf
+from spacetime.errors import ModelError
 from spacetime.walker import Walker
 
 # (theta_ns, theta_s) = T @ (stance angle, hip angle): the swing leg's absolute angle is q0 + q1.
@@ -201,32 +203,72 @@ def test_trailing_foot_velocity_is_the_new_swing_foot_velocity(nominal_walker):
         np.testing.assert_allclose(computed, expected, rtol=1e-12, atol=1e-12)
 
 
-def _stable_impact(walker: Walker, q, v):
-    """The same impact solved by LU with partial pivoting on Pinocchio's numeric matrices."""
-    import pinocchio as pin
-
-    model = walker.floating.pinocchio
-    data = model.createData()
-    qf, vf = np.r_[0.0, 0.0, q], np.r_[0.0, 0.0, v]
-    mass = pin.crba(model, data, qf)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    jacobian = pin.computeFrameJacobian(model, data, qf, model.getFrameId(walker.swing_foot),
-                                        pin.LOCAL_WORLD_ALIGNED)[[0, 2], :]
-    kkt = np.block([[mass, -jacobian.T], [jacobian, np.zeros((2, 2))]])
-    solution = np.linalg.solve(kkt, np.r_[mass @ vf, 0.0, 0.0])
-    return walker.relabel @ solution[: model.nv]
+# Leg mass ratios (leg mass / hip mass) from Garcia's limit to legs far heavier than the hip, with
+# the leg masses at the feet (Garcia's geometry) and at mid-leg.
+RATIOS = [1e-8, 1e-6, 1e-4, 1e-2, 1.0, 1e2, 1e3]
 
 
-@pytest.mark.xfail(strict=True, reason="walker.heel_strike solves the impact's KKT system with CasADi's "
-                   "symbolic solve, whose error grows like the square of the condition number: at a "
-                   "leg-to-hip mass ratio of 1e-6 (Garcia's limit) its velocities are off by ~3e-4. "
-                   "Remove this marker once walker.py solves the impact stably.")
-def test_heel_strike_is_accurate_for_nearly_massless_legs():
-    """Garcia's simplest walker needs leg masses -> 0; the closed form (rows scaled by m) and an
-    LU solve agree to 1e-10 there, the walker's heel strike should too."""
-    parameters = CompassWalkerParameters(hip_mass=1.0, leg_mass=1e-6, a=0.0, b=1.0)
+@pytest.mark.parametrize("a, b", [(0.0, 1.0), (0.5, 0.5)], ids=["mass-at-foot", "mid-leg"])
+@pytest.mark.parametrize("ratio", RATIOS)
+def test_heel_strike_is_accurate_for_any_leg_mass_ratio(ratio, a, b):
+    """Garcia's simplest walker needs leg mass -> 0. Against Goswami's closed form (rows scaled by
+    the leg mass, accurate to ~1e-16 relative at any ratio), to 2e-14 of the largest pre-impact
+    rate: measured at most 3e-15 over these ratios (Goswami's form against exact rational
+    arithmetic on the same inputs differs by < 1e-15). The scale is |v-| rather than |v+|: with
+    heavy feet (ratio 1e3, a = 0) nearly all the mass stops and |v+| ~ 1e-3 |v-|, and the walker's
+    error relative to |v+| grows to ~7e-12 (the heavy trailing foot, at rest, has its zero velocity
+    computed as a sum of terms of size |v-| in the landing foot's coordinates).
+    Before the walker solved the impact in those coordinates, a KKT solve in the old stance foot's
+    coordinates was off by 3e-4 at ratio 1e-6 (CasADi's symbolic solve) or by 1e-7 at 1e-8 (any
+    solver: the rounded mass matrix itself loses digits in proportion to hip mass / leg mass)."""
+    parameters = CompassWalkerParameters(hip_mass=1.0, leg_mass=ratio, a=a, b=b)
     walker = Walker.compass(parameters, slope=0.009)
+    states = pre_impact_states(parameters, 8, seed=17) + [(np.array([0.2, -0.4]), np.array([0.6, 0.3]))]
+    for q, v in states:
+        q_after, v_after = evaluate(walker, q, v)
+        q_expected, v_expected = goswami_heel_strike(parameters, q, v)
+        np.testing.assert_allclose(q_after, q_expected, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(v_after, v_expected, rtol=0, atol=2e-14 * np.abs(v).max())
+
+
+@pytest.mark.parametrize("ratio", [1e-8, 1.0, 1e3])
+def test_impulse_is_the_change_of_linear_momentum(ratio):
+    """The only external impulse acts at the landing foot: it is the walker's change of linear
+    momentum, computed here from the point masses, and in a heel strike of a forward-falling walker
+    (hip moving forward and down onto the front leg) it pushes up. To 1e-12 of (total mass) x |v|."""
+    parameters = CompassWalkerParameters(hip_mass=1.0, leg_mass=ratio, a=0.0, b=1.0)
+    walker = Walker.compass(parameters, slope=0.009)
+    for q, v in pre_impact_states(parameters, 6, seed=9):
+        q_after, v_after = evaluate(walker, q, v)
+        _, impulse = walker.impact(q, v)
+        impulse = np.array(impulse).ravel()
+        before = sum(m * u for m, _, u in point_masses(parameters, q, v))
+        after = sum(m * u for m, _, u in point_masses(parameters, q_after, v_after))
+        scale = (1.0 + 2 * ratio) * float(np.abs(v).max())
+        np.testing.assert_allclose(impulse, after - before, rtol=0, atol=1e-12 * scale)
+    # stance leg turning forward (hip moving forward and, past the normal, down), swing leg swinging
+    # forward relative to it: the landing foot is pushed up by the ground
     q, v = np.array([0.2, -0.4]), np.array([0.6, 0.3])
-    _, expected = goswami_heel_strike(parameters, q, v)
-    np.testing.assert_allclose(_stable_impact(walker, q, v), expected, atol=1e-9)
-    np.testing.assert_allclose(evaluate(walker, q, v)[1], expected, atol=1e-9)
+    assert float(walker.impact(q, v)[1][1]) > 0
+
+
+def test_relabel_map_that_depends_on_position_is_refused():
+    relabel = np.array([[1.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, -1.0]])
+    with pytest.raises(ModelError, match=r"first two columns \(the floating x, z\) must be zero"):
+        Walker(compass_walker_urdf(), "stance_foot", "swing_foot", relabel)
+
+
+def test_relabel_map_that_is_not_invertible_is_refused():
+    relabel = np.array([[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 1.0, 1.0]])
+    with pytest.raises(ModelError, match=r"columns for \(pitch, joints\) must be invertible"):
+        Walker(compass_walker_urdf(), "stance_foot", "swing_foot", relabel)
+
+
+@pytest.mark.parametrize("legs", [dict(swing_a=0.45, swing_b=0.55), dict(swing_a=0.5, swing_b=0.45)],
+                         ids=["mass-elsewhere", "shorter"])
+def test_walker_with_unequal_legs_has_no_heel_strike(legs):
+    """The impact is solved in the next step's coordinates of the same model: legs that are not
+    interchangeable would give a wrong impact, so it is refused, with the reason."""
+    walker = Walker.compass(CompassWalkerParameters(hip_mass=1.0, leg_mass=1e-8, **legs))
+    with pytest.raises(ModelError, match="heel strike needs interchangeable legs.*one model per stance leg"):
+        walker.heel_strike
