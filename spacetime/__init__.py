@@ -4,11 +4,13 @@ from .compass_walker import CompassWalkerParameters, compass_walker_urdf, write_
 from .constraints import (Duration, FixedState, HeelStrike, JointRange, JointVelocityRange, Periodicity,
                           SwingFootClearance, TorqueRange)
 from .limit_cycle import LimitCycle, find_limit_cycle, floquet_multipliers, poincare_map
-from .errors import ModelError, ProblemError, SolverError, SpacetimeError
+from .errors import ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
 from .model import ROOTS, Model
 from .modules import Module, register
 from .objectives import TorqueSquared
 from .problem import Problem, linear_walker_guess
+from .problem_file import LoadedProblem, available_problems, load_problem
+from .results import Results, Trajectory, load_results, write_results
 from .simulate import Simulation, Step, heel_strike_report, seed_forward_run
 from .solve import Solution, solve
 from .transcription import FiniteDifferences, Guess, Nodes
@@ -24,6 +26,7 @@ __all__ = [
     "JointRange",
     "JointVelocityRange",
     "LimitCycle",
+    "LoadedProblem",
     "Model",
     "ModelError",
     "Module",
@@ -32,6 +35,8 @@ __all__ = [
     "Problem",
     "ProblemError",
     "ROOTS",
+    "Results",
+    "ResultsError",
     "Simulation",
     "Solution",
     "SolverError",
@@ -40,16 +45,21 @@ __all__ = [
     "SwingFootClearance",
     "TorqueRange",
     "TorqueSquared",
+    "Trajectory",
     "Walker",
+    "available_problems",
     "compass_walker_urdf",
     "find_limit_cycle",
     "floquet_multipliers",
     "heel_strike_report",
     "linear_walker_guess",
+    "load_problem",
+    "load_results",
     "poincare_map",
     "register",
     "seed_forward_run",
     "slope_gravity",
     "solve",
     "write_compass_walker",
+    "write_results",
 ]

@@ -1,14 +1,150 @@
-"""The `spacetime` command line."""
+"""The `spacetime` command line: solve problem files, simulate the passive walker, inspect models.
+
+Exit codes: 0 success; 1 the solve or simulation failed (its results folder is still written);
+2 bad input (one line `spacetime: error: ...` on stderr, nothing written).
+"""
 
 from __future__ import annotations
 
 import argparse
+import datetime
+import math
+import pathlib
 import sys
 
 import numpy as np
 
 from .errors import SpacetimeError
 
+
+class _UsageError(Exception):
+    """Bad command-line input, reported as one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's usage dump, as the one line every error gets
+        raise _UsageError(message)
+
+
+def _solver_option(text: str) -> tuple[str, int | float | str]:
+    """KEY=VALUE with VALUE an int, else a float, else a string."""
+    key, equals, value = text.partition("=")
+    key, value = key.strip(), value.strip()
+    if not equals or not key or not value or not key.replace("_", "").isalnum():
+        raise _UsageError(f"--solver-option {text!r}: expected KEY=VALUE, for example max_iter=500 or "
+                          "mu_strategy=adaptive")
+    for convert in (int, float):
+        try:
+            return key, convert(value)
+        except ValueError:
+            pass
+    return key, value
+
+
+def _angle(radians: float | None, degrees: float | None) -> float | None:
+    return radians if degrees is None else math.radians(degrees)
+
+
+def _output_folder(out: str | None, name: str) -> pathlib.Path:
+    """--out, or a new timestamped folder under results/ in the current directory."""
+    if out is not None:
+        return pathlib.Path(out)
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    folder = pathlib.Path("results") / f"{name}-{stamp}"
+    suffix = 2
+    while folder.exists():
+        folder = pathlib.Path("results") / f"{name}-{stamp}-{suffix}"
+        suffix += 1
+    return folder
+
+
+def _magnitudes(metadata: dict) -> str:
+    pairs = metadata["floquet_multipliers"]
+    return " ".join(f"{math.hypot(re, im):.3f}" for re, im in pairs)
+
+
+def _cycle_line(metadata: dict) -> str:
+    cycle = metadata["limit_cycle"]
+    if not cycle["found"]:
+        return f"passive limit cycle: none ({cycle['reason']})"
+    verdict = "stable" if metadata["stable"] else "unstable"
+    line = (f"passive limit cycle: period {cycle['period_s']:.6f} s, step {cycle['step_length_m']:.6f} m, "
+            f"|Floquet multipliers| {_magnitudes(metadata)}: {verdict}")
+    if metadata["kind"] == "solve":  # is the passive gait this one? say how far its start is
+        line += (f"; its state after heel strike is {cycle['distance_from_initial_state']:.2g} "
+                 "(rad, rad/s) from the solved gait's")
+    return line
+
+
+def _solve(args: argparse.Namespace) -> int:
+    from .problem_file import load_problem
+    from .results import check_output_folder, solution_results, write_results
+    from .solve import DEFAULT_IPOPT, solve
+
+    options = dict(_solver_option(text) for text in args.solver_option)
+    loaded = load_problem(args.problem, slope=_angle(args.slope, args.slope_deg), nodes=args.nodes,
+                          guess_amplitude=_angle(None, args.guess_amplitude_deg),
+                          guess_rate=_angle(None, args.guess_rate_deg_per_s), ipopt=options)
+    problem, guess = loaded.problem, loaded.guess
+    out = _output_folder(args.out, problem.name)
+    check_output_folder(out, args.overwrite)  # before solving, not after
+    say = (lambda *_, **__: None) if args.quiet else print
+    slope = f", slope {problem.walker.slope:g} rad" if problem.walker is not None else ""
+    say(f"spacetime: solving {problem.name} ({loaded.metadata['path']}): "
+        f"{problem.transcription.nodes} nodes{slope}", flush=True)
+    solution = solve(problem, guess, ipopt=loaded.ipopt, progress=not args.quiet)
+    if solution.success and problem.walker is not None:
+        say("spacetime: searching the passive limit cycle from the solved gait's first node", flush=True)
+    ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}
+    ipopt.pop("print_level", None)
+    metadata, trajectory = solution_results(solution, problem.walker, problem_file=loaded.metadata,
+                                            ipopt=ipopt, command=args.command_line)
+    folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
+    if args.quiet:
+        print(folder)
+    else:
+        step = f", step length {metadata['step_length_m']:.6f} m" if metadata["step_length_m"] is not None else ""
+        print(f"{problem.name}: {solution.status} after {solution.iterations} iterations "
+              f"({solution.solve_time_s:.2f} s solving, {solution.build_time_s:.2f} s building)")
+        print(f"  period {solution.period:.6f} s{step}, max |torque| {solution.max_abs_torque:.3g} N m, "
+              f"objective {solution.objective:.6g}, max constraint violation "
+              f"{solution.max_constraint_violation:.2g}")
+        if not solution.success and solution.violations:
+            first = solution.violations[0]
+            print(f"  violated: {first['module']} at node {first['node']} (value {first['value']:.3g}), "
+                  f"{len(solution.violations)} listed in result.json")
+        if problem.walker is not None:
+            print(f"  {_cycle_line(metadata)}")
+        print(f"  results: {folder}")
+    return 0 if solution.success else 1
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from .results import check_output_folder, simulation_results, write_results
+    from .simulate import heel_strike_report, simulate
+    from .walker import Walker
+
+    slope = _angle(args.slope, args.slope_deg)
+    walker = Walker.compass(**({} if slope is None else {"slope": slope}))
+    stance, swing = math.radians(args.stance_deg), math.radians(args.swing_deg)
+    stance_rate, swing_rate = math.radians(args.stance_rate_deg_per_s), math.radians(args.swing_rate_deg_per_s)
+    q0 = np.array([stance, swing - stance])
+    v0 = np.array([stance_rate, swing_rate - stance_rate])
+    out = _output_folder(args.out, args.walker)
+    check_output_folder(out, args.overwrite)
+    simulation = simulate(walker, q0, v0, args.steps)
+    if not args.quiet:
+        print(heel_strike_report(simulation), flush=True)
+        if simulation.steps:
+            print("spacetime: searching the limit cycle from the last heel strike", flush=True)
+    metadata, trajectory = simulation_results(simulation, walker, steps=args.steps, command=args.command_line)
+    folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
+    if args.quiet:
+        print(folder)
+    else:
+        print(_cycle_line(metadata))
+        print(f"results: {folder}")
+    return 0 if metadata["success"] else 1
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -40,9 +176,56 @@ def _robots(args: argparse.Namespace) -> int:
     return 0
 
 
+def _slope_options(command: argparse.ArgumentParser, default: str) -> None:
+    slope = command.add_mutually_exclusive_group()
+    slope.add_argument("--slope", type=float, help=f"slope angle in rad, > 0 downhill (default: {default})")
+    slope.add_argument("--slope-deg", type=float, help="slope angle in degrees")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="spacetime", description=__doc__)
-    commands = parser.add_subparsers(dest="command", required=True)
+    from .simulate import SEED_STEPS, seed_initial_state
+
+    parser = _Parser(prog="spacetime", description=__doc__,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    solving = commands.add_parser("solve", help="solve a problem file and write a results folder")
+    solving.add_argument("problem", help="a problem name (as in `spacetime problems`) or the path of a .toml file")
+    solving.add_argument("--out", help="results folder to create (default: results/NAME-TIMESTAMP)")
+    _slope_options(solving, "the problem file's")
+    solving.add_argument("--nodes", type=int, help="number of nodes of the transcription (>= 4)")
+    solving.add_argument("--guess-amplitude-deg", type=float, help="initial guess: leg angles from -A to +A")
+    solving.add_argument("--guess-rate-deg-per-s", type=float, help="initial guess: leg angular speed")
+    solving.add_argument("--solver-option", action="append", default=[], metavar="KEY=VALUE",
+                         help="an IPOPT option (repeatable); VALUE is read as an int, a float or a string")
+    solving.add_argument("--quiet", action="store_true", help="no progress; print only the results folder")
+    solving.add_argument("--overwrite", action="store_true", help="replace an existing results folder")
+    solving.set_defaults(run=_solve)
+
+    problems = commands.add_parser("problems", help="list the problem files that ship with spacetime")
+    problems.set_defaults(run=_problems)
+
+    q, v = seed_initial_state()
+    simulating = commands.add_parser("simulate", help="simulate the passive walker, find its limit cycle, "
+                                     "write a results folder")
+    simulating.add_argument("walker", choices=["passive-walker"], help="what to simulate: the compass walker "
+                            "of models/compass_walker.urdf, without torques")
+    simulating.add_argument("--steps", type=int, default=SEED_STEPS, help=f"heel strikes to simulate "
+                            f"(default {SEED_STEPS})")
+    simulating.add_argument("--out", help="results folder to create (default: results/passive-walker-TIMESTAMP)")
+    _slope_options(simulating, "0.0525")
+    for name, value, unit in (("stance-deg", q[0], "deg"), ("swing-deg", q[0] + q[1], "deg"),
+                              ("stance-rate-deg-per-s", v[0], "deg/s"),
+                              ("swing-rate-deg-per-s", v[0] + v[1], "deg/s")):
+        what = "angle from the slope normal" if unit == "deg" else "angular velocity"
+        leg = name.split("-")[0]
+        simulating.add_argument(f"--{name}", type=float, default=round(math.degrees(value), 12),
+                                help=f"initial {leg} leg {what}, just after a heel strike "
+                                     f"(default {math.degrees(value):g} {unit}, the seed's)")
+    simulating.add_argument("--quiet", action="store_true", help="no report; print only the results folder")
+    simulating.add_argument("--overwrite", action="store_true", help="replace an existing results folder")
+    simulating.set_defaults(run=_simulate)
+
     demo = commands.add_parser("demo", help="load a model (default: the compass walker) and print its dynamics")
     demo.add_argument("--urdf", help="URDF file (default: the nominal compass walker)")
     demo.add_argument("--root", default="revolute-y", help="how the root link is attached (default revolute-y)")
@@ -54,11 +237,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _problems(args: argparse.Namespace) -> int:
+    from .problem_file import available_problems, problems_folder
+
+    for name in available_problems():
+        print(f"{name:30s} {problems_folder() / (name + '.toml')}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        args = build_parser().parse_args(argv)
+        args.command_line = ["spacetime", *argv]
         return args.run(args)
-    except SpacetimeError as exc:
+    except (SpacetimeError, _UsageError) as exc:
         print(f"spacetime: error: {exc}", file=sys.stderr)
         return 2
 

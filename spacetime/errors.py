@@ -15,3 +15,7 @@ class ProblemError(SpacetimeError):
 
 class SolverError(SpacetimeError):
     """The solver could not run or failed in a way that leaves no usable result."""
+
+
+class ResultsError(SpacetimeError):
+    """A results folder could not be written (it exists, a write failed) or read (incomplete, wrong format)."""

@@ -1,0 +1,391 @@
+"""Problem files: a motion problem declared in TOML, checked completely before anything is solved.
+
+A problem file names a model, a transcription, an initial guess, constraint and objective modules
+and solver options. Every key is checked: an unknown section or key, a value of the wrong type, an
+unknown module, transcription or guess, or a missing URDF file ends in one `ProblemError` line
+naming the file, the key and what would be accepted. Reading a file never runs code from it:
+modules come from the registry, or are imported only when named as "package.module:Class".
+
+    name = "downhill-walk"                    # optional; default: the file's stem
+    description = "..."                       # optional
+
+    [model]
+    urdf = "models/compass_walker.urdf"       # relative: beside this file, else in the data folder
+    root = "revolute-y"                       # optional (default revolute-y; a walker needs it)
+    actuated = ["root_joint", "hip_joint"]    # optional; default: every one-DoF joint
+
+    [walker]                                  # optional: a biped on a slope (spacetime.Walker)
+    stance_foot = "stance_foot"
+    swing_foot = "swing_foot"
+    slope = 0.0525                            # rad, or slope_deg; > 0 is downhill; |slope| < 90 deg
+    relabel = [[0, 0, 1, 1], [0, 0, 0, -1]]   # optional for two-angle walkers: the legs swap
+
+    [transcription]
+    name = "finite-differences"               # a key of spacetime.transcription.TRANSCRIPTIONS
+    nodes = 100                               # the other keys are the transcription's parameters
+
+    [guess]
+    name = "linear"                           # spacetime.problem.linear_walker_guess
+    amplitude_deg = 30                        # or amplitude (rad)
+    rate_deg_per_s = 90                       # or rate (rad/s)
+
+    [[constraints]]                           # one table per module, as spacetime.modules.create
+    module = "joint_range"                    # takes them; _deg and _deg_per_s suffixes convert
+    joint = "hip_joint"
+    lower_deg = -90
+    upper_deg = 90
+
+    [[objectives]]
+    module = "torque_squared"
+
+    [ipopt]                                   # options over spacetime.solve.DEFAULT_IPOPT
+    max_iter = 1000
+
+The data folder holds `problems/` and `models/`: the project folder in a source checkout, the
+installed package after `pip install` (the same files, copied into the wheel).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import inspect
+import math
+import pathlib
+import tomllib
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from . import modules
+from .errors import ProblemError, SpacetimeError
+from .model import Model
+from .problem import Problem, linear_walker_guess
+from .transcription import TRANSCRIPTIONS, Guess
+from .walker import Walker
+
+PACKAGE_FOLDER = pathlib.Path(__file__).resolve().parent
+DEGREE = math.pi / 180
+
+SECTIONS = {
+    "name": "a string",
+    "description": "a string",
+    "model": "a table ([model])",
+    "walker": "a table ([walker])",
+    "transcription": "a table ([transcription])",
+    "guess": "a table ([guess])",
+    "constraints": "an array of tables ([[constraints]])",
+    "objectives": "an array of tables ([[objectives]])",
+    "ipopt": "a table ([ipopt])",
+}
+REQUIRED_SECTIONS = ("model", "transcription", "guess", "objectives")
+MODEL_KEYS = ("urdf", "root", "actuated")
+WALKER_KEYS = ("stance_foot", "swing_foot", "slope", "slope_deg", "relabel")
+GUESSES = {"linear": ("amplitude", "amplitude_deg", "rate", "rate_deg_per_s")}
+# The compass walker's heel strike: floating (x, z, pitch, hip) -> (stance + hip, -hip), legs swapped.
+TWO_LEG_RELABEL = [[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, -1.0]]
+
+
+class LoadedProblem(NamedTuple):
+    """What a problem file gives: unpack as `problem, guess, ipopt, metadata = load_problem(...)`."""
+
+    problem: Problem
+    guess: Guess
+    ipopt: dict[str, int | float | str]  # the file's options with the overrides (DEFAULT_IPOPT not merged)
+    metadata: dict[str, Any]  # JSON-ready: the file (path, sha256, text), overrides, settings in SI
+
+
+def data_folder() -> pathlib.Path:
+    """The folder holding problems/ and models/: the installed package, or a checkout's project folder."""
+    for folder in (PACKAGE_FOLDER, PACKAGE_FOLDER.parent):
+        if (folder / "problems").is_dir():
+            return folder
+    return PACKAGE_FOLDER
+
+
+def problems_folder() -> pathlib.Path:
+    return data_folder() / "problems"
+
+
+def available_problems() -> list[str]:
+    """Names of the problem files that ship with spacetime (usable as `spacetime solve NAME`)."""
+    return sorted(path.stem for path in problems_folder().glob("*.toml"))
+
+
+def find_problem(path_or_name: str | pathlib.Path) -> pathlib.Path:
+    """The file of a problem given by name (one of `available_problems()`) or by path."""
+    text = str(path_or_name)
+    if isinstance(path_or_name, pathlib.Path) or text.endswith(".toml") or "/" in text or "\\" in text:
+        path = pathlib.Path(path_or_name)
+        if not path.is_file():
+            raise ProblemError(f"{path}: no such problem file")
+        return path
+    path = problems_folder() / f"{text}.toml"
+    if path.is_file():
+        return path
+    names = available_problems()
+    raise ProblemError(f"unknown problem '{text}'; available: {', '.join(names) or 'none'} "
+                       f"(in {problems_folder()}), or give the path of a .toml file")
+
+
+def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None, nodes: int | None = None,
+                 guess_amplitude: float | None = None, guess_rate: float | None = None,
+                 ipopt: dict[str, int | float | str] | None = None, check: bool = True) -> LoadedProblem:
+    """Read and check a problem file; overrides (SI units: rad, rad/s) replace the file's values.
+
+    `slope` replaces walker.slope, `nodes` transcription.nodes, `guess_amplitude` and `guess_rate`
+    the guess's, and `ipopt` entries are laid over the file's [ipopt] table. With `check`, the NLP
+    is built once, so that an error only the model can detect (an unknown joint or frame in a
+    module) is reported here, with the file's name, rather than when solving.
+    """
+    path = find_problem(path_or_name)
+    text = _read_text(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError(f"{path}: not valid TOML: {exc}") from None
+    overrides = {key: value for key, value in (("walker.slope", slope), ("transcription.nodes", nodes),
+                                               ("guess.amplitude", guess_amplitude),
+                                               ("guess.rate", guess_rate)) if value is not None}
+    if ipopt:
+        overrides.update({f"ipopt.{key}": value for key, value in ipopt.items()})
+    return _Reader(path, text, data, overrides).load(check)
+
+
+def _read_text(path: pathlib.Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProblemError(f"{path}: cannot be read as UTF-8 text ({exc})") from None
+
+
+def _kind(value: Any) -> str:
+    """A TOML value's type, in TOML's words, for error messages."""
+    if isinstance(value, bool):
+        return f"a boolean ({str(value).lower()})"
+    if isinstance(value, dict):
+        return "a table"
+    if isinstance(value, list):
+        return "an array"
+    if isinstance(value, str):
+        return f"a string ({value!r})"
+    return f"{type(value).__name__} {value!r}"
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+class _Reader:
+    """One problem file being checked: every message starts with the file and the key."""
+
+    def __init__(self, path: pathlib.Path, text: str, data: dict, overrides: dict[str, Any]):
+        self.path, self.text, self.data, self.overrides = path, text, data, overrides
+
+    def error(self, key: str, message: str) -> ProblemError:
+        origin = " (override)" if key in self.overrides else ""
+        return ProblemError(f"{self.path}: {key}{origin}: {message}")
+
+    def located(self, exc: SpacetimeError) -> ProblemError:
+        """The error of a model, walker or module, as a ProblemError that names this file."""
+        message = str(exc)
+        return ProblemError(message if message.startswith(str(self.path)) else f"{self.path}: {message}")
+
+    # --- value checks ------------------------------------------------------------------------
+    def string(self, table: dict, section: str, key: str, default: str | None = None) -> str:
+        value = table.get(key, default)
+        if value is None:
+            raise self.error(f"{section}.{key}" if section else key, "missing (a string is required)")
+        if not isinstance(value, str):
+            raise self.error(f"{section}.{key}" if section else key, f"must be a string, got {_kind(value)}")
+        return value
+
+    def table(self, key: str, accepted: tuple[str, ...] | None) -> dict:
+        value = self.data.get(key, {})
+        if not isinstance(value, dict):
+            raise self.error(key, f"must be {SECTIONS[key]}, got {_kind(value)}")
+        value = dict(value)
+        for name in list(self.overrides):
+            section, _, entry = name.partition(".")
+            if section == key:
+                value[entry] = self.overrides[name]
+        if accepted is not None:
+            for entry in value:
+                if entry not in accepted:
+                    raise self.error(f"{key}.{entry}", f"unknown key; accepted: {', '.join(accepted)}")
+        return value
+
+    def angle(self, table: dict, section: str, key: str, suffix: str, unit: str,
+              required: bool = True) -> float | None:
+        """An angle (or rate) given as `key` in SI or `key + suffix` in degrees; the override wins."""
+        if f"{section}.{key}" in self.overrides:
+            table.pop(key + suffix, None)
+        if key in table and key + suffix in table:
+            raise self.error(f"{section}.{key}", f"give {key} ({unit}) or {key}{suffix}, not both")
+        name, factor = (key, 1.0) if key in table else (key + suffix, DEGREE)
+        if name not in table:
+            if required:
+                raise self.error(f"{section}.{key}", f"missing; give {key} ({unit}) or {key}{suffix}")
+            return None
+        value = table[name]
+        if not _is_number(value) or not math.isfinite(value):
+            raise self.error(f"{section}.{name}", f"must be a number, got {_kind(value)}")
+        return float(value) * factor
+
+    # --- sections ----------------------------------------------------------------------------
+    def load(self, check: bool) -> LoadedProblem:
+        for key in self.data:
+            if key not in SECTIONS:
+                raise self.error(key, f"unknown key or section; accepted: {', '.join(SECTIONS)}")
+        for key in REQUIRED_SECTIONS:
+            if key not in self.data:
+                raise ProblemError(f"{self.path}: missing section [{key}] (required: "
+                                   f"{', '.join(REQUIRED_SECTIONS)})")
+        name = self.string(self.data, "", "name", default=self.path.stem)
+        description = self.string(self.data, "", "description", default="")
+        model_table = self.table("model", MODEL_KEYS)
+        urdf = self.urdf(model_table)
+        root = self.string(model_table, "model", "root", default="revolute-y")
+        actuated = model_table.get("actuated")
+        if actuated is not None and not (isinstance(actuated, list) and all(isinstance(j, str) for j in actuated)):
+            raise self.error("model.actuated", f"must be an array of joint names, got {_kind(actuated)}")
+        walker_table = self.table("walker", WALKER_KEYS) if "walker" in self.data else None
+        if walker_table is None and "walker.slope" in self.overrides:
+            raise self.error("walker.slope", "this problem has no [walker] section, so it has no slope")
+        transcription, transcription_settings = self.transcription()
+        constraints = self.modules("constraints", "constraint")
+        objectives = self.modules("objectives", "objective")
+        ipopt = self.ipopt()
+
+        try:
+            if walker_table is not None:
+                walker, walker_settings = self.walker(walker_table, urdf, root)
+                model = None
+            else:
+                walker, walker_settings = None, None
+                model = Model.from_urdf(urdf, root=root)
+            problem = Problem(constraints=constraints, objectives=objectives, transcription=transcription,
+                              walker=walker, model=model, actuated=actuated, name=name)
+            guess, guess_settings = self.guess(problem)
+            if check:
+                problem.build(guess)
+        except SpacetimeError as exc:
+            raise self.located(exc) from None
+        metadata = {
+            "name": name, "description": description,
+            "path": str(self.path.resolve()), "sha256": hashlib.sha256(self.text.encode()).hexdigest(),
+            "text": self.text, "overrides": dict(self.overrides),
+            "model": {"urdf": str(urdf), "root": root, "actuated": list(problem.actuated)},
+            "walker": walker_settings, "transcription": transcription_settings, "guess": guess_settings,
+            "constraints": list(self.data.get("constraints", [])),
+            "objectives": list(self.data.get("objectives", [])),
+        }
+        return LoadedProblem(problem, guess, ipopt, metadata)
+
+    def urdf(self, table: dict) -> pathlib.Path:
+        given = self.string(table, "model", "urdf")
+        path = pathlib.Path(given).expanduser()
+        candidates = [path] if path.is_absolute() else [self.path.parent / path, data_folder() / path]
+        for candidate in candidates:
+            if candidate.is_file():
+                return candidate.resolve()
+        raise self.error("model.urdf", f"no such URDF file '{given}' (looked for "
+                                       f"{' and '.join(str(c) for c in candidates)})")
+
+    def walker(self, table: dict, urdf: pathlib.Path, root: str) -> tuple[Walker, dict]:
+        if root != "revolute-y":
+            raise self.error("model.root", f"a walker is rooted at its stance foot: root must be "
+                                           f"'revolute-y' (or left out), got {root!r}")
+        feet = [self.string(table, "walker", key) for key in ("stance_foot", "swing_foot")]
+        slope = self.angle(table, "walker", "slope", "_deg", "rad")
+        if not abs(slope) < math.pi / 2:
+            raise self.error("walker.slope", f"must be between -90 and 90 deg (> 0: downhill), "
+                                             f"got {slope} rad = {slope / DEGREE:.6g} deg")
+        relabel = table.get("relabel")
+        if relabel is None:
+            nv = Model.from_urdf(urdf, root=root).nv
+            if nv != 2:
+                raise self.error("walker.relabel", f"missing: the legs-swap default is for two-angle walkers, "
+                                                   f"this model has {nv} joints; give the {nv} x {nv + 2} map "
+                                                   "from floating (x, z, pitch, joints) to stance coordinates")
+            relabel = TWO_LEG_RELABEL
+        elif not (isinstance(relabel, list) and relabel and all(
+                isinstance(row, list) and all(_is_number(x) for x in row) for row in relabel)):
+            raise self.error("walker.relabel", f"must be an array of arrays of numbers, got {_kind(relabel)}")
+        walker = Walker(str(urdf), feet[0], feet[1], np.array(relabel, dtype=float), slope)
+        return walker, {"stance_foot": feet[0], "swing_foot": feet[1], "slope_rad": slope,
+                        "relabel": np.asarray(relabel, dtype=float).tolist()}
+
+    def transcription(self):
+        table = self.table("transcription", None)
+        name = self.string(table, "transcription", "name")
+        if name not in TRANSCRIPTIONS:
+            raise self.error("transcription.name", f"unknown transcription '{name}'; known: "
+                                                   f"{', '.join(sorted(TRANSCRIPTIONS))}")
+        cls = TRANSCRIPTIONS[name]
+        parameters = {key: value for key, value in table.items() if key != "name"}
+        accepted = _parameters(cls)
+        for key in parameters:
+            if key not in accepted:
+                raise self.error(f"transcription.{key}", f"'{name}' has no parameter '{key}'; "
+                                                         f"parameters: {', '.join(accepted) or 'none'}")
+        if "nodes" in parameters:
+            nodes = parameters["nodes"]
+            if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 4:
+                raise self.error("transcription.nodes", f"must be an integer >= 4, got {_kind(nodes)}")
+        try:
+            transcription = cls(**parameters)
+        except (SpacetimeError, TypeError) as exc:
+            raise self.error("transcription", str(exc)) from None
+        return transcription, {"name": name, **parameters}
+
+    def modules(self, key: str, kind: str) -> list[modules.Module]:
+        entries = self.data.get(key, [])
+        if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
+            raise self.error(key, f"must be {SECTIONS[key]}, got {_kind(entries)}")
+        created = []
+        for index, spec in enumerate(entries):
+            where = f"{self.path}: {key}[{index}]"
+            try:
+                created.append(modules.create(spec, kind, where=where))
+            except ProblemError as exc:
+                message = str(exc)
+                raise ProblemError(message if message.startswith(where) else f"{where}: {message}") from None
+        if kind == "objective" and not created:
+            raise self.error(key, "no objective; add one, for example [[objectives]] module = \"torque_squared\"")
+        return created
+
+    def guess(self, problem: Problem) -> tuple[Guess, dict]:
+        table = self.table("guess", None)
+        name = self.string(table, "guess", "name", default="linear")
+        if name not in GUESSES:
+            raise self.error("guess.name", f"unknown guess '{name}'; known: {', '.join(GUESSES)}")
+        for key in table:
+            if key != "name" and key not in GUESSES[name]:
+                raise self.error(f"guess.{key}", f"unknown key for the '{name}' guess; accepted: "
+                                                 f"name, {', '.join(GUESSES[name])}")
+        amplitude = self.angle(table, "guess", "amplitude", "_deg", "rad")
+        rate = self.angle(table, "guess", "rate", "_deg_per_s", "rad/s")
+        for key, value in (("amplitude", amplitude), ("rate", rate)):
+            if not value > 0:
+                raise self.error(f"guess.{key}", f"must be positive, got {value}")
+        try:
+            guess = linear_walker_guess(problem, amplitude, rate)
+        except SpacetimeError as exc:
+            raise self.error("guess", str(exc)) from None
+        return guess, {"name": name, "amplitude_rad": amplitude, "rate_rad_s": rate}
+
+    def ipopt(self) -> dict[str, int | float | str]:
+        table = self.table("ipopt", None)
+        for key, value in table.items():
+            if not (_is_number(value) or isinstance(value, str)):
+                hint = " (IPOPT takes \"yes\" or \"no\")" if isinstance(value, bool) else ""
+                raise self.error(f"ipopt.{key}", f"must be a number or a string, got {_kind(value)}{hint}")
+        return table
+
+
+def _parameters(cls: type) -> list[str]:
+    """The keyword parameters a transcription class accepts."""
+    if dataclasses.is_dataclass(cls):
+        return [field.name for field in dataclasses.fields(cls) if field.init]
+    return [name for name in inspect.signature(cls).parameters if name != "self"]

@@ -1,0 +1,432 @@
+"""Results folders: what a solve or a simulation found, in files that outlive the Python session.
+
+A results folder holds three files, written together or not at all:
+
+- `result.json`: the metadata. Common to both kinds (`kind` is "solve" or "simulate"):
+  `format` ("spacetime-results"), `format_version` (1), `kind`, `created` (ISO 8601, UTC),
+  `status` (IPOPT's return status, or the simulation's: "completed", "fell", ...), `success`,
+  `period_s` (heel strike to heel strike), `step_length_m` (along the slope, stance foot to the
+  landing swing foot), `slope_rad`, `gravity` (m/s^2, slope frame: x down the slope, z normal),
+  `nodes` (rows of the trajectory), `initial_state` {q (rad), v (rad/s)} just after heel strike
+  (the first row of the trajectory), `floquet_multipliers` (of the passive limit cycle found by
+  Newton shooting from `initial_state`: [real, imag] pairs, largest magnitude first; null when no
+  cycle was found), `stable` (all multipliers inside the unit circle; null without a cycle),
+  `limit_cycle` {found, reason (why not, or null), period_s, step_length_m, initial_state,
+  distance_from_initial_state (max |x* - x0|, rad and rad/s: how far the passive gait is from
+  this one), residual, iterations}, `problem`, `joint_names`, `actuated` (joints with a motor: the
+  columns of tau), `units`, `arrays` (name -> shape, unit and columns of each array of
+  trajectory.npz), `versions` (spacetime, pinocchio, casadi, numpy, python, and the bridge's
+  compile-time pinocchio and casadi), `command` (the command line, or null).
+  A solve adds `iterations`, `solve_time_s`, `build_time_s`, `objective`, `max_abs_torque` (N m,
+  at the nodes where Newton's laws hold), `max_constraint_violation`, `violations` (the first ones,
+  each {module, node, row, value, lower, upper}), `dt_s`, `dynamics_nodes`, `ipopt` (the options
+  in effect) and `problem_file` (path, sha256, text and overrides of the file it came from, or
+  null). A simulation adds `steps` (asked for), `steps_taken`, `message`, `simulation_initial_state`,
+  `heel_strikes` (per step: period_s, step_length_m, q and v just after the strike) and
+  `trajectory_source` (which step the trajectory is). Non-finite numbers are written as null.
+- `trajectory.npz` (numpy, no pickles): `t` (n,) s from the first heel strike; `q` (n, nq) rad;
+  `v` (n, nv) rad/s; `a` (n, nv) rad/s^2; `tau` (n, len(actuated)) N m. Rows are the nodes (a
+  solve) or the samples of one step (a simulation). In a solve's first and last rows (the impact
+  instants, where no dynamics is imposed) tau is extrapolated from its neighbours.
+- `trajectory.csv`: the same numbers, one row per node, a header naming each column with its
+  unit (`t (s)`, `q[hip_joint] (rad)`, `tau[hip_joint] (N m)`, ...).
+
+Writes are atomic: the files go into a hidden temporary sibling folder, which is renamed into
+place once complete, so a folder under the final name is always whole. An existing folder is
+refused unless `overwrite=True`, and even then only an earlier results folder (or an empty one) is
+replaced.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime
+import json
+import math
+import os
+import pathlib
+import platform
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .errors import ResultsError, SpacetimeError
+
+FORMAT = "spacetime-results"
+FORMAT_VERSION = 1
+FILES = ("result.json", "trajectory.npz", "trajectory.csv")
+ARRAYS = {"t": "s", "q": "rad", "v": "rad/s", "a": "rad/s^2", "tau": "N m"}
+UNITS = {"t": "s", "q": "rad", "v": "rad/s", "a": "rad/s^2", "tau": "N m", "period_s": "s",
+         "step_length_m": "m", "slope_rad": "rad", "gravity": "m/s^2",
+         "max_abs_torque": "N m", "solve_time_s": "s", "build_time_s": "s", "dt_s": "s"}
+REQUIRED_KEYS = ("format", "format_version", "kind", "status", "success", "period_s", "step_length_m",
+                 "slope_rad", "gravity", "nodes", "initial_state", "floquet_multipliers", "stable",
+                 "limit_cycle", "problem", "joint_names", "actuated", "units", "arrays", "versions",
+                 "command")
+REQUIRED_SOLVE_KEYS = ("iterations", "solve_time_s", "objective", "max_abs_torque",
+                       "max_constraint_violation", "violations", "problem_file", "ipopt")
+VIOLATIONS_KEPT = 20
+CYCLE_SAMPLES = 201  # samples of a simulated step written as the trajectory: 3.7 ms apart at 0.73 s
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: array fields
+class Trajectory:
+    """A motion on its time grid; rows are instants. Units as in `ARRAYS`."""
+
+    t: np.ndarray  # (n,)
+    q: np.ndarray  # (n, nq)
+    v: np.ndarray  # (n, nv)
+    a: np.ndarray  # (n, nv)
+    tau: np.ndarray  # (n, len(actuated))
+    joint_names: list[str]
+    actuated: list[str]
+
+    def __post_init__(self):
+        n = np.shape(self.t)[0] if np.ndim(self.t) == 1 else None
+        for name in ARRAYS:
+            value = getattr(self, name)
+            if n is None or np.ndim(value) != (1 if name == "t" else 2) or np.shape(value)[0] != n:
+                raise ResultsError(f"trajectory: {name} has shape {np.shape(value)}; t must be (n,) and "
+                                   "q, v, a, tau (n, columns)")
+        if self.tau.shape[1] != len(self.actuated):
+            raise ResultsError(f"trajectory: tau has {self.tau.shape[1]} columns for {len(self.actuated)} "
+                               "actuated joints")
+
+    @property
+    def columns(self) -> dict[str, list[str]]:
+        """The column names of each two-dimensional array."""
+        joints = list(self.joint_names)
+        return {"q": joints, "v": joints, "a": joints, "tau": list(self.actuated)}
+
+
+@dataclass(frozen=True, eq=False)
+class Results:
+    """A results folder read back: `metadata` is result.json, `trajectory` the arrays."""
+
+    folder: pathlib.Path
+    metadata: dict[str, Any]
+    trajectory: Trajectory
+
+    def __getitem__(self, key: str) -> Any:
+        return self.metadata[key]
+
+    t = property(lambda self: self.trajectory.t, doc="(n,) s")
+    q = property(lambda self: self.trajectory.q, doc="(n, nq) rad")
+    v = property(lambda self: self.trajectory.v, doc="(n, nv) rad/s")
+    a = property(lambda self: self.trajectory.a, doc="(n, nv) rad/s^2")
+    tau = property(lambda self: self.trajectory.tau, doc="(n, len(actuated)) N m")
+
+    @property
+    def floquet_multipliers(self) -> np.ndarray | None:
+        """The multipliers as complex numbers, largest magnitude first (None without a limit cycle)."""
+        pairs = self.metadata["floquet_multipliers"]
+        return None if pairs is None else np.array([complex(re, im) for re, im in pairs])
+
+
+# --- writing ------------------------------------------------------------------------------------
+def write_results(folder: str | pathlib.Path, metadata: dict[str, Any], trajectory: Trajectory, *,
+                  overwrite: bool = False) -> pathlib.Path:
+    """Write a results folder atomically and return its path; see the module docstring for the format."""
+    folder = pathlib.Path(folder)
+    check_output_folder(folder, overwrite)
+    metadata = dict(metadata)
+    metadata["format"], metadata["format_version"] = FORMAT, FORMAT_VERSION
+    metadata["nodes"] = int(trajectory.t.shape[0])
+    metadata["joint_names"] = list(trajectory.joint_names)
+    metadata["actuated"] = list(trajectory.actuated)
+    metadata["arrays"] = {name: {"shape": list(getattr(trajectory, name).shape), "unit": unit,
+                                 **({"columns": trajectory.columns[name]} if name != "t" else {})}
+                          for name, unit in ARRAYS.items()}
+    if metadata.get("units") is None:
+        metadata["units"] = UNITS
+    text = json.dumps(_json_ready(metadata), indent=2, allow_nan=False) + "\n"
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        temporary = pathlib.Path(tempfile.mkdtemp(prefix=f".{folder.name}.", suffix=".partial",
+                                                  dir=folder.parent))
+    except OSError as exc:
+        raise ResultsError(f"{folder}: cannot create the results folder ({exc})") from None
+    try:
+        np.savez(temporary / "trajectory.npz", **{name: np.asarray(getattr(trajectory, name), dtype=float)
+                                                  for name in ARRAYS})
+        _write_csv(temporary / "trajectory.csv", trajectory)
+        (temporary / "result.json").write_text(text, encoding="utf-8")  # last: the folder is whole
+        umask = os.umask(0)
+        os.umask(umask)
+        temporary.chmod(0o777 & ~umask)  # mkdtemp makes it private; results are ordinary files
+        check_output_folder(folder, overwrite)
+        if folder.exists():
+            retired = folder.with_name(f".{folder.name}.{temporary.name}.old")
+            folder.rename(retired)
+            try:
+                temporary.rename(folder)
+            except OSError:
+                retired.rename(folder)  # put the earlier results back
+                raise
+            shutil.rmtree(retired, ignore_errors=True)
+        else:
+            temporary.rename(folder)
+    except OSError as exc:
+        raise ResultsError(f"{folder}: writing the results failed ({exc}); nothing was written") from None
+    finally:
+        if temporary.exists():
+            shutil.rmtree(temporary, ignore_errors=True)
+    return folder
+
+
+def check_output_folder(folder: str | pathlib.Path, overwrite: bool = False) -> None:
+    """ResultsError unless `write_results(folder, overwrite=overwrite)` could write there."""
+    folder = pathlib.Path(folder)
+    if not (folder.exists() or folder.is_symlink()):
+        return
+    if not overwrite:
+        raise ResultsError(f"{folder}: already exists; choose another folder, or overwrite it "
+                           "(--overwrite, overwrite=True)")
+    if not folder.is_dir() or folder.is_symlink():
+        raise ResultsError(f"{folder}: exists and is not a folder; refusing to replace it")
+    if any(folder.iterdir()) and not (folder / "result.json").is_file():
+        raise ResultsError(f"{folder}: is not a results folder (no result.json) and not empty; "
+                           "refusing to overwrite it")
+
+
+def _write_csv(path: pathlib.Path, trajectory: Trajectory) -> None:
+    header = ["t (s)"]
+    blocks = [np.asarray(trajectory.t, dtype=float)[:, None]]
+    for name in ("q", "v", "a", "tau"):
+        header += [f"{name}[{column}] ({ARRAYS[name]})" for column in trajectory.columns[name]]
+        blocks.append(np.asarray(getattr(trajectory, name), dtype=float))
+    table = np.hstack(blocks)
+    with path.open("w", newline="", encoding="utf-8") as stream:
+        writer = csv.writer(stream)
+        writer.writerow(header)
+        writer.writerows([repr(float(x)) for x in row] for row in table)
+
+
+def _json_ready(value: Any) -> Any:
+    """Plain JSON types; numpy scalars and arrays converted, non-finite floats as null."""
+    if isinstance(value, dict):
+        return {str(key): _json_ready(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_ready(item) for item in value]
+    if isinstance(value, np.ndarray):
+        return _json_ready(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, complex):
+        return [_json_ready(value.real), _json_ready(value.imag)]
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, pathlib.Path):
+        return str(value)
+    return str(value)
+
+
+# --- reading ------------------------------------------------------------------------------------
+def load_results(folder: str | pathlib.Path) -> Results:
+    """Read a results folder; ResultsError if it is missing, incomplete or not of this format."""
+    folder = pathlib.Path(folder)
+    if not folder.is_dir():
+        raise ResultsError(f"{folder}: no such results folder")
+    missing = [name for name in FILES if not (folder / name).is_file()]
+    if missing:
+        raise ResultsError(f"{folder}: incomplete results folder, missing {', '.join(missing)} "
+                           f"(a results folder has {', '.join(FILES)})")
+    try:
+        metadata = json.loads((folder / "result.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ResultsError(f"{folder}/result.json: not readable JSON ({exc})") from None
+    if not isinstance(metadata, dict) or metadata.get("format") != FORMAT:
+        raise ResultsError(f"{folder}/result.json: not a spacetime results file (format "
+                           f"{metadata.get('format') if isinstance(metadata, dict) else None!r}, "
+                           f"expected {FORMAT!r})")
+    if metadata.get("format_version") != FORMAT_VERSION:
+        raise ResultsError(f"{folder}/result.json: format_version {metadata.get('format_version')!r}; this "
+                           f"spacetime reads version {FORMAT_VERSION}")
+    required = REQUIRED_KEYS + (REQUIRED_SOLVE_KEYS if metadata.get("kind") == "solve" else ())
+    absent = [key for key in required if key not in metadata]
+    if absent:
+        raise ResultsError(f"{folder}/result.json: incomplete, missing {', '.join(absent)}")
+    try:
+        with np.load(folder / "trajectory.npz", allow_pickle=False) as stored:
+            arrays = {name: stored[name] for name in ARRAYS}
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise ResultsError(f"{folder}/trajectory.npz: incomplete or unreadable ({exc}); it needs "
+                           f"arrays {', '.join(ARRAYS)}") from None
+    try:
+        trajectory = Trajectory(**arrays, joint_names=list(metadata["joint_names"]),
+                                actuated=list(metadata["actuated"]))
+    except ResultsError as exc:
+        raise ResultsError(f"{folder}/trajectory.npz: {exc}") from None
+    if trajectory.t.shape[0] != metadata["nodes"]:
+        raise ResultsError(f"{folder}: trajectory.npz has {trajectory.t.shape[0]} rows but result.json says "
+                           f"nodes = {metadata['nodes']}")
+    return Results(folder=folder, metadata=metadata, trajectory=trajectory)
+
+
+# --- what goes into a folder ---------------------------------------------------------------------
+def versions() -> dict[str, str]:
+    """Versions of spacetime and of what it ran on, for reproducing a result."""
+    import casadi
+    import pinocchio
+
+    from .symbolic import bridge_versions
+
+    bridge = bridge_versions()
+    return {"spacetime": spacetime_version(), "pinocchio": pinocchio.__version__,
+            "casadi": casadi.__version__, "numpy": np.__version__, "python": platform.python_version(),
+            "bridge_pinocchio": bridge["pinocchio"], "bridge_casadi": bridge["casadi"]}
+
+
+def spacetime_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("spacetime")
+    except metadata.PackageNotFoundError:  # a source checkout on PYTHONPATH: read pyproject.toml
+        import tomllib
+
+        pyproject = pathlib.Path(__file__).resolve().parent.parent / "pyproject.toml"
+        try:
+            return tomllib.loads(pyproject.read_text())["project"]["version"] + "+source"
+        except (OSError, KeyError, tomllib.TOMLDecodeError):
+            return "unknown"
+
+
+def _state(q, v) -> dict[str, list[float]]:
+    return {"q": np.asarray(q, dtype=float).ravel().tolist(), "v": np.asarray(v, dtype=float).ravel().tolist()}
+
+
+def _multipliers(values: np.ndarray) -> list[list[float]]:
+    return [[float(z.real), float(z.imag)] for z in np.asarray(values, dtype=complex)]
+
+
+def limit_cycle_summary(walker, q0, v0) -> dict[str, Any]:
+    """The passive limit cycle nearest (q0, v0), or why there is none, as result.json records it."""
+    from .limit_cycle import find_limit_cycle
+
+    try:
+        cycle = find_limit_cycle(walker, q0, v0)
+    except SpacetimeError as exc:
+        return {"found": False, "reason": str(exc), "cycle": None}
+    x0 = np.concatenate([np.ravel(q0), np.ravel(v0)])
+    distance = float(np.abs(np.concatenate([cycle.q, cycle.v]) - x0).max())
+    return {"found": True, "reason": None, "period_s": cycle.period, "step_length_m": cycle.step_length,
+            "initial_state": _state(cycle.q, cycle.v), "distance_from_initial_state": distance,
+            "residual": cycle.residual, "iterations": cycle.iterations,
+            "floquet_multipliers": _multipliers(cycle.floquet_multipliers), "stable": cycle.stable,
+            "cycle": cycle}
+
+
+def _cycle_fields(summary: dict[str, Any]) -> dict[str, Any]:
+    """floquet_multipliers, stable and limit_cycle for result.json, from `limit_cycle_summary`."""
+    record = {key: value for key, value in summary.items() if key not in ("cycle", "floquet_multipliers", "stable")}
+    return {"floquet_multipliers": summary.get("floquet_multipliers"), "stable": summary.get("stable"),
+            "limit_cycle": record}
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def solution_results(solution, walker=None, *, problem_file: dict[str, Any] | None = None,
+                     ipopt: dict[str, Any] | None = None, command: list[str] | None = None,
+                     stability: bool = True) -> tuple[dict[str, Any], Trajectory]:
+    """result.json's metadata and the trajectory of a `Solution`, ready for `write_results`.
+
+    With a walker: the step length, the slope and, when the solve succeeded and `stability` is
+    set, the passive limit cycle found from the solution's first node and its Floquet multipliers.
+    `problem_file` is `load_problem`'s metadata; `ipopt` the options in effect.
+    """
+    q0, v0 = solution.q[0], solution.v[0]
+    if walker is None:
+        step_length, slope, gravity = None, None, None
+        cycle = {"found": False, "reason": "the problem has no walker", "cycle": None}
+    else:
+        step_length = float(np.array(walker.swing_foot_position(solution.q[-1])).ravel()[0])
+        slope, gravity = walker.slope, np.asarray(walker.model.gravity, dtype=float)
+        if not solution.success:
+            cycle = {"found": False, "cycle": None,
+                     "reason": f"not searched: the solve did not succeed ({solution.status})"}
+        elif not stability:
+            cycle = {"found": False, "cycle": None, "reason": "not searched (stability analysis off)"}
+        else:
+            cycle = limit_cycle_summary(walker, q0, v0)
+    metadata = {
+        "format": FORMAT, "format_version": FORMAT_VERSION, "kind": "solve", "created": _now(),
+        "problem": solution.problem, "status": solution.status, "success": solution.success,
+        "iterations": solution.iterations, "solve_time_s": solution.solve_time_s,
+        "build_time_s": solution.build_time_s, "objective": solution.objective,
+        "max_abs_torque": solution.max_abs_torque,
+        "max_constraint_violation": solution.max_constraint_violation,
+        "violations": solution.violations[:VIOLATIONS_KEPT],
+        "period_s": solution.period, "step_length_m": step_length, "dt_s": solution.dt,
+        "slope_rad": slope, "gravity": gravity, "initial_state": _state(q0, v0),
+        **_cycle_fields(cycle),
+        "dynamics_nodes": list(solution.dynamics_nodes), "ipopt": ipopt,
+        "problem_file": problem_file, "command": command, "units": UNITS, "versions": versions(),
+    }
+    trajectory = Trajectory(t=solution.t, q=solution.q, v=solution.v, a=solution.a, tau=solution.tau,
+                            joint_names=list(solution.joint_names), actuated=list(solution.actuated))
+    return metadata, trajectory
+
+
+def simulation_results(simulation, walker, *, steps: int | None = None, command: list[str] | None = None,
+                       samples: int = CYCLE_SAMPLES) -> tuple[dict[str, Any], Trajectory]:
+    """result.json's metadata and a trajectory for a passive forward simulation.
+
+    The limit cycle is searched from the state after the last heel strike. The trajectory is the
+    limit cycle's step, `samples` instants from heel strike to heel strike; without a cycle, the
+    last simulated step (time shifted to start at 0); without any step, empty.
+    """
+    from .simulate import simulate_step
+
+    last = simulation.steps[-1] if simulation.steps else None
+    if last is None:
+        cycle = {"found": False, "cycle": None, "reason": f"no step was completed ({simulation.message})"}
+    else:
+        cycle = limit_cycle_summary(walker, last.q_after_strike, last.v_after_strike)
+    if cycle["found"]:
+        found = cycle["cycle"]
+        step = simulate_step(walker, found.q, found.v, samples=samples)
+        source = "the limit cycle's step (found by Newton shooting from the last heel strike)"
+        period, step_length, initial = found.period, found.step_length, _state(found.q, found.v)
+    elif last is not None:
+        start = simulation.steps[-2] if len(simulation.steps) > 1 else None
+        q_start, v_start = ((start.q_after_strike, start.v_after_strike) if start is not None
+                            else (simulation.q0, simulation.v0))
+        step = simulate_step(walker, q_start, v_start, samples=samples)
+        source = "the last simulated step (no limit cycle was found)"
+        period, step_length, initial = last.period, last.step_length, _state(q_start, v_start)
+    else:
+        step, source, period, step_length, initial = None, "none (no step was completed)", None, None, None
+    model = walker.model
+    if step is not None:
+        t, q, v = step.t - step.t[0], step.q, step.v
+        a = np.array([np.array(model.forward_dynamics(qk, vk, np.zeros(model.nv))).ravel()
+                      for qk, vk in zip(q, v)]).reshape(len(t), model.nv)
+    else:
+        t, q, v, a = np.zeros(0), np.zeros((0, model.nq)), np.zeros((0, model.nv)), np.zeros((0, model.nv))
+    trajectory = Trajectory(t=t, q=q, v=v, a=a, tau=np.zeros((len(t), 0)),
+                            joint_names=list(model.joint_names), actuated=[])
+    metadata = {
+        "format": FORMAT, "format_version": FORMAT_VERSION, "kind": "simulate", "created": _now(),
+        "problem": "passive-walker", "status": simulation.status.value,
+        "success": bool(simulation.completed and cycle["found"]), "message": simulation.message,
+        "steps": steps if steps is not None else len(simulation.steps), "steps_taken": len(simulation.steps),
+        "period_s": period, "step_length_m": step_length, "slope_rad": walker.slope,
+        "gravity": np.asarray(model.gravity, dtype=float), "initial_state": initial,
+        **_cycle_fields(cycle), "trajectory_source": source,
+        "simulation_initial_state": _state(simulation.q0, simulation.v0),
+        "heel_strikes": [{"period_s": s.period, "step_length_m": s.step_length,
+                          **_state(s.q_after_strike, s.v_after_strike)} for s in simulation.steps],
+        "max_abs_torque": 0.0, "command": command, "units": UNITS, "versions": versions(),
+    }
+    return metadata, trajectory

@@ -1,0 +1,127 @@
+"""The command line: `spacetime solve` and `spacetime simulate` end to end, and every bad input
+ending in one `spacetime: error:` line with exit code 2 and nothing written."""
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from spacetime.cli import main
+from spacetime.results import REQUIRED_KEYS, REQUIRED_SOLVE_KEYS, load_results
+
+# Passive gait of the nominal compass walker at slope 0.0525 rad (README, tests/test_limit_cycle.py).
+PASSIVE_PERIOD = 0.73446  # s, to the 5 digits quoted; the simulator's fixed point is 0.734461
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_solve_writes_a_consistent_results_folder(tmp_path, capsys):
+    """Convergence is tested elsewhere; here the files must agree with each other and with
+    geometry computed in the test."""
+    out = tmp_path / "walk"
+    code, stdout, stderr = run(capsys, "solve", "downhill-walk", "--nodes", "40", "--quiet", "--out", str(out))
+    assert stdout == f"{out}\n" and stderr == ""  # --quiet: the folder, for scripts
+    results = load_results(out)
+    m, trajectory = results.metadata, results.trajectory
+    assert set(REQUIRED_KEYS + REQUIRED_SOLVE_KEYS) <= set(m)
+    assert code == (0 if m["success"] else 1)
+    assert m["nodes"] == 40 and trajectory.t.shape == (40,) and trajectory.q.shape == (40, 2)
+    assert m["period_s"] == pytest.approx(39 * (trajectory.t[1] - trajectory.t[0]), rel=1e-12)
+    assert m["period_s"] == pytest.approx(trajectory.t[-1], rel=1e-12)
+    assert m["dt_s"] == pytest.approx(trajectory.t[1], rel=1e-12)
+    assert m["initial_state"] == {"q": trajectory.q[0].tolist(), "v": trajectory.v[0].tolist()}
+    # Step length from the geometry of the walker: legs of 1 m, swing foot x = sin(stance) - sin(swing).
+    stance, hip = trajectory.q[-1]
+    assert m["step_length_m"] == pytest.approx(math.sin(stance) - math.sin(stance + hip), abs=1e-12)
+    interior = trajectory.tau[1:-1]  # dynamics nodes: the two impact instants carry no torque
+    assert m["dynamics_nodes"] == list(range(1, 39))
+    assert m["max_abs_torque"] == pytest.approx(np.abs(interior).max(), rel=1e-12)
+    assert m["slope_rad"] == 0.0525
+    assert m["gravity"] == pytest.approx([9.81 * math.sin(0.0525), 0.0, -9.81 * math.cos(0.0525)], rel=1e-12)
+    assert m["command"] == ["spacetime", "solve", "downhill-walk", "--nodes", "40", "--quiet", "--out", str(out)]
+    assert m["problem_file"]["name"] == "downhill-walk"
+    assert m["ipopt"]["hessian_approximation"] == "exact"
+    with (out / "trajectory.csv").open() as stream:
+        rows = list(csv.reader(stream))
+    assert len(rows) == 41
+    np.testing.assert_array_equal(np.array(rows[1:], dtype=float)[:, 1:3], trajectory.q)
+
+
+def test_a_failed_solve_still_writes_its_folder(tmp_path, capsys):
+    out = tmp_path / "short"
+    code, stdout, _ = run(capsys, "solve", "downhill-walk", "--nodes", "20", "--solver-option", "max_iter=3",
+                          "--solver-option", "tol=1e-8", "--out", str(out))
+    assert code == 1
+    m = load_results(out).metadata
+    assert m["success"] is False and m["status"] == "Maximum_Iterations_Exceeded" and m["iterations"] == 3
+    assert m["violations"] and {"module", "node", "value"} <= set(m["violations"][0])
+    assert m["floquet_multipliers"] is None and "did not succeed" in m["limit_cycle"]["reason"]
+    assert m["ipopt"]["max_iter"] == 3 and m["ipopt"]["tol"] == 1e-8  # parsed as int and float
+    assert "Maximum_Iterations_Exceeded after 3 iterations" in stdout and f"results: {out}" in stdout
+
+
+def test_simulate_passive_walker_finds_the_passive_gait(tmp_path, capsys):
+    """The limit cycle from 20 simulated steps is the passive gait; the Newton tolerance (1e-10 on
+    the state) is far below the 1e-5 s the period is quoted to."""
+    out = tmp_path / "passive"
+    code, stdout, _ = run(capsys, "simulate", "passive-walker", "--steps", "20", "--out", str(out))
+    assert code == 0
+    assert "completed: 20 steps taken" in stdout  # the heel-strike report
+    results = load_results(out)
+    m, trajectory = results.metadata, results.trajectory
+    assert set(REQUIRED_KEYS) <= set(m) and m["kind"] == "simulate"
+    assert m["period_s"] == pytest.approx(PASSIVE_PERIOD, abs=1e-5)
+    assert m["stable"] is True and m["status"] == "completed" and m["steps"] == 20
+    assert len(m["heel_strikes"]) == 20
+    assert m["period_s"] == pytest.approx(trajectory.t[-1], rel=1e-12) and trajectory.t[0] == 0
+    assert m["initial_state"] == {"q": trajectory.q[0].tolist(), "v": trajectory.v[0].tolist()}
+    assert m["simulation_initial_state"]["v"] == pytest.approx([math.radians(60), math.radians(-60)])
+    assert max(abs(complex(*pair)) for pair in m["floquet_multipliers"]) == pytest.approx(0.580, abs=1e-3)
+    assert trajectory.tau.shape == (m["nodes"], 0) and m["actuated"] == []
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["solve", "downhill-wlak"], r"unknown problem 'downhill-wlak'; available: downhill-walk"),
+    (["solve", "downhill-walk", "--nodes", "0"], r"transcription.nodes \(override\): must be an integer >= 4, got int 0"),
+    (["solve", "downhill-walk", "--nodes", "many"], r"argument --nodes: invalid int value: 'many'"),
+    (["solve", "downhill-walk", "--solver-option", "max_iter"], r"--solver-option 'max_iter': expected KEY=VALUE"),
+    (["solve", "downhill-walk", "--solver-option", "=5"], r"--solver-option '=5': expected KEY=VALUE"),
+    (["solve", "downhill-walk", "--solver-option", "max_itr=5"], r"No such IPOPT option: max_itr"),
+    (["solve", "downhill-walk", "--slope", "0.05", "--slope-deg", "3"],
+     r"argument --slope-deg: not allowed with argument --slope"),
+    (["solve", "downhill-walk", "--slope-deg", "120"], r"walker.slope \(override\): must be between -90 and 90 deg"),
+    (["simulate", "compass"], r"argument walker: invalid choice: 'compass' \(choose from '?passive-walker'?\)"),
+    (["simulate", "passive-walker", "--steps", "0"], r"steps must be a positive integer, got 0"),
+    (["frobnicate"], r"argument command: invalid choice: 'frobnicate'"),
+])
+def test_bad_input_is_one_error_line_and_exit_code_2(tmp_path, capsys, argv, message):
+    out = tmp_path / "never"
+    code, stdout, stderr = run(capsys, *argv, *(["--out", str(out)] if argv[0] != "frobnicate" else []))
+    assert code == 2
+    assert stderr.startswith("spacetime: error: ") and stderr.count("\n") == 1
+    assert __import__("re").search(message, stderr), stderr
+    assert not out.exists()
+
+
+def test_an_existing_output_folder_is_refused_before_solving(tmp_path, capsys):
+    (tmp_path / "taken").mkdir()
+    code, stdout, stderr = run(capsys, "solve", "downhill-walk", "--out", str(tmp_path / "taken"))
+    assert code == 2 and "taken: already exists" in stderr and stdout == ""
+
+
+def test_default_output_is_a_new_timestamped_folder_under_results(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, stdout, _ = run(capsys, "simulate", "passive-walker", "--steps", "3", "--quiet")
+    folder = tmp_path / stdout.strip()
+    assert folder.parent == tmp_path / "results" and folder.name.startswith("passive-walker-")
+    assert load_results(folder)["steps_taken"] == 3
+
+
+def test_problems_lists_the_shipped_files(capsys):
+    code, stdout, _ = run(capsys, "problems")
+    assert code == 0 and stdout.startswith("downhill-walk ") and "downhill-walk.toml" in stdout
