@@ -10,7 +10,7 @@ from .modules import Module, register
 from .objectives import TorqueSquared
 from .problem import Problem, linear_walker_guess
 from .problem_file import LoadedProblem, available_problems, load_problem
-from .results import Results, Trajectory, load_results, write_results
+from .results import Results, Trajectory, load_results, simulation_results, solution_results, write_results
 from .simulate import Simulation, Step, heel_strike_report, seed_forward_run
 from .solve import Solution, solve
 from .transcription import FiniteDifferences, Guess, Nodes
@@ -58,7 +58,9 @@ __all__ = [
     "poincare_map",
     "register",
     "seed_forward_run",
+    "simulation_results",
     "slope_gravity",
+    "solution_results",
     "solve",
     "write_compass_walker",
     "write_results",
