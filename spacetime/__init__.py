@@ -12,8 +12,8 @@ from .problem import Problem, linear_walker_guess
 from .problem_file import LoadedProblem, available_problems, load_problem
 from .results import Results, Trajectory, load_results, simulation_results, solution_results, write_results
 from .simulate import Simulation, Step, heel_strike_report, seed_forward_run
-from .solve import Solution, solve
-from .transcription import FiniteDifferences, Guess, Nodes
+from .solve import Solution, solve, solve_multistart
+from .transcription import FiniteDifferences, Guess, Nodes, Trapezoidal
 from .walker import Walker, slope_gravity
 
 __all__ = [
@@ -45,6 +45,7 @@ __all__ = [
     "SwingFootClearance",
     "TorqueRange",
     "TorqueSquared",
+    "Trapezoidal",
     "Trajectory",
     "Walker",
     "available_problems",
@@ -62,6 +63,7 @@ __all__ = [
     "slope_gravity",
     "solution_results",
     "solve",
+    "solve_multistart",
     "write_compass_walker",
     "write_results",
 ]

@@ -79,7 +79,7 @@ def _cycle_line(metadata: dict) -> str:
 def _solve(args: argparse.Namespace) -> int:
     from .problem_file import load_problem
     from .results import check_output_folder, solution_results, write_results
-    from .solve import DEFAULT_IPOPT, solve
+    from .solve import DEFAULT_IPOPT
 
     options = dict(_solver_option(text) for text in args.solver_option)
     loaded = load_problem(args.problem, slope=_angle(args.slope, args.slope_deg), nodes=args.nodes,
@@ -92,7 +92,7 @@ def _solve(args: argparse.Namespace) -> int:
     slope = f", slope {problem.walker.slope:g} rad" if problem.walker is not None else ""
     say(f"spacetime: solving {problem.name} ({loaded.metadata['path']}): "
         f"{problem.transcription.nodes} nodes{slope}", flush=True)
-    solution = solve(problem, guess, ipopt=loaded.ipopt, progress=not args.quiet)
+    solution = loaded.solve(progress=not args.quiet)
     if solution.success and problem.walker is not None:
         say("spacetime: searching the passive limit cycle from the solved gait's first node", flush=True)
     ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}

@@ -13,7 +13,7 @@ from .errors import ProblemError
 from .model import Model
 from .modules import Module
 from .nlp import NLP
-from .transcription import FiniteDifferences, Guess, Nodes
+from .transcription import FiniteDifferences, Guess, Nodes, Trapezoidal
 from .walker import Walker
 
 # dt is positive; a step is not a fraction of a millisecond. Upper bounds come from modules.
@@ -26,7 +26,7 @@ class Problem:
 
     constraints: list[Module] = field(default_factory=list)
     objectives: list[Module] = field(default_factory=list)
-    transcription: FiniteDifferences = field(default_factory=FiniteDifferences)
+    transcription: FiniteDifferences | Trapezoidal = field(default_factory=FiniteDifferences)
     walker: Walker | None = None
     model: Model | None = None
     actuated: list[str] | None = None  # one-DoF joints with a motor; default all of them
@@ -54,6 +54,11 @@ class Problem:
         if self.walker is None:
             raise ProblemError(f"{self.name}: module '{module}' needs a walker (ground, feet, heel strike)")
         return self.walker
+
+    def duration_bounds(self) -> tuple[float, float]:
+        """The tightest bounds the Duration modules put on the motion's duration (s)."""
+        bounds = [(m.lower, m.upper) for m in self.constraints if isinstance(m, _constraints.Duration)]
+        return (max([lo for lo, _ in bounds], default=0.0), min([hi for _, hi in bounds], default=math.inf))
 
     def build(self, guess: Guess) -> tuple[NLP, Nodes]:
         """The NLP of this problem, with its node-wise quantities."""

@@ -38,6 +38,10 @@ modules come from the registry, or are imported only when named as "package.modu
     [[objectives]]
     module = "torque_squared"
 
+    [solver]                                  # optional
+    multistart = true                         # spacetime.solve.solve_multistart; default false
+    durations = [0.4, 0.6, 0.8]               # optional: its start durations (s)
+
     [ipopt]                                   # options over spacetime.solve.DEFAULT_IPOPT
     max_iter = 1000
 
@@ -76,11 +80,13 @@ SECTIONS = {
     "guess": "a table ([guess])",
     "constraints": "an array of tables ([[constraints]])",
     "objectives": "an array of tables ([[objectives]])",
+    "solver": "a table ([solver])",
     "ipopt": "a table ([ipopt])",
 }
 REQUIRED_SECTIONS = ("model", "transcription", "guess", "objectives")
 MODEL_KEYS = ("urdf", "root", "actuated")
 WALKER_KEYS = ("stance_foot", "swing_foot", "slope", "slope_deg", "relabel")
+SOLVER_KEYS = ("multistart", "durations")
 GUESSES = {"linear": ("amplitude", "amplitude_deg", "rate", "rate_deg_per_s")}
 # The compass walker's heel strike: floating (x, z, pitch, hip) -> (stance + hip, -hip), legs swapped.
 TWO_LEG_RELABEL = [[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, -1.0]]
@@ -93,6 +99,15 @@ class LoadedProblem(NamedTuple):
     guess: Guess
     ipopt: dict[str, int | float | str]  # the file's options with the overrides (DEFAULT_IPOPT not merged)
     metadata: dict[str, Any]  # JSON-ready: the file (path, sha256, text), overrides, settings in SI
+
+    def solve(self, progress: bool = True):
+        """Solve as the file's [solver] section says (one IPOPT solve, or the multistart)."""
+        from .solve import solve, solve_multistart
+
+        settings = self.metadata["solver"]
+        if settings["multistart"]:
+            return solve_multistart(self.problem, self.guess, settings["durations"], self.ipopt, progress)
+        return solve(self.problem, self.guess, self.ipopt, progress)
 
 
 def data_folder() -> pathlib.Path:
@@ -256,6 +271,7 @@ class _Reader:
         constraints = self.modules("constraints", "constraint")
         objectives = self.modules("objectives", "objective")
         ipopt = self.ipopt()
+        solver = self.solver()
 
         try:
             if walker_table is not None:
@@ -279,6 +295,7 @@ class _Reader:
             "walker": walker_settings, "transcription": transcription_settings, "guess": guess_settings,
             "constraints": list(self.data.get("constraints", [])),
             "objectives": list(self.data.get("objectives", [])),
+            "solver": solver,
         }
         return LoadedProblem(problem, guess, ipopt, metadata)
 
@@ -374,6 +391,19 @@ class _Reader:
         except SpacetimeError as exc:
             raise self.error("guess", str(exc)) from None
         return guess, {"name": name, "amplitude_rad": amplitude, "rate_rad_s": rate}
+
+    def solver(self) -> dict[str, Any]:
+        table = self.table("solver", SOLVER_KEYS)
+        multistart = table.get("multistart", False)
+        if not isinstance(multistart, bool):
+            raise self.error("solver.multistart", f"must be true or false, got {_kind(multistart)}")
+        durations = table.get("durations")
+        if durations is not None and not (isinstance(durations, list) and durations and all(
+                _is_number(d) and math.isfinite(d) and d > 0 for d in durations)):
+            raise self.error("solver.durations", f"must be an array of positive numbers (s), got {_kind(durations)}")
+        if durations is not None and not multistart:
+            raise self.error("solver.durations", "start durations need multistart = true")
+        return {"multistart": multistart, "durations": None if durations is None else [float(d) for d in durations]}
 
     def ipopt(self) -> dict[str, int | float | str]:
         table = self.table("ipopt", None)

@@ -371,6 +371,7 @@ def solution_results(solution, walker=None, *, problem_file: dict[str, Any] | No
         "slope_rad": slope, "gravity": gravity, "initial_state": _state(q0, v0),
         **_cycle_fields(cycle),
         "dynamics_nodes": list(solution.dynamics_nodes), "ipopt": ipopt,
+        "starts": [dict(start) for start in solution.starts],
         "problem_file": problem_file, "command": command, "units": UNITS, "versions": versions(),
     }
     trajectory = Trajectory(t=solution.t, q=solution.q, v=solution.v, a=solution.a, tau=solution.tau,

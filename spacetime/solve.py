@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 from dataclasses import dataclass, field
@@ -46,6 +47,7 @@ class Solution:
     actuated: list[str]
     dynamics_nodes: tuple[int, ...]  # where Newton's laws hold; tau elsewhere is extrapolated
     x: np.ndarray = field(repr=False)  # the raw decision vector, for warm starts
+    starts: tuple[dict, ...] = ()  # with solve_multistart: every start tried, and how it ended
 
     @property
     def period(self) -> float:
@@ -62,8 +64,12 @@ class Solution:
 
 
 def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: bool = True,
-          violation_tolerance: float = 1e-6) -> Solution:
-    """Solve `problem` from `guess` with IPOPT; options in `ipopt` override the defaults."""
+          violation_tolerance: float = 1e-6, x0: np.ndarray | None = None) -> Solution:
+    """Solve `problem` from `guess` with IPOPT; options in `ipopt` override the defaults.
+
+    `x0`, a decision vector of the same problem (a previous Solution's x), replaces the guess as
+    the starting point: a warm start that keeps every decision, velocities included.
+    """
     start = time.perf_counter()
     nlp, nodes = problem.build(guess)
     options = dict(DEFAULT_IPOPT)
@@ -77,7 +83,9 @@ def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: b
     build_time = time.perf_counter() - start
     start = time.perf_counter()
     try:
-        result = solver(x0=nlp.x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+        if x0 is not None and np.shape(x0) != np.shape(nlp.x0):
+            raise SolverError(f"{problem.name}: warm start x0 has {np.size(x0)} values, the problem {np.size(nlp.x0)}")
+        result = solver(x0=nlp.x0 if x0 is None else x0, lbx=nlp.lbx, ubx=nlp.ubx, lbg=nlp.lbg, ubg=nlp.ubg)
     except RuntimeError as exc:
         raise SolverError(f"{problem.name}: IPOPT failed: {str(exc).splitlines()[-1]}") from None
     finally:
@@ -101,6 +109,66 @@ def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: b
         t=dt * np.arange(nodes.n), q=q.T, v=v.T, a=a.T, tau=tau, dt=dt,
         joint_names=problem.model.joint_names, actuated=list(problem.actuated),
         dynamics_nodes=nodes.dynamics_nodes, x=x)
+
+
+# The second barrier strategy of each multistart duration: a monotone barrier from a large mu
+# takes shorter first steps than the adaptive one and so often ends in a different basin.
+CAREFUL_BARRIER = {"mu_strategy": "monotone", "mu_init": 1.0}
+DURATION_STRETCH = (0.6, 0.8, 1.0, 1.25, 1.5)
+
+
+def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | None = None,
+                     ipopt: dict | None = None, progress: bool = True) -> Solution:
+    """Solve from `guess` stretched to several durations, with two barrier strategies each; keep
+    the lowest objective among the successful solves, then polish it.
+
+    The Solution returned is the polished best one; its iterations and times are the totals of
+    every solve, and `starts` lists each start and how it ended.
+
+    Why: periodic gait problems have local minima that one local solve cannot escape (on the
+    compass walker: a gait whose swing foot grazes the slope, standing still with tiny steps, or
+    a slow step at the duration bound), and which basin IPOPT ends in depends on its first steps.
+    The duration is the decision that decides the basin most, so the guess is stretched in time
+    (its shape kept) to `durations` (default: the guess's own duration times 0.6, 0.8, 1, 1.25
+    and 1.5, clipped to the Duration bounds). The polish re-solves from the best point without
+    IPOPT's gradient-based scaling, so that the objective is converged in its own units (with
+    the scaling, tol applies to an objective divided by its initial gradient, often 1e4-1e6).
+    """
+    lower, upper = problem.duration_bounds()
+    n = guess.q.shape[1]
+    if durations is None:
+        own = guess.dt * (n - 1)
+        durations = sorted({float(np.clip(own * s, max(lower, 1e-3), upper)) for s in DURATION_STRETCH})
+    if not durations or any(not (d > 0) for d in durations):
+        raise SolverError(f"{problem.name}: multistart durations must be positive, got {durations!r}")
+    starts, best, totals = [], None, [0, 0.0, 0.0]  # iterations, solve and build time of all solves
+    for duration in durations:
+        for barrier, options in (("adaptive", {}), ("monotone", CAREFUL_BARRIER)):
+            stretched = Guess(q=guess.q, dt=duration / (n - 1))
+            solution = solve(problem, stretched, {**(ipopt or {}), **options}, progress=False)
+            totals = [t + x for t, x in zip(totals, (solution.iterations, solution.solve_time_s, solution.build_time_s))]
+            starts.append({"duration_s": duration, "barrier": barrier, "status": solution.status,
+                           "iterations": solution.iterations, "objective": solution.objective,
+                           "period_s": solution.period, "max_abs_torque": solution.max_abs_torque})
+            if progress:
+                print(f"start {len(starts):2d}: duration {duration:.3f} s, {barrier:8s} barrier -> "
+                      f"{solution.status}, {solution.iterations} iterations, objective {solution.objective:.4g}, "
+                      f"period {solution.period:.4f} s", flush=True)
+            if solution.success and (best is None or solution.objective < best.objective):
+                best = solution
+    if best is None:
+        return dataclasses.replace(solution, starts=tuple(starts), iterations=totals[0],
+                                   solve_time_s=totals[1], build_time_s=totals[2])
+    polish = {**(ipopt or {}), "nlp_scaling_method": "none"}
+    polished = solve(problem, Guess(q=best.q.T.copy(), dt=best.dt), polish, progress=False, x0=best.x)
+    if not polished.success or polished.objective > best.objective:
+        polished = dataclasses.replace(best, iterations=0, solve_time_s=0.0, build_time_s=0.0)  # keep the best start
+    if progress:
+        print(f"best of {len(starts)} starts: objective {polished.objective:.4g}, period {polished.period:.6f} s, "
+              f"largest torque {polished.max_abs_torque:.3g} N m", flush=True)
+    return dataclasses.replace(polished, starts=tuple(starts), iterations=totals[0] + polished.iterations,
+                               solve_time_s=totals[1] + polished.solve_time_s,
+                               build_time_s=totals[2] + polished.build_time_s)
 
 
 def _on_grid(values: np.ndarray, at: tuple[int, ...], n: int) -> np.ndarray:

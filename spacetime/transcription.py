@@ -98,4 +98,42 @@ class FiniteDifferences:
         return Nodes(q=q, v=v, a=a, tau=tau, dt=dt, n=n, dynamics_nodes=interior)
 
 
-TRANSCRIPTIONS = {FiniteDifferences.name: FiniteDifferences}
+@dataclass(frozen=True)
+class Trapezoidal:
+    """Trapezoidal direct collocation with implicit inverse dynamics.
+
+    Decisions are the duration and q, v, a at n instants; the trapezoidal rule links them
+    (q[k+1] - q[k] = dt (v[k] + v[k+1]) / 2, and the same for v and a), and Newton's laws hold
+    at every node as tau = RNEA(q, v, a). The velocities are decisions, so the end nodes are
+    the states just after and just before the impacts. Second-order accurate in dt, like the
+    finite differences, but the optimizer may leave the trajectory kinematically inconsistent
+    on its way to the solution.
+    """
+
+    nodes: int = 100
+    name = "trapezoidal"
+
+    def __post_init__(self):
+        if not isinstance(self.nodes, int) or isinstance(self.nodes, bool) or self.nodes < 3:
+            raise ProblemError(f"trapezoidal: nodes must be an integer >= 3, got {self.nodes!r}")
+
+    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
+        n = self.nodes
+        if guess.q.shape != (model.nq, n):
+            raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")
+        guess_dt = float(np.clip(guess.dt, *dt_bounds))
+        duration = nlp.variable("duration", (1, 1), dt_bounds[0] * (n - 1), dt_bounds[1] * (n - 1),
+                                guess_dt * (n - 1))
+        dt = duration / (n - 1)
+        v_guess = np.gradient(guess.q, guess_dt, axis=1)
+        q = nlp.variable("q", (model.nq, n), -np.inf, np.inf, guess.q)
+        v = nlp.variable("v", (model.nv, n), -np.inf, np.inf, v_guess)
+        a = nlp.variable("a", (model.nv, n), -np.inf, np.inf, np.gradient(v_guess, guess_dt, axis=1))
+        intervals = range(1, n)
+        nlp.constrain("trapezoidal(q)", q[:, 1:] - q[:, :-1] - dt / 2 * (v[:, 1:] + v[:, :-1]), nodes=intervals)
+        nlp.constrain("trapezoidal(v)", v[:, 1:] - v[:, :-1] - dt / 2 * (a[:, 1:] + a[:, :-1]), nodes=intervals)
+        tau = model.inverse_dynamics.map(n)(q, v, a)
+        return Nodes(q=q, v=v, a=a, tau=tau, dt=dt, n=n, dynamics_nodes=tuple(range(n)))
+
+
+TRANSCRIPTIONS = {FiniteDifferences.name: FiniteDifferences, Trapezoidal.name: Trapezoidal}

@@ -38,9 +38,9 @@ def test_solve_writes_a_consistent_results_folder(tmp_path, capsys):
     # Step length from the geometry of the walker: legs of 1 m, swing foot x = sin(stance) - sin(swing).
     stance, hip = trajectory.q[-1]
     assert m["step_length_m"] == pytest.approx(math.sin(stance) - math.sin(stance + hip), abs=1e-12)
-    interior = trajectory.tau[1:-1]  # dynamics nodes: the two impact instants carry no torque
-    assert m["dynamics_nodes"] == list(range(1, 39))
-    assert m["max_abs_torque"] == pytest.approx(np.abs(interior).max(), rel=1e-12)
+    assert m["dynamics_nodes"] == list(range(40))  # trapezoidal: Newton's laws at every node
+    assert m["max_abs_torque"] == pytest.approx(np.abs(trajectory.tau).max(), rel=1e-12)
+    assert len(m["starts"]) == 10  # the problem file asks for the multistart: 5 durations x 2 barriers
     assert m["slope_rad"] == 0.0525
     assert m["gravity"] == pytest.approx([9.81 * math.sin(0.0525), 0.0, -9.81 * math.cos(0.0525)], rel=1e-12)
     assert m["command"] == ["spacetime", "solve", "downhill-walk", "--nodes", "40", "--quiet", "--out", str(out)]
@@ -58,11 +58,12 @@ def test_a_failed_solve_still_writes_its_folder(tmp_path, capsys):
                           "--solver-option", "tol=1e-8", "--out", str(out))
     assert code == 1
     m = load_results(out).metadata
-    assert m["success"] is False and m["status"] == "Maximum_Iterations_Exceeded" and m["iterations"] == 3
+    # Every one of the multistart's 10 solves stops at 3 iterations; the totals are reported.
+    assert m["success"] is False and m["status"] == "Maximum_Iterations_Exceeded" and m["iterations"] == 30
     assert m["violations"] and {"module", "node", "value"} <= set(m["violations"][0])
     assert m["floquet_multipliers"] is None and "did not succeed" in m["limit_cycle"]["reason"]
     assert m["ipopt"]["max_iter"] == 3 and m["ipopt"]["tol"] == 1e-8  # parsed as int and float
-    assert "Maximum_Iterations_Exceeded after 3 iterations" in stdout and f"results: {out}" in stdout
+    assert "Maximum_Iterations_Exceeded after 30 iterations" in stdout and f"results: {out}" in stdout
 
 
 def test_simulate_passive_walker_finds_the_passive_gait(tmp_path, capsys):

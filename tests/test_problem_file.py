@@ -23,7 +23,7 @@ def python_downhill_walk(nodes: int, slope: float = 0.0525) -> tuple[st.Problem,
     degrees = math.radians
     walker = st.Walker.compass(slope=slope)
     problem = st.Problem(
-        walker=walker, transcription=st.FiniteDifferences(nodes), name="downhill-walk",
+        walker=walker, transcription=st.Trapezoidal(nodes), name="downhill-walk",
         constraints=[st.JointRange("root_joint", -degrees(90), degrees(90)),
                      st.JointRange("hip_joint", -degrees(90), degrees(90)),
                      st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
@@ -55,7 +55,8 @@ def test_downhill_walk_file_is_the_python_problem():
         np.testing.assert_allclose(loaded[key], reference[key], rtol=1e-12, atol=1e-12, err_msg=key)
     assert problem.actuated == ["root_joint", "hip_joint"]
     assert ipopt["hessian_approximation"] == "exact"
-    assert metadata["transcription"] == {"name": "finite-differences", "nodes": NODES}
+    assert metadata["transcription"] == {"name": "trapezoidal", "nodes": NODES}
+    assert metadata["solver"] == {"multistart": True, "durations": None}
     assert metadata["overrides"] == {"transcription.nodes": NODES}
     assert metadata["text"] == find_problem("downhill-walk").read_text()
 
@@ -140,9 +141,13 @@ def test_the_small_problem_loads(tmp_path):
 
 
 BAD_FILES = [
-    ("unknown top-level key", lambda t: "solver = 'ipopt'\n" + t,
-     r"solver: unknown key or section; accepted: name, description, model, walker, transcription, guess, "
-     r"constraints, objectives, ipopt"),
+    ("unknown top-level key", lambda t: "method = 'ipopt'\n" + t,
+     r"method: unknown key or section; accepted: name, description, model, walker, transcription, guess, "
+     r"constraints, objectives, solver, ipopt"),
+    ("multistart not a boolean", lambda t: t + "[solver]\nmultistart = 'yes'\n",
+     r"solver.multistart: must be true or false"),
+    ("negative start duration", lambda t: t + "[solver]\nmultistart = true\ndurations = [0.5, -1]\n",
+     r"solver.durations: must be an array of positive numbers"),
     ("misspelt section", lambda t: t.replace("[[constraints]]", "[[constraint]]"),
      r"constraint: unknown key or section; accepted: .*constraints"),
     ("missing section", lambda t: t.split("[[objectives]]")[0],
