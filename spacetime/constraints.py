@@ -157,6 +157,11 @@ class HeelStrike(Module):
     name = "heel_strike"
     kind = "constraint"
 
+    def __post_init__(self):
+        value = self.min_step_length
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
+            raise ProblemError(f"{self.name}: min_step_length must be a non-negative number (m), got {value!r}")
+
     def add(self, problem, nodes, nlp):
         walker = problem.require_walker(self.name)
         q_end, v_end = nodes.q[:, -1], nodes.v[:, -1]

@@ -48,6 +48,7 @@ def test_modules_by_name_with_degrees_converted():
     ({"module": "torque_squared"}, "constraint", "'torque_squared' is an objective module"),
     ({"module": "joint_range", "joint": "hip", "lower": 1.0, "upper": -1.0}, "constraint", "lower 1.0 must not be above upper -1.0"),
     ({"module": "duration", "lower": -1.0}, "constraint", "lower -1.0 s is negative"),
+    ({"module": "heel_strike", "min_step_length": -0.1}, "constraint", "min_step_length must be a non-negative"),
     ({"module": "joint_range", "joint": "hip", "lower_deg": "ten"}, "constraint", "must be a number"),
     ({"module": "os:system"}, "constraint", "not a spacetime Module subclass"),
 ])
