@@ -19,9 +19,8 @@ Sources:
   with the search tool; the report itself was not retrievable), stable.
 
 Garcia's model has massless feet; the compass walker approaches it with a leg mass ratio -> 0 at
-a = 0. The package's `walker.heel_strike` is accurate only down to a ratio of about 1e-4 (see
-tests/test_heel_strike.py), so the limit itself is taken with the same walker but Goswami's
-closed-form impact (rows scaled by the leg mass), in `ClosedFormImpactWalker` below.
+a = 0. The package's `walker.heel_strike` stays accurate to machine precision down to a ratio of
+1e-8 (tests/test_heel_strike.py), so the limit is taken with the package's own walker.
 """
 
 import math
@@ -36,7 +35,6 @@ from spacetime.errors import ProblemError, SolverError
 from spacetime.limit_cycle import (LimitCycle, find_limit_cycle, floquet_multipliers, poincare_jacobian,
                                    poincare_map)
 from spacetime.walker import STANDARD_GRAVITY, Walker
-from test_heel_strike import goswami_heel_strike, swing_foot
 
 G = STANDARD_GRAVITY
 GARCIA_SLOPE = 0.009
@@ -46,28 +44,10 @@ GARCIA_SHORT = (0.19393736960624, -0.20386692731962)
 GARCIA_SHORT_MULTIPLIERS = (4.000, 0.459)
 
 
-class ClosedFormImpactWalker(Walker):
-    """The compass walker whose heel strike is Goswami's closed form, accurate for any leg mass."""
-
-    parameters: CompassWalkerParameters
-
-    @classmethod
-    def simplest(cls, leg_mass_ratio: float) -> "ClosedFormImpactWalker":
-        parameters = CompassWalkerParameters(hip_mass=1.0, leg_mass=leg_mass_ratio, a=0.0, b=1.0)
-        walker = cls.compass(parameters, slope=GARCIA_SLOPE)
-        walker.parameters = parameters
-        return walker
-
-    @property
-    def heel_strike(self):
-        return lambda q, v: goswami_heel_strike(self.parameters, np.ravel(q), np.ravel(v))
-
-    @property
-    def trailing_foot_velocity(self):
-        def velocity(q, v):
-            q_after, v_after = self.heel_strike(q, v)
-            return swing_foot(self.parameters, q_after, v_after)[1]
-        return velocity
+def simplest_walker(leg_mass_ratio: float) -> Walker:
+    """Garcia's simplest walker approached by the compass walker: point-mass legs at the feet."""
+    parameters = CompassWalkerParameters(hip_mass=1.0, leg_mass=leg_mass_ratio, a=0.0, b=1.0)
+    return Walker.compass(parameters, slope=GARCIA_SLOPE)
 
 
 def from_garcia(theta: float, theta_dot: float) -> tuple[np.ndarray, np.ndarray]:
@@ -145,8 +125,8 @@ def nominal_cycle(nominal_walker) -> LimitCycle:
 
 @pytest.fixture(scope="module")
 def garcia_limit() -> dict:
-    """Garcia's long-period gait at leg mass ratios 1e-6 and 1e-8 (closed-form impact)."""
-    return {ratio: find_limit_cycle(ClosedFormImpactWalker.simplest(ratio), *from_garcia(*GARCIA_LONG))
+    """Garcia's long-period gait at leg mass ratios 1e-6 and 1e-8."""
+    return {ratio: find_limit_cycle(simplest_walker(ratio), *from_garcia(*GARCIA_LONG))
             for ratio in (1e-6, 1e-8)}
 
 
@@ -231,13 +211,11 @@ def test_goswami_compass_gait_at_three_degrees():
 # --- Garcia et al.'s simplest walker ----------------------------------------------------------
 
 def test_simplest_walker_with_the_package_heel_strike():
-    """Through the package's own heel strike, at the smallest leg mass ratio it handles (1e-4):
-    Garcia's fixed point to 3e-5 (the finite foot mass shifts it by 1.5e-5; 4 published digits
-    would allow 5e-5), and a stable gait. Newton's tolerance is 1e-7 here: the heel strike's own
-    rounding error at this ratio (~4e-8, see test_heel_strike) is the map's noise floor."""
+    """At a foot mass ratio of 1e-4: Garcia's fixed point to 3e-5 (the finite foot mass shifts it
+    by 1.5e-5; 4 published digits would allow 5e-5), and a stable gait."""
     walker = Walker.compass(CompassWalkerParameters(hip_mass=1.0, leg_mass=1e-4, a=0.0, b=1.0),
                             slope=GARCIA_SLOPE)
-    cycle = find_limit_cycle(walker, *from_garcia(*GARCIA_LONG), tolerance=1e-7)
+    cycle = find_limit_cycle(walker, *from_garcia(*GARCIA_LONG))
     theta, theta_dot = to_garcia(cycle)
     assert theta == pytest.approx(GARCIA_LONG[0], abs=3e-5)
     assert theta_dot == pytest.approx(GARCIA_LONG[1], abs=3e-5)
@@ -282,7 +260,7 @@ def test_simplest_walker_short_period_gait_is_unstable():
     """Garcia's other period-one gait at 0.009: Newton finds it too (shooting does not care about
     stability) and the verdict is unstable, multipliers 4.000 and 0.459 to 5e-3 (their 1998
     digits carry the same ~1e-3 finite-difference error as the long-period ones)."""
-    cycle = find_limit_cycle(ClosedFormImpactWalker.simplest(1e-8), *from_garcia(*GARCIA_SHORT))
+    cycle = find_limit_cycle(simplest_walker(1e-8), *from_garcia(*GARCIA_SHORT))
     assert to_garcia(cycle) == pytest.approx(GARCIA_SHORT, abs=1e-8)
     assert not cycle.stable
     assert cycle.floquet_multipliers[:2].real == pytest.approx(GARCIA_SHORT_MULTIPLIERS, abs=5e-3)
