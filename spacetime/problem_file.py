@@ -66,7 +66,7 @@ from .errors import ProblemError, SpacetimeError
 from .model import Model
 from .problem import Problem, linear_walker_guess
 from .transcription import TRANSCRIPTIONS, Guess
-from .walker import Walker
+from .walker import LEGS_SWAP, Walker
 
 PACKAGE_FOLDER = pathlib.Path(__file__).resolve().parent
 DEGREE = math.pi / 180
@@ -88,8 +88,6 @@ MODEL_KEYS = ("urdf", "root", "actuated")
 WALKER_KEYS = ("stance_foot", "swing_foot", "slope", "slope_deg", "relabel")
 SOLVER_KEYS = ("multistart", "durations")
 GUESSES = {"linear": ("amplitude", "amplitude_deg", "rate", "rate_deg_per_s")}
-# The compass walker's heel strike: floating (x, z, pitch, hip) -> (stance + hip, -hip), legs swapped.
-TWO_LEG_RELABEL = [[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, -1.0]]
 
 
 class LoadedProblem(NamedTuple):
@@ -325,7 +323,7 @@ class _Reader:
                 raise self.error("walker.relabel", f"missing: the legs-swap default is for two-angle walkers, "
                                                    f"this model has {nv} joints; give the {nv} x {nv + 2} map "
                                                    "from floating (x, z, pitch, joints) to stance coordinates")
-            relabel = TWO_LEG_RELABEL
+            relabel = [list(row) for row in LEGS_SWAP]
         elif not (isinstance(relabel, list) and relabel and all(
                 isinstance(row, list) and all(_is_number(x) for x in row) for row in relabel)):
             raise self.error("walker.relabel", f"must be an array of arrays of numbers, got {_kind(relabel)}")

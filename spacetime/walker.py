@@ -32,6 +32,11 @@ from .model import Model
 STANDARD_GRAVITY = 9.81  # m/s^2, as in the compass-gait literature
 
 
+# The heel strike of a two-angle walker (stance, hip): floating (x, z, pitch, hip) -> the next
+# step's (stance + hip, -hip): the old swing leg becomes the stance leg.
+LEGS_SWAP = ((0.0, 0.0, 1.0, 1.0), (0.0, 0.0, 0.0, -1.0))
+
+
 def slope_gravity(slope: float, g: float = STANDARD_GRAVITY) -> np.ndarray:
     """Gravity in the slope frame (x down the slope, z normal to it) for a slope of `slope` rad."""
     return g * np.array([math.sin(slope), 0.0, -math.cos(slope)])
@@ -77,8 +82,7 @@ class Walker:
     def compass(cls, parameters: CompassWalkerParameters = CompassWalkerParameters(),
                 slope: float = 0.0525) -> Walker:
         """The seed's compass walker; legs swap at heel strike: (stance, hip) -> (stance + hip, -hip)."""
-        relabel = np.array([[0.0, 0.0, 1.0, 1.0], [0.0, 0.0, 0.0, -1.0]])
-        return cls(compass_walker_urdf(parameters), "stance_foot", "swing_foot", relabel, slope)
+        return cls(compass_walker_urdf(parameters), "stance_foot", "swing_foot", np.array(LEGS_SWAP), slope)
 
     @property
     def nq(self) -> int:
