@@ -143,8 +143,8 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
         raise SolverError(f"{problem.name}: multistart durations must be positive, got {durations!r}")
     starts, best, totals = [], None, [0, 0.0, 0.0]  # iterations, solve and build time of all solves
     for duration in durations:
+        stretched = Guess(q=guess.q, dt=duration / (n - 1))
         for barrier, options in (("adaptive", {}), ("monotone", CAREFUL_BARRIER)):
-            stretched = Guess(q=guess.q, dt=duration / (n - 1))
             solution = solve(problem, stretched, {**(ipopt or {}), **options}, progress=False)
             totals = [t + x for t, x in zip(totals, (solution.iterations, solution.solve_time_s, solution.build_time_s))]
             starts.append({"duration_s": duration, "barrier": barrier, "status": solution.status,

@@ -63,6 +63,18 @@ def difference_matrices(n: int) -> tuple[np.ndarray, np.ndarray]:
     return D1, D2
 
 
+def _duration_and_q(model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float], n: int):
+    """The decisions every transcription has: the duration (order one, like the angles; dt
+    follows from it) and q at the n nodes. Returns (dt, q, the guess's dt within bounds)."""
+    if guess.q.shape != (model.nq, n):
+        raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")
+    guess_dt = float(np.clip(guess.dt, *dt_bounds))
+    duration = nlp.variable("duration", (1, 1), dt_bounds[0] * (n - 1), dt_bounds[1] * (n - 1),
+                            guess_dt * (n - 1))
+    q = nlp.variable("q", (model.nq, n), -np.inf, np.inf, guess.q)
+    return duration / (n - 1), q, guess_dt
+
+
 @dataclass(frozen=True)
 class FiniteDifferences:
     """The seed's transcription: decisions are dt and q at n instants; v, a by finite differences.
@@ -83,13 +95,7 @@ class FiniteDifferences:
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
         n = self.nodes
-        if guess.q.shape != (model.nq, n):
-            raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")
-        # The duration is the decision (order one, like the angles); dt follows from it.
-        duration = nlp.variable("duration", (1, 1), dt_bounds[0] * (n - 1), dt_bounds[1] * (n - 1),
-                                float(np.clip(guess.dt, *dt_bounds)) * (n - 1))
-        dt = duration / (n - 1)
-        q = nlp.variable("q", (model.nq, n), -np.inf, np.inf, guess.q)
+        dt, q, _ = _duration_and_q(model, nlp, guess, dt_bounds, n)
         D1, D2 = difference_matrices(n)
         v = (q @ D1.T) / dt
         a = (q @ D2.T) / dt**2
@@ -119,14 +125,8 @@ class Trapezoidal:
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
         n = self.nodes
-        if guess.q.shape != (model.nq, n):
-            raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")
-        guess_dt = float(np.clip(guess.dt, *dt_bounds))
-        duration = nlp.variable("duration", (1, 1), dt_bounds[0] * (n - 1), dt_bounds[1] * (n - 1),
-                                guess_dt * (n - 1))
-        dt = duration / (n - 1)
+        dt, q, guess_dt = _duration_and_q(model, nlp, guess, dt_bounds, n)
         v_guess = np.gradient(guess.q, guess_dt, axis=1)
-        q = nlp.variable("q", (model.nq, n), -np.inf, np.inf, guess.q)
         v = nlp.variable("v", (model.nv, n), -np.inf, np.inf, v_guess)
         a = nlp.variable("a", (model.nv, n), -np.inf, np.inf, np.gradient(v_guess, guess_dt, axis=1))
         intervals = range(1, n)

@@ -110,6 +110,14 @@ def evaluate(walker: Walker, q, v):
     return tuple(np.array(x).ravel() for x in walker.heel_strike(q, v))
 
 
+def assert_matches_goswami(walker: Walker, parameters, q, v):
+    """The package's heel strike equals Goswami's closed form to rounding."""
+    q_after, v_after = evaluate(walker, q, v)
+    q_expected, v_expected = goswami_heel_strike(parameters, q, v)
+    np.testing.assert_allclose(q_after, q_expected, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(v_after, v_expected, rtol=1e-12, atol=1e-12)
+
+
 @pytest.fixture(scope="module")
 def nominal_walker() -> Walker:
     return Walker.compass(NOMINAL)
@@ -120,10 +128,7 @@ def nominal_walker() -> Walker:
 def test_heel_strike_equals_goswami_transition(parameters):
     walker = Walker.compass(parameters)
     for q, v in pre_impact_states(parameters, 8, seed=11):
-        q_after, v_after = evaluate(walker, q, v)
-        q_expected, v_expected = goswami_heel_strike(parameters, q, v)
-        np.testing.assert_allclose(q_after, q_expected, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(v_after, v_expected, rtol=1e-12, atol=1e-12)
+        assert_matches_goswami(walker, parameters, q, v)
 
 
 def test_transition_also_holds_off_the_slope(nominal_walker):
@@ -132,10 +137,7 @@ def test_transition_also_holds_off_the_slope(nominal_walker):
     rng = np.random.default_rng(5)
     for _ in range(6):
         q, v = rng.uniform(-0.8, 0.8, 2), rng.uniform(-3, 3, 2)
-        q_after, v_after = evaluate(nominal_walker, q, v)
-        q_expected, v_expected = goswami_heel_strike(NOMINAL, q, v)
-        np.testing.assert_allclose(q_after, q_expected, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(v_after, v_expected, rtol=1e-12, atol=1e-12)
+        assert_matches_goswami(nominal_walker, NOMINAL, q, v)
 
 
 @pytest.mark.parametrize("parameters", [NOMINAL, *UNEQUAL], ids=["nominal", "heavy-hip", "heavy-legs",
