@@ -1,8 +1,10 @@
 """Figures of a results folder (matplotlib, no display needed): curves against time, the phase
-portrait and the Floquet multipliers. Angles in degrees here, at the edge; SI inside.
+portrait, the Floquet multipliers and, where the motion has them, the floating base's motion and
+the contact forces. Angles in degrees here, at the edge; SI inside.
 
 Each function returns a `matplotlib.figure.Figure` built without pyplot (no global state, no GUI
-backend); `write_plots` saves them all as PNG files (`PLOTS`: name -> what it shows).
+backend); `write_plots` saves them as PNG files (`PLOTS`: name -> what it shows; `plots_for`: the
+ones a results folder has data for). A multiphase motion's phase boundaries are dotted lines.
 """
 
 from __future__ import annotations
@@ -18,7 +20,11 @@ PLOTS = {
     "torques": "joint torques against time",
     "phase_portrait": "phase portrait: each joint's angle against its angular velocity",
     "floquet_multipliers": "Floquet multipliers of the passive limit cycle on the unit circle",
+    "base_motion": "the floating base's position and orientation against time",
+    "contact_forces": "contact forces at each contact frame against time (world axes)",
 }
+MIN_SPAN = {"angle (deg)": 1.0, "angular velocity (deg/s)": 1.0, "position (m)": 0.01, "force (N)": 0.1}
+BASE = "root_joint"  # the floating base's joint; its several entries are columns root_joint[i]
 DPI = 150
 SIZE = (6.4, 3.6)  # inches: 960 x 540 pixels at DPI
 
@@ -30,31 +36,61 @@ def _figure(size=SIZE):
     return figure, figure.add_subplot()
 
 
-def _labels(results) -> list[str]:
-    names = list(results.trajectory.joint_names)
-    return names if len(names) == results.q.shape[1] else [f"q[{i}]" for i in range(results.q.shape[1])]
+def _joints(results) -> list[tuple[str, int, int]]:
+    """(name, column of q, column of v) of each one-coordinate joint: a floating base's several
+    entries are left to `base_motion`."""
+    columns = results.trajectory.columns
+    return [(name, i, columns["v"].index(name)) for i, name in enumerate(columns["q"])
+            if "[" not in name and name in columns["v"]]
 
 
-def _against_time(results, values: np.ndarray, labels: list[str], unit: str, title: str, empty: str):
-    figure, axes = _figure()
+def _base(results) -> str | None:
+    """'free-flyer' (7 entries in q: x, y, z, quaternion), 'planar-xz' (3: x, z, pitch) or None."""
+    entries = sum(name.startswith(f"{BASE}[") for name in results.trajectory.columns["q"])
+    return {7: "free-flyer", 3: "planar-xz"}.get(entries)
+
+
+def _phase_lines(results, axes) -> None:
+    for phase in (results.metadata.get("phases") or [])[1:]:
+        axes.axvline(phase["start_s"], color="0.5", linestyle=":", linewidth=1)
+
+
+def _against_time(results, values: np.ndarray, labels: list[str], unit: str, title: str, empty: str, axes=None):
+    figure, axes = _figure() if axes is None else (None, axes)
     for column, label in zip(values.T, labels):
         axes.plot(results.t, column, label=label)
     if values.shape[1]:
-        axes.legend(loc="best", fontsize="small")
+        axes.legend(loc="best", fontsize="x-small" if values.shape[1] > 6 else "small",
+                    ncol=1 + values.shape[1] // 7)
     else:
         axes.text(0.5, 0.5, empty, transform=axes.transAxes, ha="center", va="center")
+    _phase_lines(results, axes)
+    _at_least(axes, values, MIN_SPAN.get(unit, 0.0))
     axes.set(xlabel="time (s)", ylabel=unit, title=title)
     axes.grid(True, alpha=0.3)
     return figure
 
 
+def _at_least(axes, values: np.ndarray, span: float) -> None:
+    """Widen the y axis to `span` around the data, so that rounding noise (a base turning by 1e-16
+    deg) is drawn as the flat line it is rather than magnified to fill the plot."""
+    finite = values[np.isfinite(values)]
+    if finite.size and np.ptp(finite) < span:
+        middle = (finite.max() + finite.min()) / 2
+        axes.set_ylim(middle - span / 2, middle + span / 2)
+
+
 def joint_angles(results):
-    return _against_time(results, np.degrees(results.q), _labels(results), "angle (deg)", "Joint angles", "")
+    joints = _joints(results)
+    return _against_time(results, np.degrees(results.q[:, [q for _, q, _ in joints]]), [n for n, _, _ in joints],
+                         "angle (deg)", "Joint angles", "no joints besides the floating base")
 
 
 def angular_velocities(results):
-    return _against_time(results, np.degrees(results.v), _labels(results), "angular velocity (deg/s)",
-                         "Joint angular velocities", "")
+    joints = _joints(results)
+    return _against_time(results, np.degrees(results.v[:, [v for _, _, v in joints]]), [n for n, _, _ in joints],
+                         "angular velocity (deg/s)", "Joint angular velocities",
+                         "no joints besides the floating base")
 
 
 def torques(results):
@@ -66,12 +102,11 @@ def phase_portrait(results):
     """Angle against angular velocity per joint; dashed: the jump from the last instant to the first
     (the heel strike, for a periodic gait, which closes the limit cycle)."""
     figure, axes = _figure()
-    q, v = np.degrees(results.q), np.degrees(results.v)
-    for index, label in enumerate(_labels(results)):
-        (line,) = axes.plot(q[:, index], v[:, index], label=label)
-        axes.plot([q[-1, index], q[0, index]], [v[-1, index], v[0, index]], "--", color=line.get_color(),
-                  alpha=0.7)
-        axes.plot(q[0, index], v[0, index], "o", color=line.get_color(), markersize=4)
+    for label, i, j in _joints(results):
+        q, v = np.degrees(results.q[:, i]), np.degrees(results.v[:, j])
+        (line,) = axes.plot(q, v, label=label)
+        axes.plot([q[-1], q[0]], [v[-1], v[0]], "--", color=line.get_color(), alpha=0.7)
+        axes.plot(q[0], v[0], "o", color=line.get_color(), markersize=4)
     axes.set(xlabel="angle (deg)", ylabel="angular velocity (deg/s)",
              title="Phase portrait (dot: after heel strike; dashed: the strike)")
     axes.legend(loc="best", fontsize="small")
@@ -102,15 +137,64 @@ def floquet_multipliers(results):
     return figure
 
 
+def base_motion(results):
+    """The floating base: position (m) above, orientation (deg) below; a free-flyer's orientation
+    as roll, pitch, yaw (rotations about x, y, z, applied z first: scipy's 'ZYX' angles)."""
+    from scipy.spatial.transform import Rotation
+
+    from matplotlib.figure import Figure
+
+    base, q = _base(results), results.q
+    figure = Figure(figsize=(SIZE[0], 1.5 * SIZE[1]), dpi=DPI, layout="constrained")
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    if base == "free-flyer":
+        position, labels = q[:, :3], ["x", "y", "z"]
+        yaw_pitch_roll = Rotation.from_quat(q[:, 3:7]).as_euler("ZYX", degrees=True)  # Pinocchio: (x, y, z, w)
+        angles, names = yaw_pitch_roll[:, ::-1], ["roll", "pitch", "yaw"]
+    else:
+        position, labels = q[:, :2], ["x", "z"]
+        angles, names = np.degrees(q[:, 2:3]), ["pitch"]
+    _against_time(results, position, labels, "position (m)", f"Floating base ({base})", "", axes=top)
+    _against_time(results, angles, names, "angle (deg)", "", "", axes=bottom)
+    top.set(xlabel="")
+    return figure
+
+
+def contact_forces(results):
+    """Each contact's force (N) per world axis against time; gaps where the frame is not in contact."""
+    figure, axes = _figure()
+    styles = {"z": "-", "x": "--", "y": ":"}
+    for color, (frame, record) in enumerate(results.metadata["contact_forces"].items()):
+        force = np.asarray(record["N"], dtype=float)
+        for column, axis in zip(force.T, record["axes"]):
+            axes.plot(results.t, column, styles[axis], color=f"C{color % 10}", label=f"{frame} {axis}")
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
+    _phase_lines(results, axes)
+    axes.set(xlabel="time (s)", ylabel="force (N)", title="Contact forces (solid: normal z; dashed x; dotted y)")
+    axes.grid(True, alpha=0.3)
+    return figure
+
+
 def _wrap(text: str, width: int) -> str:
     import textwrap
 
     return "\n".join(textwrap.wrap(text, width)[:4])
 
 
+def plots_for(results) -> list[str]:
+    """The names of `PLOTS` a results folder has data for: the base's motion only with a floating
+    base, the contact forces only when the motion has contacts."""
+    skip = set()
+    if _base(results) is None:
+        skip.add("base_motion")
+    if not results.metadata.get("contact_forces"):
+        skip.add("contact_forces")
+    return [name for name in PLOTS if name not in skip]
+
+
 def figures(results) -> dict:
-    """All the figures of `PLOTS`, by name."""
-    return {name: globals()[name](results) for name in PLOTS}
+    """The figures of `plots_for(results)`, by name."""
+    return {name: globals()[name](results) for name in plots_for(results)}
 
 
 def png_bytes(figure) -> bytes:

@@ -37,7 +37,7 @@ def summary_rows(results) -> list[tuple[str, str]]:
     m = results.metadata
     rows = [("problem", _number(m.get("problem"))), ("kind", m["kind"]), ("status", _number(m["status"])),
             ("success", _number(m["success"]))]
-    if m["kind"] == "solve":
+    if m["kind"] in ("solve", "multiphase"):
         rows += [("iterations", _number(m["iterations"])), ("solve time", _number(m["solve_time_s"], 3, "s")),
                  ("objective", _number(m["objective"], 6)),
                  ("max constraint violation", _number(m["max_constraint_violation"], 3)),
@@ -45,7 +45,12 @@ def summary_rows(results) -> list[tuple[str, str]]:
     else:
         rows += [("heel strikes simulated", f"{m.get('steps_taken')} of {m.get('steps')}"),
                  ("message", _number(m.get("message"))), ("trajectory", _number(m.get("trajectory_source")))]
-    rows += [("period", _number(m["period_s"], 6, "s")), ("step length", _number(m["step_length_m"], 6, "m"))]
+    rows += [("period" if m["kind"] != "multiphase" else "duration", _number(m["period_s"], 6, "s")),
+             ("step length", _number(m["step_length_m"], 6, "m"))]
+    for phase in m.get("phases") or []:
+        rows.append((f"phase {html.escape(phase['name'])}",
+                     f"from {phase['start_s']:.4g} s for {phase['period_s']:.4g} s; objective "
+                     f"{_number(phase['objective'], 4)}, max |torque| {_number(phase['max_abs_torque'], 3, 'N m')}"))
     if m.get("slope_rad") is not None:
         rows.append(("slope", f"{m['slope_rad']:.6g} rad ({math.degrees(m['slope_rad']):.4g} deg)"))
     rows.append(("nodes", _number(m["nodes"])))
@@ -95,9 +100,9 @@ def report_html(results, model=None, *, steps: int | None = None, plots: dict[st
     figures = "".join(
         f'<figure><img id="plot-{name}" alt="{html.escape(what)}" src="data:image/png;base64,'
         f'{base64.b64encode(plots[name]).decode()}"><figcaption>{html.escape(what)}</figcaption></figure>'
-        for name, what in plotting.PLOTS.items())
+        for name, what in plotting.PLOTS.items() if name in plots)
     rows = "".join(f"<tr><th>{label}</th><td>{value}</td></tr>" for label, value in summary_rows(results))
-    files = "".join(f'<li><a href="{name}">{name}</a></li>' for name in _folder_files()
+    files = "".join(f'<li><a href="{name}">{name}</a></li>' for name in _folder_files(results)
                     if (results.folder / name).is_file())
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
@@ -123,12 +128,12 @@ figcaption, .caption {{font-size: 0.9em; color: #555;}}
 """
 
 
-def _folder_files() -> list[str]:
+def _folder_files(results) -> list[str]:
     from .export import MOTION_FILE
-    from .plots import PLOTS
+    from .plots import plots_for
     from .results import FILES
 
-    return [*FILES, MOTION_FILE, *(f"plots/{name}.png" for name in PLOTS)]
+    return [*FILES, MOTION_FILE, *(f"plots/{name}.png" for name in plots_for(results))]
 
 
 def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Path:

@@ -590,12 +590,26 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
         "violations": solution.violations[:VIOLATIONS_KEPT], "period_s": solution.period,
         "step_length_m": None if None in steps else float(sum(steps)), "dt_s": None, "dynamics_nodes": None,
         "discretisation_error": None, "starts": [], "periodic": solution.periodic, "phases": records,
+        "contact_forces": _phase_contact_forces(phases),
         **_cycle_fields({"found": False, "reason": "not searched for multiphase motions", "cycle": None})})
     offsets = np.concatenate([[0.0], np.cumsum([p.period for p in phases])[:-1]])
     trajectory = Trajectory(t=np.concatenate([p.t + offset for p, offset in zip(phases, offsets)]),
                             **{name: np.concatenate([getattr(p, name) for p in phases]) for name in ("q", "v", "a", "tau")},
                             joint_names=list(phases[0].joint_names), actuated=list(phases[0].actuated))
     return metadata, trajectory
+
+
+def _phase_contact_forces(phases) -> dict[str, dict[str, Any]]:
+    """result.json's contact_forces over the phases one after the other: every frame in contact in
+    any phase, its force NaN in the phases where it is not (flight, say)."""
+    frames: dict[str, int] = {}
+    for phase in phases:
+        for frame, force in getattr(phase, "forces", {}).items():
+            frames.setdefault(frame, force.shape[1])
+    return {frame: {"axes": "xz" if width == 2 else "xyz",
+                    "N": np.concatenate([getattr(p, "forces", {}).get(frame, np.full((p.nodes, width), np.nan))
+                                         for p in phases])}
+            for frame, width in frames.items()}
 
 
 def simulation_results(simulation, walker, *, steps: int | None = None, command: list[str] | None = None,

@@ -43,6 +43,8 @@ WALKER_STEPS = 4
 DISC_RADIUS = 0.15  # m, the torque disc at the largest torque
 DISC_TORQUE = 1.0  # N m: torques are scaled to at least this, so that 1e-10 N m stays invisible
 PERIODICITY_TOLERANCE = 1e-3  # rad: a step that does not repeat itself to this is shown alone
+ARROW_LENGTH = 0.5  # of the motion's height: the largest contact force's arrow
+ARROW_RADIUS = 0.006  # m
 ROOT = "spacetime"  # scene path of everything drawn, under meshcat's /meshcat
 
 
@@ -66,6 +68,8 @@ class Motion:
     step_length: float | None  # m, along the slope
     slope: float  # rad
     note: str  # why fewer steps than asked, or ""
+    contact_points: np.ndarray | None = None  # (m, contacts, 3) m, world positions of the contact frames
+    contact_forces: np.ndarray | None = None  # (m, contacts, 3) N, world axes; NaN where not in contact
 
 
 def _resample(pin_model, t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -137,8 +141,32 @@ def motion(results, model=None, *, steps: int | None = None, fps: float = FPS) -
     times = _frame_times(t[-1] - t[0], fps)
     configurations = _resample(model.pinocchio, t, q, times + t[0])
     positions, axes = _joint_frames(model, results, configurations, np.zeros((len(times), 3)))
+    points, forces = _contacts(model, results, configurations, times + t[0])
     return Motion(times, configurations, model.pinocchio, positions, axes,
-                  _resample_linear(t, tau, times + t[0]), 1, None, 0.0, "")
+                  _resample_linear(t, tau, times + t[0]), 1, None, 0.0, "", points, forces)
+
+
+def _contacts(model, results, configurations: np.ndarray, times: np.ndarray):
+    """World positions of the contact frames and their forces (3-D, NaN where a frame is not in
+    contact) at the animation's frames; (None, None) for a motion without contacts."""
+    import pinocchio as pin
+
+    records = results.metadata.get("contact_forces") or {}
+    if not records:
+        return None, None
+    data = model.pinocchio.createData()
+    ids = [model.frame_id(frame) for frame in records]
+    points = np.zeros((len(configurations), len(ids), 3))
+    for k, q in enumerate(configurations):
+        pin.framesForwardKinematics(model.pinocchio, data, q)
+        points[k] = [data.oMf[i].translation for i in ids]
+    forces = np.zeros_like(points)
+    for j, record in enumerate(records.values()):
+        columns = ["xyz".index(axis) for axis in record["axes"]]
+        nodes = np.asarray(record["N"], dtype=float)
+        forces[:, j, columns] = _resample_linear(results.t, nodes, times)
+    forces[np.isnan(forces).any(axis=2)] = np.nan  # out of contact: no force at all, not a zero y
+    return points, forces
 
 
 def _walking_motion(results, walker, steps: int, fps: float) -> Motion:
@@ -303,6 +331,8 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
         start, end = min(points[:, 0].min(), 0.0) - 0.3, max(points[:, 0].max(), 0.0) + 0.3
         root["slope"].set_object(mg.Box([end - start, 0.4, 0.03]), mg.MeshLambertMaterial(color=0x6b8e5a))
         root["slope"].set_transform(_translation([(start + end) / 2, 0.0, -0.015]))
+    if played.contact_points is not None:
+        _draw_ground(root, played, points)
     torque_scale = max(float(np.abs(played.tau).max(initial=0.0)), DISC_TORQUE)
     actuated = list(results.trajectory.actuated)
     discs = []
@@ -326,9 +356,44 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
                 path = node.path.lower().split("/", 2)[2]  # drop the leading "/meshcat/"
                 frame[path].set_transform(matrix)
                 frame[path]["disc"].set_property("scale", "vector3", [radius, 1.0, radius])
+            if played.contact_points is not None:
+                _set_force_arrows(frame, played, i, high[2] - low[2])
     vis.set_animation(animation, play=play, repetitions=math.inf)
     _aim_camera(vis, high - low)
     return played
+
+
+def _draw_ground(root, played: Motion, points: np.ndarray) -> None:
+    """The ground under a motion with contacts: a plank whose top is at the lowest contact point,
+    and a green arrow per contact frame for its force."""
+    import meshcat.geometry as mg
+
+    ground = float(np.nanmin(played.contact_points[:, :, 2]))
+    start, end = points[:, 0].min() - 0.3, points[:, 0].max() + 0.3
+    side = max(points[:, 1].max() - points[:, 1].min(), 0.0) + 0.4
+    root["ground"].set_object(mg.Box([end - start, side, 0.03]), mg.MeshLambertMaterial(color=0x6b8e5a))
+    root["ground"].set_transform(_translation([(start + end) / 2, (points[:, 1].max() + points[:, 1].min()) / 2,
+                                               ground - 0.015]))
+    for j in range(played.contact_points.shape[1]):
+        root["forces"][f"{j:02d}"]["arrow"].set_object(mg.Cylinder(1.0, ARROW_RADIUS),
+                                                       mg.MeshLambertMaterial(color=0x2ca02c))
+
+
+def _set_force_arrows(frame, played: Motion, i: int, height: float) -> None:
+    """Frame i of the force arrows: from each contact point along its force, the largest force of
+    the motion drawn ARROW_LENGTH of the motion's height long; hidden where there is no contact."""
+    magnitudes = np.linalg.norm(played.contact_forces, axis=2)
+    largest = max(float(np.nanmax(magnitudes, initial=0.0)), 1e-9)
+    for j, (point, force) in enumerate(zip(played.contact_points[i], played.contact_forces[i])):
+        length = ARROW_LENGTH * max(height, 0.2) * float(np.linalg.norm(force)) / largest
+        if not np.isfinite(length) or length < 1e-6:
+            length, force = 1e-6, np.array([0.0, 0.0, 1.0])
+        direction = force / np.linalg.norm(force)
+        matrix = _translation(point + direction * length / 2)
+        matrix[:3, :3] = _disc_rotation(direction)  # takes the cylinder's y axis onto the force
+        path = f"{ROOT}/forces/{j:02d}"
+        frame[path].set_transform(matrix)
+        frame[path]["arrow"].set_property("scale", "vector3", [1.0, length, 1.0])
 
 
 def _aim_camera(vis, extent: np.ndarray) -> None:

@@ -15,7 +15,7 @@ import pytest
 import spacetime as st
 from chromium import Chromium, find_chromium
 from spacetime.cli import main
-from spacetime.plots import PLOTS
+from spacetime.plots import plots_for
 
 WIDTH, HEIGHT = 1000, 700
 REPORT_FRAME = "document.getElementById('animation').contentWindow"
@@ -136,7 +136,7 @@ def test_the_report_plays_the_walker_offline(browser, solved):
                                        solved["period_s"])
     # The plots are there and decoded.
     sizes = browser.evaluate("Array.from(document.querySelectorAll('#plots img')).map(i => [i.id, i.complete, i.naturalWidth])")
-    assert sorted(s[0] for s in sizes) == sorted(f"plot-{name}" for name in PLOTS)
+    assert sorted(s[0] for s in sizes) == sorted(f"plot-{name}" for name in plots_for(solved))
     assert all(complete and width >= 700 for _, complete, width in sizes)
     # Nothing but the file itself and data: URLs was loaded.
     urls = browser.requested_urls()
@@ -151,3 +151,24 @@ def test_a_live_meshcat_server_plays_the_walker(browser, solved):
         origin = live.url.split("/static/")[0].split("//")[1]  # 127.0.0.1:PORT
         for url in browser.requested_urls():
             assert url.startswith(("data:", f"http://{origin}/", f"ws://{origin}/")), url
+
+
+def test_the_squat_report_draws_the_ground_and_the_contact_forces(browser, tmp_path):
+    """`spacetime solve solo-squat` (a free-flyer held by four feet): its report's scene has the
+    robot's visuals, a ground plank and one force arrow per foot, and playing it moves the arrows
+    (their length follows the solved normal forces, which vary along the squat)."""
+    folder = tmp_path / "solo"
+    assert main(["solve", "solo-squat", "--quiet", "--out", str(folder)]) == 0
+    browser.navigate((folder / "report.html").resolve().as_uri())
+    wait_for_scene(browser, REPORT_FRAME)
+    tree = f"{REPORT_FRAME}.viewer.scene_tree"
+    assert browser.evaluate(f"{tree}.find(['meshcat', 'spacetime', 'ground']).object.children.length") == 1
+    arrows = f"Object.keys({tree}.find(['meshcat', 'spacetime', 'forces']).children)"
+    assert browser.evaluate(arrows) == ["00", "01", "02", "03"]
+    length = (f"{tree}.find(['meshcat', 'spacetime', 'forces', '00', 'arrow']).object.scale.y")
+    animator = f"{REPORT_FRAME}.viewer.animator"
+    lengths = []
+    for instant in (0.0, 0.5):  # standing, then the bottom of the squat (normal force largest)
+        browser.evaluate(f"{animator}.pause(); {animator}.seek({instant})")
+        lengths.append(browser.evaluate(length))
+    assert 0 < lengths[0] < lengths[1]

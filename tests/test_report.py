@@ -11,7 +11,7 @@ from PIL import Image
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.plots import PLOTS
+from spacetime.plots import PLOTS, plots_for
 
 XML_NAMESPACES = {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}  # names, never fetched
 
@@ -25,14 +25,17 @@ def passive(tmp_path_factory):
 
 def test_simulate_writes_the_report_its_plots_and_the_motion_file(passive):
     folder = passive.folder
-    for name in PLOTS:
+    names = plots_for(passive)  # a walker on its stance foot: no floating base, no contact forces
+    assert names == [name for name in PLOTS if name not in ("base_motion", "contact_forces")]
+    assert not (folder / "plots" / "contact_forces.png").exists()
+    for name in names:
         with Image.open(folder / "plots" / f"{name}.png") as image:
             assert image.format == "PNG" and image.size[0] >= 700  # 150 dpi figures
     header, labels, table = st.read_opensim_motion(folder / "trajectory.mot")
     assert labels == ["time", "root_joint", "hip_joint"] and int(header["nRows"]) == passive["nodes"]
     np.testing.assert_allclose(table[:, 1:], np.degrees(passive.q), rtol=1e-11)
     page = (folder / "report.html").read_text()
-    assert all(f'id="plot-{name}"' in page for name in PLOTS)
+    assert all(f'id="plot-{name}"' in page for name in names) and 'id="plot-base_motion"' not in page
     assert f"{passive['period_s']:.6g} s" in page  # the summary's numbers are result.json's
     for z in passive.floquet_multipliers:
         assert f"{abs(z):.6f}" in page
