@@ -38,7 +38,8 @@ A results folder holds three files, written together or not at all:
   `floquet_multipliers` and `stable` null), `periodic`, and `phases`: per phase {name, rows
   [first, end) of the trajectory, start_s, period_s, step_length_m, objective, max_abs_torque,
   max_constraint_violation, violations, dt_s, dynamics_nodes (within the phase),
-  discretisation_error, slope_rad}. Its trajectory is the phases' nodes one after the other, t
+  discretisation_error, slope_rad, model (the phase's walker, as `model`; null without one:
+  `phase_models` rebuilds them)}; `contact_forces` over all phases, null where a frame is not held. Its trajectory is the phases' nodes one after the other, t
   continuing from phase to phase (a phase's last row and the next one's first are the instants
   just before and after a transition, at the same t); `Results.phase(name)` gives one phase's rows.
 - `trajectory.npz` (numpy, no pickles): `t` (n,) s from the first heel strike; `q` (n, nq) rad;
@@ -485,13 +486,7 @@ def results_model(results: Results):
     record = metadata.get("model")
     try:
         if record is not None:
-            walker = record.get("walker")
-            if walker is None:
-                return Model.from_urdf(record["urdf"], root=record["root"], package_dirs=record["package_dirs"])
-            built = Walker(record["urdf"], walker["stance_foot"], walker["swing_foot"],
-                           np.array(walker["relabel"], dtype=float), walker["slope_rad"])
-            built.model.package_dirs = built.floating.package_dirs = tuple(record["package_dirs"])
-            return built
+            return _from_record(record)
         problem_file = metadata.get("problem_file") or {}
         if problem_file.get("model"):
             urdf, walker = problem_file["model"]["urdf"], problem_file.get("walker")
@@ -508,6 +503,44 @@ def results_model(results: Results):
         raise ResultsError(f"{folder}/result.json: its model cannot be rebuilt: {exc}") from None
     raise ResultsError(f"{folder}/result.json: records no model to draw the motion with; pass one "
                        "(model=... in Python)")
+
+
+def _from_record(record: dict[str, Any]):
+    """The Model or Walker of a `model_record`."""
+    from .model import Model
+    from .walker import Walker
+
+    walker = record.get("walker")
+    if walker is None:
+        return Model.from_urdf(record["urdf"], root=record["root"], package_dirs=record["package_dirs"])
+    built = Walker(record["urdf"], walker["stance_foot"], walker["swing_foot"],
+                   np.array(walker["relabel"], dtype=float), walker["slope_rad"])
+    built.model.package_dirs = built.floating.package_dirs = tuple(record["package_dirs"])
+    return built
+
+
+def phase_models(results: Results) -> list:
+    """The Walker (or Model) of each phase of a multiphase results folder, rebuilt from the phases'
+    records (None for a phase recorded without one); a model used by several phases is built once."""
+    built: dict[str, Any] = {}
+    models = []
+    for phase in results.metadata.get("phases") or []:
+        record = phase.get("model")
+        if record is None:
+            models.append(None)
+            continue
+        key = json.dumps(record, sort_keys=True)
+        try:
+            if key not in built:
+                built[key] = _from_record(record)
+        except (KeyError, TypeError) as exc:
+            raise ResultsError(f"{results.folder}/result.json: phase '{phase['name']}': its model record is "
+                               f"incomplete ({exc!r} missing or wrong)") from None
+        except SpacetimeError as exc:
+            raise ResultsError(f"{results.folder}/result.json: phase '{phase['name']}': its model cannot be "
+                               f"rebuilt: {exc}") from None
+        models.append(built[key])
+    return models
 
 
 def solution_results(solution, walker=None, *, problem_file: dict[str, Any] | None = None,
@@ -576,6 +609,7 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
     for phase, walker in zip(phases, walkers):
         metadata, _ = solution_results(phase, walker, ipopt=ipopt, stability=False)
         records.append({"name": phase.problem, "rows": [first, first + phase.nodes], "start_s": start,
+                        "model": model_record(walker=walker) if walker is not None else None,
                         **{key: metadata[key] for key in (
                             "period_s", "step_length_m", "objective", "max_abs_torque", "max_constraint_violation",
                             "violations", "dt_s", "dynamics_nodes", "discretisation_error", "slope_rad")}})

@@ -169,55 +169,110 @@ def _contacts(model, results, configurations: np.ndarray, times: np.ndarray):
     return points, forces
 
 
+@dataclass(frozen=True)
+class _Step:
+    """One step of a walk: its rows of the results, its time from its heel strike, its walker,
+    step length and the swing foot's height at its end."""
+
+    @property
+    def relabel(self) -> np.ndarray:
+        """The (pitch, joints) block of the walker's relabel map."""
+        return self.walker.relabel[:, 2:]
+
+    rows: slice
+    t: np.ndarray  # (rows,) s from the step's start
+    walker: object  # spacetime.Walker
+    step_length: float  # m
+    landing_height: float  # m, of the swing foot at the step's end
+
+
+def _steps_of(results, walker) -> list[_Step]:
+    """The steps a results folder holds: one, or one per phase of a multiphase walk, each with its
+    own walker (`phase_models`)."""
+    from .results import phase_models
+    from .walker import Walker
+
+    phases = results.metadata.get("phases") or []
+    walkers = phase_models(results) if phases else [walker]
+    rows = [slice(*phase["rows"]) for phase in phases] or [slice(0, len(results.t))]
+    steps = []
+    for phase, each, rows_ in zip(phases or [None], walkers, rows):
+        if not isinstance(each, Walker) or each.nq != walker.nq:
+            raise ResultsError(f"{results.folder}: phase '{phase['name']}' is not a step of a walker like the "
+                               "first phase's; a multiphase motion is drawn as a walk only when every phase is")
+        length, height = (float(x) for x in np.array(each.swing_foot_position(results.q[rows_][-1])).ravel())
+        steps.append(_Step(rows_, results.t[rows_] - results.t[rows_][0], each, length, height))
+    return steps
+
+
 def _walking_motion(results, walker, steps: int, fps: float) -> Motion:
     """Consecutive steps of a walker's gait in the floating model of its first stance leg.
 
-    Step k plays the stance trajectory q(t) relabelled k times back into the first step's labels:
-    the floating pitch and joints are A^k q(t), with A the inverse of the relabel map's (pitch,
-    joints) block (the legs swap at each strike, so A^2 = I for a biped), and the floating x, z put
+    Step k plays the k-th step's trajectory (the one step a single-phase folder holds, or the
+    phases of a multiphase walk in turn) relabelled back into the first step's labels: the
+    floating pitch and joints are A_0^-1 ... A_(k-1)^-1 q(t), A_j the relabel map's (pitch, joints)
+    block of step j (the legs swap at each strike: for a biped A^2 = I), and the floating x, z put
     the step's stance foot (the first stance foot on even steps, the first swing foot on odd ones)
-    at k step lengths down the slope.
+    where the previous steps have brought it down the slope. For the walkers of
+    `Walker.compass_pair` this draws each phase with the first walker's legs, which are the same
+    physical legs relabelled.
     """
     import pinocchio as pin
 
     if steps < 1:
         raise SpacetimeError(f"steps must be at least 1, got {steps}")
-    t, q = results.t - results.t[0], results.q
+    q = results.q
     if q.shape[1] != walker.nq:
         raise ResultsError(f"{results.folder}: q has {q.shape[1]} columns, the walker {walker.model.source} "
                            f"has nq = {walker.nq}")
-    relabel = walker.relabel[:, 2:]
-    inverse = np.linalg.inv(relabel)
-    step_length, landing_height = (float(x) for x in np.array(walker.swing_foot_position(q[-1])).ravel())
-    mismatch = float(np.abs(relabel @ q[-1] - q[0]).max())
-    note = ""
-    if steps > 1 and not np.allclose(inverse @ inverse, np.eye(len(inverse)), atol=1e-12):
-        note = "one step shown: the relabel map does not swap the legs back after two steps"
-    elif steps > 1 and (mismatch > PERIODICITY_TOLERANCE or abs(landing_height) > PERIODICITY_TOLERANCE):
-        note = (f"one step shown: the motion does not repeat itself (the heel strike's configuration is "
-                f"{mismatch:.2g} rad from the first node's, the swing foot lands {landing_height:.2g} m "
-                "above the slope)")
+    cycle = _steps_of(results, walker)
+    back = [np.linalg.inv(step.relabel) for step in cycle]  # each step's labels -> the previous step's
+    mismatch = max(float(np.abs(step.relabel @ q[step.rows][-1] - q[cycle[(j + 1) % len(cycle)].rows][0]).max())
+                   for j, step in enumerate(cycle))
+    landing = max(abs(step.landing_height) for step in cycle)
+    note, identity = "", np.eye(len(back[0]))
+    # One floating model draws every step, its stance foot pinned on even steps and its swing foot
+    # on odd ones: so any two consecutive steps must swap the legs back.
+    swap_back = all(np.allclose(back[j] @ back[(j + 1) % len(back)], identity, atol=1e-12) for j in range(len(back)))
+    if steps > 1 and not swap_back:
+        note = "one step shown: the relabel maps do not swap the legs back after two steps"
+        cycle = cycle[:1]
+    elif steps > len(cycle) and (mismatch > PERIODICITY_TOLERANCE or landing > PERIODICITY_TOLERANCE):
+        note = (f"{'one step' if len(cycle) == 1 else 'the phases once'} shown: the motion does not repeat itself "
+                f"(a heel strike's configuration is {mismatch:.2g} rad from the next step's first node, a swing "
+                f"foot lands {landing:.2g} m above the slope)")
     if note:
-        steps = 1
-    period = float(t[-1])
-    times = _frame_times(steps * period, fps)
-    k = np.minimum((times // period).astype(int), steps - 1)
-    stance_q = _resample(walker.model.pinocchio, t, q, times - k * period)
+        steps = len(cycle)
+    played = [cycle[k % len(cycle)] for k in range(steps)]
+    starts = np.concatenate([[0.0], np.cumsum([step.t[-1] for step in played])])
+    times = _frame_times(float(starts[-1]), fps)
+    k = np.minimum(np.searchsorted(starts, times, side="right") - 1, steps - 1)
     floating = walker.floating
     data = floating.pinocchio.createData()
     feet = [floating.frame_id(walker.stance_foot), floating.frame_id(walker.swing_foot)]
+    to_first, advance = [identity], np.concatenate([[0.0], np.cumsum([step.step_length for step in played])])
+    for j in range(1, steps):
+        to_first.append(to_first[-1] @ back[(j - 1) % len(cycle)])
     configurations = np.zeros((len(times), floating.nq))
-    for i, (step, qs) in enumerate(zip(k, stance_q)):
-        joints = np.linalg.matrix_power(inverse, int(step)) @ qs
+    stance_q = np.zeros((len(times), walker.nq))
+    tau = np.zeros((len(times), results.tau.shape[1]))
+    positions = np.zeros((len(times), results.tau.shape[1], 3))
+    axes = np.zeros_like(positions)
+    for j, step in enumerate(played):
+        here = k == j
+        local = times[here] - starts[j]
+        stance_q[here] = _resample(step.walker.model.pinocchio, step.t, q[step.rows], local)
+        tau[here] = _resample_linear(step.t, results.tau[step.rows], local)
+        offset = np.tile([advance[j], 0.0, 0.0], (int(here.sum()), 1))  # the step's stance foot, on the slope
+        positions[here], axes[here] = _joint_frames(step.walker.model, results, stance_q[here], offset)
+    for i, (j, qs) in enumerate(zip(k, stance_q)):
+        joints = to_first[j] @ qs
         configuration = np.r_[0.0, 0.0, joints]
         pin.framesForwardKinematics(floating.pinocchio, data, configuration)
-        foot = data.oMf[feet[step % 2]].translation
-        configurations[i] = np.r_[step * step_length - foot[0], -foot[2], joints]
-    offset = np.column_stack([k * step_length, np.zeros((len(k), 2))])
-    positions, axes = _joint_frames(walker.model, results, stance_q, offset)
-    tau = _resample_linear(t, results.tau, times - k * period)
-    return Motion(times, configurations, floating.pinocchio, positions, axes, tau, steps, step_length,
-                  walker.slope, note)
+        foot = data.oMf[feet[j % 2]].translation
+        configurations[i] = np.r_[advance[j] - foot[0], -foot[2], joints]
+    return Motion(times, configurations, floating.pinocchio, positions, axes, tau, steps,
+                  float(advance[-1] / steps), walker.slope, note)
 
 
 # --- the scene ----------------------------------------------------------------------------------

@@ -250,6 +250,33 @@ def test_results_folder_round_trips(tmp_path, equal_stride):
         loaded.phase("middle")
 
 
+def test_the_unequal_stride_is_drawn_as_a_walk_on_its_own_legs(tmp_path, unequal_stride):
+    """The view of a multiphase walk plays its phases in turn (4 steps: two strides), each step
+    standing on its own leg: step k's stance foot is pinned at the sum of the previous steps'
+    lengths along the slope, and the other foot sits at the length of ITS leg from the hip
+    (0.97 m on the left, 1 m on the right), checked with the closed-form geometry of the floating
+    compass walker to rounding (1e-12 m). Each phase is rebuilt from its own record."""
+    import spacetime.view as view
+
+    parameters, walkers, solution = unequal_stride
+    metadata, trajectory = st.multiphase_results(solution, walkers)
+    results = st.load_results(st.write_results(tmp_path / "stride", metadata, trajectory))
+    assert [w.model.urdf for w in st.results.phase_models(results)] == [w.model.urdf for w in walkers]
+    played = view.motion(results, steps=4)
+    assert played.steps == 4 and played.note == ""
+    steps = [float(w.swing_foot_position(p.q[-1])[0]) for w, p in zip(walkers, solution.phases)]
+    starts = np.cumsum([0.0] + [p.period for p in solution.phases] * 2)
+    landed = np.cumsum([0.0] + steps * 2)
+    left, right = SHORT, 1.0  # the floating model's "stance" leg is the left one, "swing" the right
+    for time, (x, z, pitch, hip) in zip(played.times, played.configurations):
+        k = min(int(np.searchsorted(starts, time, side="right")) - 1, 3)
+        foot_a = np.array([x, z])
+        hip_point = foot_a + left * np.array([math.sin(pitch), math.cos(pitch)])
+        foot_b = hip_point - right * np.array([math.sin(pitch + hip), math.cos(pitch + hip)])
+        np.testing.assert_allclose(foot_a if k % 2 == 0 else foot_b, [landed[k], 0.0], atol=1e-12)
+    assert played.times[-1] == pytest.approx(starts[-1], rel=1e-12)
+
+
 # --- period two ----------------------------------------------------------------------------------------
 def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
     """At 4.6 degrees (past the flip at 4.3909) the simulator settles on a long and a short step.
