@@ -66,7 +66,8 @@ def lagrangian_derivatives(nlp: NLP):
     return casadi.Function("derivatives", [x, lam], [f, g, casadi.jacobian(g, x), hessian])
 
 
-@pytest.mark.parametrize("transcription", [st.Trapezoidal(12), st.FiniteDifferences(12)], ids=lambda t: t.name)
+@pytest.mark.parametrize("transcription", [st.Trapezoidal(12), st.FiniteDifferences(12), st.HermiteSimpson(7)],
+                         ids=lambda t: t.name)
 def test_mx_assembly_is_the_sx_nlp(transcription):
     """The built-in transcription and modules are MX-ready, so problems build with MX by default;
     the NLP is the one the SX construction gives: same variables, bounds, guess and constraint
