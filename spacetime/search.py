@@ -52,13 +52,14 @@ import json
 import math
 import pathlib
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from .engine import Engine
+from .limit_cycle import PASSIVE_TORQUE, REPLAY_TOLERANCE, STEP_TIME_FACTOR, torque_replay
 from .errors import ProblemError, SpacetimeError
 from .problem_file import find_problem, load_problem
 from .sweep import _atomic_write, _cell, read_table
@@ -68,14 +69,6 @@ SEARCH_FORMAT = "spacetime-search"
 DESIGNS = ("random", "grid")
 AMPLITUDE_RANGE = (0.5, 1.5)  # times the guess's angles about their mean
 DURATION_RANGE = (0.5, 1.5)  # times the guess's own duration, then clipped to the Duration bounds
-# Largest torque (N m) of a passive optimum: IPOPT leaves the passive gait with ~1e-7 N m (measured,
-# 30-100 nodes); the actuated optima of the compass walker need 0.1 N m or more.
-PASSIVE_TORQUE = 1e-3
-# Newton tolerance of a replay's fixed point (rad, rad/s): the replayed torques have a kink at every
-# node, where the integrator loses digits; Newton stalls at 2-6e-10 (measured) where the passive gait
-# reaches 1e-10. A fixed point to 1e-8 moves the multipliers by ~5e-7.
-REPLAY_TOLERANCE = 1e-8
-STEP_TIME_FACTOR = 2.0  # a simulated step longer than this many solved periods ends the shooting
 
 START_COLUMNS = ("index", "amplitude_scale", "duration_s", "status", "success", "objective", "period_s",
                  "max_abs_torque", "iterations", "optimum", "error")
@@ -180,29 +173,6 @@ def solve_start(start: dict[str, Any], settings: dict[str, Any]) -> dict[str, An
     row.update(status=solution.status, success=solution.success, objective=solution.objective,
                period_s=solution.period, max_abs_torque=solution.max_abs_torque, iterations=solution.iterations)
     return {"row": row, "solution": solution if solution.success else None}
-
-
-def torque_replay(walker, t: np.ndarray, tau: np.ndarray, actuated: list[str]) -> Callable:
-    """The torque law tau(time since heel strike) of a solution: linear between its nodal torques,
-    held at the end values outside them; the unactuated joints get none.
-
-    Linear, as trapezoidal collocation implies (its rule is exact for accelerations linear in
-    time). A cubic spline through the same nodal torques was tried: it is 3-5 times faster to
-    integrate (no kink at every node) but moved the replayed fixed point of the 7-10 N m gaits
-    100 times farther from the solved state (3e-3 against 4e-5 rad(/s) at 100 nodes) and their
-    largest multipliers by up to 0.2. So the replay's multipliers of large-torque gaits carry
-    that uncertainty, and a verdict from a multiplier near 1 is not robust."""
-    t, tau = np.asarray(t, dtype=float), np.asarray(tau, dtype=float)
-    columns = [walker.model.velocity_index(joint) for joint in actuated]
-    n = walker.model.nv
-
-    def law(time_since_strike: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        torques = np.zeros(n)
-        for k, column in enumerate(columns):
-            torques[column] = np.interp(time_since_strike, t, tau[:, k])
-        return torques
-
-    return law
 
 
 def optimum_stability(optimum: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
