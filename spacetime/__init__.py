@@ -12,7 +12,8 @@ from .discretisation import DiscretisationError, discretisation_error
 from .engine import Engine
 from .guesses import guess_from_results, guess_from_simulation, guess_from_solution, guess_from_trajectory
 from .lifting import LifterParameters, lifter_urdf, write_lifter
-from .limit_cycle import LimitCycle, find_limit_cycle, floquet_multipliers, poincare_map
+from .limit_cycle import (LimitCycle, StrideCycle, StrideStability, find_limit_cycle, find_stride_cycle,
+                          floquet_multipliers, poincare_map, stride_stability)
 from .errors import CompileError, ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
 from .mesh import MeshRefinement, refine_mesh
 from .model import ROOTS, Model
@@ -24,6 +25,7 @@ from .problem import Problem, linear_configuration_guess, linear_walker_guess
 from .problem_file import LoadedProblem, available_problems, load_problem, problem_parameters
 from .export import opensim_motion, read_opensim_motion, write_opensim_motion
 from .multiphase import MultiphaseProblem, MultiphaseSolution, Phase, solve_multiphase
+from .multiphase_file import LoadedMultiphase
 from .jump import JointAccelerationSquared, JumperParameters, jump_problem, jumper_urdf, write_jumper
 from .report import report_html, write_report
 from .results import (Results, Trajectory, load_results, multiphase_results, results_model, simulation_results,
@@ -64,6 +66,7 @@ __all__ = [
     "LengtheningVelocityLimit",
     "LifterParameters",
     "LimitCycle",
+    "LoadedMultiphase",
     "LiveView",
     "LoadedProblem",
     "MechanicalWork",
@@ -92,6 +95,8 @@ __all__ = [
     "SolverError",
     "SpacetimeError",
     "Step",
+    "StrideCycle",
+    "StrideStability",
     "SweepResult",
     "SwingFootClearance",
     "TorqueRange",
@@ -111,6 +116,7 @@ __all__ = [
     "contact_impulse",
     "discretisation_error",
     "find_limit_cycle",
+    "find_stride_cycle",
     "five_link_biped_urdf",
     "floquet_multipliers",
     "guess_from_results",
@@ -158,6 +164,7 @@ __all__ = [
     "solve_continuation",
     "solve_multiphase",
     "solve_multistart",
+    "stride_stability",
     "with_weights",
     "write_compass_walker",
     "write_five_link_biped",

@@ -91,6 +91,8 @@ def _solve(args: argparse.Namespace) -> int:
                           guess_amplitude=_angle(None, args.guess_amplitude_deg),
                           guess_rate=_angle(None, args.guess_rate_deg_per_s), solver=args.solver,
                           solver_options=options, transcription=args.transcription)
+    if loaded.metadata.get("kind") == "multiphase":
+        return _solve_multiphase(args, loaded)
     problem = loaded.problem
     if args.resume and args.out is None:
         raise _UsageError("--resume needs --out DIR, the results folder of the interrupted solve")
@@ -159,6 +161,62 @@ def _solve(args: argparse.Namespace) -> int:
         print(f"  results: {folder}")
         if report is not None:
             print(f"  report: {report}")
+    return 0 if solution.success else 1
+
+
+def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
+    """`spacetime solve` of a multiphase file: one IPOPT solve, the stride's Floquet multipliers,
+    one results folder."""
+    from .limit_cycle import stride_stability
+    from .results import check_output_folder, multiphase_results, write_results
+    from .solve import DEFAULT_IPOPT
+
+    if args.resume:
+        raise _UsageError("--resume: a multiphase solve keeps no checkpoint")
+    problem = loaded.problem
+    out = _output_folder(args.out, problem.name)
+    check_output_folder(out, args.overwrite)
+    say = (lambda *_, **__: None) if args.quiet else print
+    phases = ", ".join(f"{p.name} ({p.problem.transcription.name}, {p.problem.transcription.nodes} nodes)"
+                       for p in problem.phases)
+    say(f"spacetime: solving {problem.name} ({loaded.metadata['path']}): {len(problem.phases)} phases, "
+        f"{phases}{', periodic' if problem.periodic else ''}", flush=True)
+    solution = loaded.solve(progress=not args.quiet)
+    walkers = loaded.walkers
+    if solution.success and problem.periodic and all(w is not None for w in walkers):
+        say("spacetime: searching the stride's periodic orbit from the solved gait's first node", flush=True)
+    stability = stride_stability(solution, walkers)
+    ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}
+    ipopt.pop("print_level", None)
+    metadata, trajectory = multiphase_results(solution, walkers, ipopt=ipopt, command=args.command_line,
+                                              problem_file=loaded.metadata, stability=stability)
+    folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
+    first = problem.phases[0].problem
+    report = _write_products(folder, first.walker or first.model, args.no_report)
+    if args.quiet:
+        print(folder)
+        return 0 if solution.success else 1
+    print(f"{problem.name}: ipopt {solution.status} after {solution.iterations} iterations "
+          f"({solution.solve_time_s:.2f} s solving, {solution.build_time_s:.2f} s building)")
+    for record in metadata["phases"]:
+        step = f", step length {record['step_length_m']:.6f} m" if record["step_length_m"] is not None else ""
+        print(f"  phase {record['name']}: period {record['period_s']:.6f} s{step}, max |torque| "
+              f"{record['max_abs_torque']:.3g} N m, objective {record['objective']:.6g}")
+    print(f"  whole motion: period {solution.period:.6f} s, objective {solution.objective:.6g}, max constraint "
+          f"violation {solution.max_constraint_violation:.2g}")
+    if not solution.success and solution.violations:
+        worst = solution.violations[0]
+        print(f"  violated: {worst['module']} at node {worst['node']} (value {worst['value']:.3g}), "
+              f"{len(solution.violations)} listed in result.json")
+    if stability.cycle is None:
+        print(f"  periodic stride ({stability.kind}): no Floquet multipliers: {stability.reason}")
+    else:
+        print(f"  periodic stride ({stability.kind}): period {stability.cycle.period:.6f} s, |Floquet multipliers| "
+              f"{_magnitudes(metadata)}: {'stable' if stability.stable else 'unstable'}; its start is "
+              f"{stability.distance_from_solution:.2g} (rad, rad/s) from the solved one")
+    print(f"  results: {folder}")
+    if report is not None:
+        print(f"  report: {report}")
     return 0 if solution.success else 1
 
 

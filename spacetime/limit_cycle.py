@@ -328,14 +328,15 @@ class StrideStability:
         return record
 
 
-def stride_stability(solution, walkers: Sequence[Walker | None], transitions: Sequence[Any] | None = None,
-                     ) -> StrideStability:
+def stride_stability(solution, walkers: Sequence[Walker | None]) -> StrideStability:
     """The Floquet multipliers of a solved periodic multiphase motion (`MultiphaseSolution`) whose
     phases are walker steps joined by heel strikes: the fixed point of the stride's return map
     (`find_stride_cycle`) found from the solution's first node, with each phase's torques replayed
-    by time (or none when the stride is passive, see `StrideStability`). Never raises for a
-    stride without one: `reason` says why."""
-    phases = list(solution.phases)
+    by time (or none when the stride is passive, see `StrideStability`); `walkers`: one per
+    phase. Never raises for a stride without one: `reason` says why."""
+    phases, walkers = list(solution.phases), list(walkers)
+    if len(walkers) != len(phases):
+        raise ProblemError(f"{solution.problem}: {len(walkers)} walkers for {len(phases)} phases; give one per phase")
     passive = max(p.max_abs_torque for p in phases) < PASSIVE_TORQUE
     kind = "passive" if passive else "open-loop torque replay"
     missing = None
@@ -343,7 +344,7 @@ def stride_stability(solution, walkers: Sequence[Walker | None], transitions: Se
         missing = "the motion is not periodic"
     elif any(w is None for w in walkers):
         missing = "a phase has no walker"
-    elif transitions is not None and any(t != "heel_strike" for t in transitions):
+    elif any(t != "heel_strike" for t in solution.transitions):
         missing = "not every transition is a heel strike"
     elif not solution.success:
         missing = f"not searched: the solve did not succeed ({solution.status})"

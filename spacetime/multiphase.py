@@ -165,6 +165,7 @@ class MultiphaseSolution:
     phase_names: tuple[str, ...]
     periodic: bool
     x: np.ndarray = field(repr=False)
+    transitions: tuple[str, ...] = ()  # each phase's transition by name ("function" for a casadi.Function)
 
     @property
     def period(self) -> float:
@@ -213,4 +214,5 @@ def solve_multiphase(problem: MultiphaseProblem, guesses: list[Guess], ipopt: di
     return MultiphaseSolution(
         problem=problem.name, status=run[0], success=run[1], iterations=run[2], solve_time_s=solve_time,
         build_time_s=build_time, **whole, phases=tuple(phases), phase_names=tuple(p.name for p in problem.phases),
-        periodic=problem.periodic, x=x)
+        periodic=problem.periodic, x=x,
+        transitions=tuple(p.transition if isinstance(p.transition, str) else "function" for p in problem.phases))

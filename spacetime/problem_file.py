@@ -126,7 +126,8 @@ SOLVER_KEYS = ("name", "multistart", "durations", "options")
 GUESSES = {"linear": ("amplitude", "amplitude_deg", "rate", "rate_deg_per_s"),
            "simulation": ("q", "q_deg", "v", "v_deg_per_s", "steps"),
            "results": ("path",),
-           "linear-configuration": ("initial", "initial_deg", "final", "final_deg", "duration")}
+           "linear-configuration": ("initial", "initial_deg", "final", "final_deg", "duration"),
+           "solution": ("problem",)}
 
 
 class LoadedProblem(NamedTuple):
@@ -217,8 +218,22 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
         overrides.update({(f"ipopt.{key}" if chosen == "ipopt" else f"solver.options.{key}"): value
                           for key, value in solver_options.items()})
     if parameters:
+        if "phases" in data:
+            raise ProblemError(f"{path}: parameters (sweep, search) are for single-phase problems; this file has "
+                               "[[phases]] (the keyword overrides apply to every phase)")
         overrides.update(_resolve_parameters(path, data, parameters))
-    return _Reader(path, text, data, overrides).load(check)
+    outermost = _GUESS_SOLUTIONS.depth == 0
+    _GUESS_SOLUTIONS.depth += 1
+    try:
+        if "phases" in data:
+            from .multiphase_file import load_multiphase
+
+            return load_multiphase(path, text, data, overrides, check)
+        return _Reader(path, text, data, overrides).load(check)
+    finally:
+        _GUESS_SOLUTIONS.depth -= 1
+        if outermost:
+            _GUESS_SOLUTIONS.solved.clear()
 
 
 def problem_parameters(path_or_name: str | pathlib.Path) -> dict[str, Any]:
@@ -229,6 +244,8 @@ def problem_parameters(path_or_name: str | pathlib.Path) -> dict[str, Any]:
     """
     path = find_problem(path_or_name)
     data = _parse(path, _read_text(path))
+    if "phases" in data:
+        raise ProblemError(f"{path}: parameters (sweep, search) are for single-phase problems; this file has [[phases]]")
     return {name: value for name, (_, value) in _parameter_table(path, data).items()}
 
 
@@ -374,20 +391,36 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+class _GuessSolutions:
+    """The solutions of guess problems, solved once per `load_problem` call (phases may share one),
+    and the files being solved for a guess (a file whose guess comes from itself is refused)."""
+
+    def __init__(self):
+        self.solved: dict[pathlib.Path, Any] = {}
+        self.loading: set[pathlib.Path] = set()
+        self.depth = 0  # nested load_problem calls; the outermost one forgets the solutions when it ends
+
+
+_GUESS_SOLUTIONS = _GuessSolutions()
+
+
 class _Reader:
     """One problem file being checked: every message starts with the file and the key."""
 
-    def __init__(self, path: pathlib.Path, text: str, data: dict, overrides: dict[str, Any]):
+    def __init__(self, path: pathlib.Path, text: str, data: dict, overrides: dict[str, Any], where: str | None = None,
+                 labels: dict[str, list[str]] | None = None):
         self.path, self.text, self.data, self.overrides = path, text, data, overrides
+        self.where = str(path) if where is None else where  # what every message starts with: the file (, the phase)
+        self.labels = labels or {}  # key -> how each entry of an array of tables is named in messages
 
     def error(self, key: str, message: str) -> ProblemError:
         origin = " (override)" if key in self.overrides else ""
-        return ProblemError(f"{self.path}: {key}{origin}: {message}")
+        return ProblemError(f"{self.where}: {key}{origin}: {message}")
 
     def located(self, exc: SpacetimeError) -> ProblemError:
         """The error of a model, walker or module, as a ProblemError that names this file."""
         message = str(exc)
-        return ProblemError(message if message.startswith(str(self.path)) else f"{self.path}: {message}")
+        return ProblemError(message if message.startswith(str(self.path)) else f"{self.where}: {message}")
 
     # --- value checks ------------------------------------------------------------------------
     def string(self, table: dict, section: str, key: str, default: str | None = None) -> str:
@@ -441,8 +474,32 @@ class _Reader:
                                    f"{', '.join(REQUIRED_SECTIONS)})")
         name = self.string(self.data, "", "name", default=self.path.stem)
         description = self.string(self.data, "", "description", default="")
-        model_table = self.table("model", MODEL_KEYS)
-        urdf = self.urdf(model_table)
+        ipopt = self.ipopt()
+        solver = self.solver()
+        problem, settings = self.problem(name)
+        try:
+            guess, settings["guess"] = self.guess(problem)
+            if check:
+                problem.build(guess)
+        except SpacetimeError as exc:
+            raise self.located(exc) from None
+        metadata = {
+            "name": name, "description": description,
+            "path": str(self.path.resolve()), "sha256": hashlib.sha256(self.text.encode()).hexdigest(),
+            "text": self.text, "overrides": dict(self.overrides), **settings, "solver": solver,
+        }
+        return LoadedProblem(problem, guess, ipopt, metadata)
+
+    def model_table(self) -> tuple[dict, pathlib.Path]:
+        """[model] and its URDF file."""
+        table = self.table("model", MODEL_KEYS)
+        return table, self.urdf(table)
+
+    def problem(self, name: str, landing: pathlib.Path | None = None) -> tuple[Problem, dict[str, Any]]:
+        """The Problem of [model], [walker], [transcription], the modules and contacts (no guess),
+        and its settings for the metadata. `landing`: the URDF the walker's heel strike lands on
+        (the next phase's model), when it is not the walker's own."""
+        model_table, urdf = self.model_table()
         root = self.string(model_table, "model", "root", default="revolute-y")
         actuated = model_table.get("actuated")
         if actuated is not None and not (isinstance(actuated, list) and all(isinstance(j, str) for j in actuated)):
@@ -454,12 +511,9 @@ class _Reader:
         constraints = self.modules("constraints", "constraint")
         objectives = self.modules("objectives", "objective")
         contacts = self.contacts()
-        ipopt = self.ipopt()
-        solver = self.solver()
-
         try:
             if walker_table is not None:
-                walker, walker_settings = self.walker(walker_table, urdf, root)
+                walker, walker_settings = self.walker(walker_table, urdf, root, landing)
                 model = None
             else:
                 walker, walker_settings = None, None
@@ -467,23 +521,15 @@ class _Reader:
                 model = Model.from_urdf(urdf, root=root, package_dirs=package_dirs)
             problem = Problem(constraints=constraints, objectives=objectives, transcription=transcription,
                               walker=walker, model=model, actuated=actuated, name=name, contacts=contacts)
-            guess, guess_settings = self.guess(problem)
-            if check:
-                problem.build(guess)
         except SpacetimeError as exc:
             raise self.located(exc) from None
-        metadata = {
-            "name": name, "description": description,
-            "path": str(self.path.resolve()), "sha256": hashlib.sha256(self.text.encode()).hexdigest(),
-            "text": self.text, "overrides": dict(self.overrides),
+        return problem, {
             "model": {"urdf": str(urdf), "root": root, "actuated": list(problem.actuated)},
-            "walker": walker_settings, "transcription": transcription_settings, "guess": guess_settings,
+            "walker": walker_settings, "transcription": transcription_settings,
             "constraints": list(self.data.get("constraints", [])),
             "objectives": list(self.data.get("objectives", [])),
             "contacts": list(self.data.get("contacts", [])),
-            "solver": solver,
         }
-        return LoadedProblem(problem, guess, ipopt, metadata)
 
     def urdf(self, table: dict) -> pathlib.Path:
         if "robot" in table:
@@ -502,7 +548,8 @@ class _Reader:
         raise self.error("model.urdf", f"no such URDF file '{given}' (looked for "
                                        f"{' and '.join(str(c) for c in candidates)})")
 
-    def walker(self, table: dict, urdf: pathlib.Path, root: str) -> tuple[Walker, dict]:
+    def walker(self, table: dict, urdf: pathlib.Path, root: str,
+               landing: pathlib.Path | None = None) -> tuple[Walker, dict]:
         if root != "revolute-y":
             raise self.error("model.root", f"a walker is rooted at its stance foot: root must be "
                                            f"'revolute-y' (or left out), got {root!r}")
@@ -522,9 +569,11 @@ class _Reader:
         elif not (isinstance(relabel, list) and relabel and all(
                 isinstance(row, list) and all(_is_number(x) for x in row) for row in relabel)):
             raise self.error("walker.relabel", f"must be an array of arrays of numbers, got {_kind(relabel)}")
-        walker = Walker(str(urdf), feet[0], feet[1], np.array(relabel, dtype=float), slope)
+        walker = Walker(str(urdf), feet[0], feet[1], np.array(relabel, dtype=float), slope,
+                        landing_urdf=None if landing is None else str(landing))
         return walker, {"stance_foot": feet[0], "swing_foot": feet[1], "slope_rad": slope,
-                        "relabel": np.asarray(relabel, dtype=float).tolist()}
+                        "relabel": np.asarray(relabel, dtype=float).tolist(),
+                        "landing_urdf": None if landing is None else str(landing)}
 
     def transcription(self):
         table = self.table("transcription", None)
@@ -554,8 +603,9 @@ class _Reader:
         if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
             raise self.error(key, f"must be {SECTIONS[key]}, got {_kind(entries)}")
         created = []
+        labels = self.labels.get(key) or [f"{key}[{index}]" for index in range(len(entries))]
         for index, spec in enumerate(entries):
-            where = f"{self.path}: {key}[{index}]"
+            where = f"{self.where}: {labels[index]}"
             spec = self.overridden(spec, f"{key}[{index}].")
             if isinstance(spec.get("file"), str) and (self.path.parent / spec["file"]).is_file():
                 spec = {**spec, "file": str(self.path.parent / spec["file"])}  # a reference beside this file
@@ -611,6 +661,8 @@ class _Reader:
             return self.results_guess(table, problem)
         if name == "linear-configuration":
             return self.configuration_guess(problem, table)
+        if name == "solution":
+            return self.solution_guess(table, problem)
         amplitude = self.angle(table, "guess", "amplitude", "_deg", "rad")
         rate = self.angle(table, "guess", "rate", "_deg_per_s", "rad/s")
         for key, value in (("amplitude", amplitude), ("rate", rate)):
@@ -670,6 +722,41 @@ class _Reader:
         except SpacetimeError as exc:
             raise self.error("guess.path", str(exc)) from None
         return guess, {"name": "results", "path": str(found.resolve())}
+
+    def solution_guess(self, table: dict, problem: Problem) -> tuple[Guess, dict]:
+        """[guess] name = "solution": the solution of another (single-phase) problem file, solved
+        as its [solver] says when this file is read, resampled onto this problem's nodes."""
+        from .guesses import guess_from_trajectory
+
+        given = self.string(table, "guess", "problem")
+        beside = self.path.parent / given
+        try:
+            path = find_problem(beside if beside.is_file() else given).resolve()
+        except ProblemError as exc:
+            raise self.error("guess.problem", str(exc)) from None
+        if path in _GUESS_SOLUTIONS.loading or path == self.path.resolve():
+            raise self.error("guess.problem", f"{path} takes its guess, in the end, from this file's own solution")
+        if path not in _GUESS_SOLUTIONS.solved:
+            _GUESS_SOLUTIONS.loading.add(path)
+            try:
+                loaded = load_problem(path)
+                if not isinstance(loaded, LoadedProblem):
+                    raise self.error("guess.problem", f"{path} is a multiphase problem; the guess needs a single phase")
+                solved = loaded.solve(progress=False)
+            except SpacetimeError as exc:
+                raise self.error("guess.problem", f"solving {path} for the guess: {exc}") from None
+            finally:
+                _GUESS_SOLUTIONS.loading.discard(path)
+            if not solved.success:
+                raise self.error("guess.problem", f"the solve of {path} for the guess did not succeed ({solved.status})")
+            _GUESS_SOLUTIONS.solved[path] = solved
+        solved = _GUESS_SOLUTIONS.solved[path]
+        try:
+            guess = guess_from_trajectory(problem, solved.t, solved.q, solved.v, solved.a, source=f"the solution of {path}")
+        except SpacetimeError as exc:
+            raise self.error("guess.problem", str(exc)) from None
+        return guess, {"name": "solution", "problem": str(path), "period_s": solved.period,
+                       "objective": solved.objective}
 
     def configuration_guess(self, problem: Problem, table: dict) -> tuple[Guess, dict]:
         """[guess] name = "linear-configuration": initial(_deg), final(_deg) postures, duration (s)."""

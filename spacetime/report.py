@@ -55,7 +55,20 @@ def summary_rows(results) -> list[tuple[str, str]]:
         rows.append(("slope", f"{m['slope_rad']:.6g} rad ({math.degrees(m['slope_rad']):.4g} deg)"))
     rows.append(("nodes", _number(m["nodes"])))
     cycle = m.get("limit_cycle") or {}
-    if cycle.get("found"):
+    if m["kind"] == "multiphase":
+        for phase in m.get("phases") or []:
+            rows.append((f"phase {html.escape(phase['name'])}",
+                         f"{_number(phase['period_s'], 6, 's')}, step {_number(phase['step_length_m'], 6, 'm')}, "
+                         f"max |torque| {_number(phase['max_abs_torque'], 3, 'N m')}"))
+        kind = html.escape(cycle.get("kind") or "")
+        if cycle.get("found"):
+            verdict = "stable" if m.get("stable") else "unstable"
+            rows.append((f"periodic stride ({kind})", f"period {cycle['period_s']:.6g} s, {verdict}; its start is "
+                                                      f"{cycle['distance_from_initial_state']:.2g} (rad, rad/s) "
+                                                      "from the solved one"))
+        else:
+            rows.append((f"periodic stride ({kind})", _number(cycle.get("reason") or "none")))
+    elif cycle.get("found"):
         verdict = "stable" if m.get("stable") else "unstable"
         rows.append(("passive limit cycle", f"period {cycle['period_s']:.6g} s, step {cycle['step_length_m']:.6g} m, "
                                             f"{verdict}"))
@@ -71,8 +84,11 @@ def _multiplier_rows(results) -> str:
     multipliers = results.floquet_multipliers
     if multipliers is None:
         return "<p>No limit cycle, so no Floquet multipliers.</p>"
+    cycle = results.metadata.get("limit_cycle") or {}
+    which = (f"<p>Of the periodic stride's return map ({html.escape(cycle['kind'])}).</p>"
+             if results.metadata["kind"] == "multiphase" and cycle.get("kind") else "")
     lines = "".join(f"<tr><td>{z.real:+.6f} {z.imag:+.6f}i</td><td>{abs(z):.6f}</td></tr>" for z in multipliers)
-    return f"<table><tr><th>multiplier</th><th>magnitude</th></tr>{lines}</table>"
+    return f"{which}<table><tr><th>multiplier</th><th>magnitude</th></tr>{lines}</table>"
 
 
 def report_html(results, model=None, *, steps: int | None = None, plots: dict[str, bytes] | None = None) -> str:

@@ -34,8 +34,10 @@ A results folder holds three files, written together or not at all:
   `trajectory_source` (which step the trajectory is). Non-finite numbers are written as null.
   A multiphase solve (`kind` "multiphase", `multiphase_results`) has the solve's keys for the
   whole motion (`objective` the sum, `period_s` the total duration, `step_length_m` the sum of the
-  steps, or null without walkers; `initial_state` the first phase's; no limit-cycle search:
-  `floquet_multipliers` and `stable` null), `periodic`, and `phases`: per phase {name, rows
+  steps, or null without walkers; `initial_state` the first phase's; `floquet_multipliers` and
+  `stable` those of the periodic stride's return map, `limit_cycle` its record with `kind`
+  "passive" or "open-loop torque replay", `periods_s` and `step_lengths_m` per step, or the
+  reason there is none; see `spacetime.limit_cycle.stride_stability`), `periodic`, and `phases`: per phase {name, rows
   [first, end) of the trajectory, start_s, period_s, step_length_m, objective, max_abs_torque,
   max_constraint_violation, violations, dt_s, dynamics_nodes (within the phase),
   discretisation_error, slope_rad, model (the phase's walker, as `model`; null without one:
@@ -594,9 +596,15 @@ def solution_results(solution, walker=None, *, problem_file: dict[str, Any] | No
 
 
 def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None = None,
-                       command: list[str] | None = None) -> tuple[dict[str, Any], Trajectory]:
+                       command: list[str] | None = None, problem_file: dict[str, Any] | None = None,
+                       stability=True) -> tuple[dict[str, Any], Trajectory]:
     """result.json's metadata and the phase-concatenated trajectory of a `MultiphaseSolution`,
-    ready for `write_results`. `walkers`: one per phase (or None), for step lengths and slopes."""
+    ready for `write_results`. `walkers`: one per phase (or None), for step lengths and slopes.
+    `stability`: True computes the stride's Floquet multipliers (`limit_cycle.stride_stability`:
+    passive, or the open-loop torque replay), False skips them, or a StrideStability already
+    computed. `problem_file`: the multiphase file's metadata (`load_problem`)."""
+    from .limit_cycle import StrideStability, stride_stability
+
     phases = solution.phases
     walkers = list(walkers) if walkers is not None else [None] * len(phases)
     if len(walkers) != len(phases):
@@ -615,7 +623,15 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
                             "violations", "dt_s", "dynamics_nodes", "discretisation_error", "slope_rad")}})
         first, start = first + phase.nodes, start + phase.period
     steps = [record["step_length_m"] for record in records]
-    metadata, _ = solution_results(phases[0], walkers[0], ipopt=ipopt, command=command, stability=False)
+    if stability is True:
+        stability = stride_stability(solution, walkers)
+    if isinstance(stability, StrideStability):
+        cycle = {"floquet_multipliers": None if stability.cycle is None else _multipliers(stability.floquet_multipliers),
+                 "stable": stability.stable, "limit_cycle": stability.as_dict()}
+    else:
+        cycle = _cycle_fields({"found": False, "reason": "not searched (stability analysis off)", "cycle": None})
+    metadata, _ = solution_results(phases[0], walkers[0], ipopt=ipopt, command=command, stability=False,
+                                   problem_file=problem_file)
     metadata.update({
         "kind": "multiphase", "problem": solution.problem, "status": solution.status, "success": solution.success,
         "iterations": solution.iterations, "solve_time_s": solution.solve_time_s,
@@ -624,8 +640,7 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
         "violations": solution.violations[:VIOLATIONS_KEPT], "period_s": solution.period,
         "step_length_m": None if None in steps else float(sum(steps)), "dt_s": None, "dynamics_nodes": None,
         "discretisation_error": None, "starts": [], "periodic": solution.periodic, "phases": records,
-        "contact_forces": _phase_contact_forces(phases),
-        **_cycle_fields({"found": False, "reason": "not searched for multiphase motions", "cycle": None})})
+        "contact_forces": _phase_contact_forces(phases), **cycle})
     offsets = np.concatenate([[0.0], np.cumsum([p.period for p in phases])[:-1]])
     trajectory = Trajectory(t=np.concatenate([p.t + offset for p, offset in zip(phases, offsets)]),
                             **{name: np.concatenate([getattr(p, name) for p in phases]) for name in ("q", "v", "a", "tau")},
