@@ -466,6 +466,9 @@ class _Reader:
     # --- sections ----------------------------------------------------------------------------
     def load(self, check: bool) -> LoadedProblem:
         for key in self.data:
+            if key == "periodic":
+                raise self.error(key, "a key of multiphase files, and this file has no [[phases]] "
+                                      "(a single phase is periodic by its periodicity constraint)")
             if key not in SECTIONS:
                 raise self.error(key, f"unknown key or section; accepted: {', '.join(SECTIONS)}")
         for key in REQUIRED_SECTIONS:
