@@ -40,6 +40,9 @@ modules come from the registry, or are imported only when named as "package.modu
     # steps = 1                               #   state), after `steps` steps (default 1)
     # name = "results"                        # the trajectory of a results folder
     # path = "results/walk"                   #   (relative: beside this file, else the current folder)
+    # name = "solution"                       # the solution of another (single-phase) problem file,
+    # problem = "passive-step"                #   a name or a path (beside this file first), solved
+                                              #   as its [solver] says when this file is read
 
     [[constraints]]                           # one table per module, as spacetime.modules.create
     module = "joint_range"                    # takes them; _deg and _deg_per_s suffixes convert
@@ -74,6 +77,8 @@ parameters={...})` (and `spacetime sweep --param NAME=...`) may replace, by dott
 appears once in the file, `module[joint].key` when its entries differ by joint, else
 `module[i].key` (i counting that module's entries from 0), and `ipopt.OPTION`. A name ending in
 `_deg` (or `_deg_per_s`) takes degrees for the angle of the same name without the suffix.
+
+A file with `[[phases]]` tables is a multiphase motion: see `spacetime.multiphase_file`.
 
 The data folder holds `problems/` and `models/`: the project folder in a source checkout, the
 installed package after `pip install` (the same files, copied into the wheel).
