@@ -153,15 +153,19 @@ def _solve(args: argparse.Namespace) -> int:
             print(f"  discretisation error (each interval re-integrated): largest {error.max_q:.2g} rad, "
                   f"{error.max_v:.2g} rad/s over {len(error.q)} intervals")
         if not solution.success and solution.violations:
-            first = solution.violations[0]
-            print(f"  violated: {first['module']} at node {first['node']} (value {first['value']:.3g}), "
-                  f"{len(solution.violations)} listed in result.json")
+            print(_violated_line(solution))
         if problem.walker is not None:
             print(f"  {_cycle_line(metadata)}")
         print(f"  results: {folder}")
         if report is not None:
             print(f"  report: {report}")
     return 0 if solution.success else 1
+
+
+def _violated_line(solution) -> str:
+    first = solution.violations[0]
+    return (f"  violated: {first['module']} at node {first['node']} (value {first['value']:.3g}), "
+            f"{len(solution.violations)} listed in result.json")
 
 
 def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
@@ -205,9 +209,7 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     print(f"  whole motion: period {solution.period:.6f} s, objective {solution.objective:.6g}, max constraint "
           f"violation {solution.max_constraint_violation:.2g}")
     if not solution.success and solution.violations:
-        worst = solution.violations[0]
-        print(f"  violated: {worst['module']} at node {worst['node']} (value {worst['value']:.3g}), "
-              f"{len(solution.violations)} listed in result.json")
+        print(_violated_line(solution))
     if stability.cycle is None:
         print(f"  periodic stride ({stability.kind}): no Floquet multipliers: {stability.reason}")
     else:

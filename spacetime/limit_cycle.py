@@ -194,13 +194,10 @@ def find_limit_cycle(walker: Walker, q0: ArrayLike, v0: ArrayLike, torque: Torqu
     """
     q0, v0 = _check_state(walker, q0, v0)
     _check_settings(max_step_time, samples, rtol, atol)
-    _check_newton(tolerance, max_iterations)
-    _check_difference_step(finite_difference_step)
     step_map = _StepToStepMap(walker, torque, max_step_time, int(samples), rtol, atol)
-    x, residual, iterations = _fixed_point(step_map, np.concatenate([q0, v0]), tolerance, max_iterations,
-                                           finite_difference_step, "find_limit_cycle", "period-one gait")
-    jacobian = step_map.jacobian(x, finite_difference_step)
-    multipliers = floquet_multipliers(jacobian)
+    x, residual, iterations, jacobian, multipliers = _shoot(
+        step_map, np.concatenate([q0, v0]), tolerance, max_iterations, finite_difference_step,
+        "find_limit_cycle", "period-one gait")
     step = step_map.step(x)
     n = step_map.n
     return LimitCycle(q=x[:n].copy(), v=x[n:].copy(), period=step.period, step_length=step.step_length,
@@ -255,13 +252,10 @@ def find_stride_cycle(walkers: Sequence[Walker], q0: ArrayLike, v0: ArrayLike,
     q0, v0 = _check_state(walkers[0], q0, v0)
     for limit in limits:
         _check_settings(limit, samples, rtol, atol)
-    _check_newton(tolerance, max_iterations)
-    _check_difference_step(finite_difference_step)
     stride_map = _StrideMap(walkers, torques, limits, int(samples), rtol, atol)
-    x, residual, iterations = _fixed_point(stride_map, np.concatenate([q0, v0]), tolerance, max_iterations,
-                                           finite_difference_step, "find_stride_cycle", "periodic stride")
-    jacobian = stride_map.jacobian(x, finite_difference_step)
-    multipliers = floquet_multipliers(jacobian)
+    x, residual, iterations, jacobian, multipliers = _shoot(
+        stride_map, np.concatenate([q0, v0]), tolerance, max_iterations, finite_difference_step,
+        "find_stride_cycle", "periodic stride")
     steps = tuple(stride_map.steps(x))
     n = stride_map.n
     return StrideCycle(q=x[:n].copy(), v=x[n:].copy(), periods=tuple(s.period for s in steps),
@@ -375,6 +369,17 @@ def _swing_foot_normal_speed(walker: Walker, q: np.ndarray, v: np.ndarray) -> fl
     height = walker.swing_foot_position(symbol)[1]
     rate = casadi.Function("swing_foot_normal_speed", [symbol], [casadi.jacobian(height, symbol)])
     return float(np.array(rate(q)).ravel() @ np.asarray(v, dtype=float))
+
+
+def _shoot(step_map, x: np.ndarray, tolerance: float, max_iterations: int, finite_difference_step: float,
+           who: str, gait: str) -> tuple[np.ndarray, float, int, np.ndarray, np.ndarray]:
+    """The fixed point of step_map nearest x (`_fixed_point`), its residual and iterations, and
+    the map's Jacobian and Floquet multipliers there."""
+    _check_newton(tolerance, max_iterations)
+    _check_difference_step(finite_difference_step)
+    x, residual, iterations = _fixed_point(step_map, x, tolerance, max_iterations, finite_difference_step, who, gait)
+    jacobian = step_map.jacobian(x, finite_difference_step)
+    return x, residual, iterations, jacobian, floquet_multipliers(jacobian)
 
 
 def _fixed_point(step_map, x: np.ndarray, tolerance: float, max_iterations: int, finite_difference_step: float,

@@ -64,6 +64,8 @@ def test_leg_length_discrepancy_file_solves_to_the_python_stride(from_file):
     loaded, solution = from_file
     assert isinstance(loaded, st.LoadedMultiphase)
     assert [p.name for p in loaded.problem.phases] == ["left", "right"] and loaded.problem.periodic
+    # the guess: problems/passive-step.toml's solution, the passive gait (its objective IPOPT's zero)
+    assert all(p["guess"]["name"] == "solution" and p["guess"]["objective"] < 1e-12 for p in loaded.metadata["phases"])
     walkers, reference = python_stride()
     for mine, theirs in zip(loaded.walkers, walkers):
         assert pathlib.Path(mine.urdf).read_text() == theirs.urdf
