@@ -56,10 +56,6 @@ def summary_rows(results) -> list[tuple[str, str]]:
     rows.append(("nodes", _number(m["nodes"])))
     cycle = m.get("limit_cycle") or {}
     if m["kind"] == "multiphase":
-        for phase in m.get("phases") or []:
-            rows.append((f"phase {html.escape(phase['name'])}",
-                         f"{_number(phase['period_s'], 6, 's')}, step {_number(phase['step_length_m'], 6, 'm')}, "
-                         f"max |torque| {_number(phase['max_abs_torque'], 3, 'N m')}"))
         kind = html.escape(cycle.get("kind") or "")
         if cycle.get("found"):
             verdict = "stable" if m.get("stable") else "unstable"
