@@ -237,6 +237,29 @@ def test_period_two_stride_is_the_simulators_stable_attractor():
     matched(stability.floquet_multipliers, np.linalg.eigvals(product), 1e-5)
 
 
+@pytest.mark.slow
+def test_unequal_leg_replay_multipliers_are_those_of_the_two_steps_jacobians():
+    """At 20 mesh points per step the discrepancy file ends in another local optimum, whose heel
+    strikes do not graze. Its stride's open-loop replay is the short stance's step then the long
+    one's, each walker with its own torques: the stride's multipliers must be the eigenvalues of
+    J_right(x1) J_left(x0), each one-step Jacobian from `poincare_jacobian` at the fixed point's
+    two states. Tolerance: replayed torques have kinks at the nodes (fixed point to 1e-8, see
+    REPLAY_TOLERANCE), so the finite-difference Jacobians agree to ~1e-5 relative (2e-5 measured
+    on the equal-leg replay above); 1e-3 of the largest multiplier."""
+    loaded = load_problem("leg-length-discrepancy", nodes=20)
+    solution = loaded.solve(progress=False)
+    assert solution.success and solution.max_abs_torque > 1.0
+    stability = stride_stability(solution, loaded.walkers)
+    assert stability.kind == "open-loop torque replay" and stability.cycle is not None, stability.reason
+    assert stability.distance_from_solution < 1e-3  # the simulator's orbit is the collocated one
+    jacobians = []
+    for walker, phase, step in zip(loaded.walkers, solution.phases, stability.cycle.steps):
+        torque = torque_replay(walker, phase.t, phase.tau, list(phase.actuated))
+        jacobians.append(poincare_jacobian(walker, step.q[0], step.v[0], torque, max_step_time=2 * phase.period))
+    expected = np.linalg.eigvals(jacobians[1] @ jacobians[0])
+    matched(stability.floquet_multipliers, expected, 1e-3 * np.abs(expected).max())
+
+
 def test_stride_stability_says_why_there_are_no_multipliers(one_step):
     """A motion that is not periodic, or whose phases have no walker, has no stride map."""
     walker = st.Walker.compass()
