@@ -93,7 +93,7 @@ import math
 import pathlib
 import tomllib
 from collections.abc import Mapping
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -106,6 +106,9 @@ from .guesses import guess_from_results, guess_from_simulation
 from .problem import Problem, linear_configuration_guess, linear_walker_guess
 from .transcription import TRANSCRIPTIONS, Guess
 from .walker import LEGS_SWAP, Walker
+
+if TYPE_CHECKING:
+    from .multiphase_file import LoadedMultiphase
 
 PACKAGE_FOLDER = pathlib.Path(__file__).resolve().parent
 DEGREE = math.pi / 180
@@ -195,7 +198,7 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
                  guess_amplitude: float | None = None, guess_rate: float | None = None,
                  ipopt: dict[str, int | float | str] | None = None, transcription: str | None = None,
                  solver: str | None = None, solver_options: dict[str, int | float | str] | None = None,
-                 parameters: Mapping[str, Any] | None = None, check: bool = True) -> LoadedProblem:
+                 parameters: Mapping[str, Any] | None = None, check: bool = True) -> LoadedProblem | LoadedMultiphase:
     """Read and check a problem file; overrides (SI units: rad, rad/s) replace the file's values.
 
     `slope` replaces walker.slope, `nodes` transcription.nodes, `transcription` transcription.name,
@@ -203,7 +206,8 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
     [ipopt] table; `solver` replaces solver.name and `solver_options` go to the chosen solver
     (over [ipopt] for IPOPT, over [solver.options] for the others). `parameters` maps any of
     `problem_parameters(path_or_name)` (or their aliases and _deg forms; see the module docstring)
-    to a value, and wins over the keyword overrides. With `check`, the NLP
+    to a value, and wins over the keyword overrides (single-phase files only). A file with
+    [[phases]] gives a `LoadedMultiphase` (`spacetime.multiphase_file`). With `check`, the NLP
     is built once, so that an error only the model can detect (an unknown joint or frame in a
     module) is reported here, with the file's name, rather than when solving.
     """
@@ -222,10 +226,10 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
         chosen = solver or (data.get("solver") or {}).get("name", "ipopt")
         overrides.update({(f"ipopt.{key}" if chosen == "ipopt" else f"solver.options.{key}"): value
                           for key, value in solver_options.items()})
+    if parameters is not None and "phases" in data:  # sweeps and searches always pass them
+        raise ProblemError(f"{path}: parameters (sweep, search) are for single-phase problems; this file has "
+                           "[[phases]] (the keyword overrides apply to every phase)")
     if parameters:
-        if "phases" in data:
-            raise ProblemError(f"{path}: parameters (sweep, search) are for single-phase problems; this file has "
-                               "[[phases]] (the keyword overrides apply to every phase)")
         overrides.update(_resolve_parameters(path, data, parameters))
     outermost = _GUESS_SOLUTIONS.depth == 0
     _GUESS_SOLUTIONS.depth += 1

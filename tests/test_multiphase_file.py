@@ -420,6 +420,10 @@ def test_parameters_and_resume_are_single_phase(tmp_path, capsys):
         load_problem(path, parameters={"nodes": 5})
     with pytest.raises(ProblemError, match=r"stride.toml: parameters \(sweep, search\) are for single-phase"):
         problem_parameters(path)
+    assert main(["search", str(path), "--starts", "1", "--serial", "--out", str(tmp_path / "search")]) == 2
+    assert "stride.toml: parameters (sweep, search) are for single-phase" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--param", "nodes=5,6", "--serial", "--out", str(tmp_path / "sweep")]) == 2
+    assert "stride.toml: parameters (sweep, search) are for single-phase" in capsys.readouterr().err
     assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--resume"]) == 2
     assert "--resume: a multiphase solve keeps no checkpoint" in capsys.readouterr().err
 
