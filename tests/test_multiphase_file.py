@@ -273,6 +273,39 @@ def test_stride_stability_says_why_there_are_no_multipliers(one_step):
         st.find_stride_cycle([walker, walker], one_step.q[0], one_step.v[0], [None])
 
 
+def test_solution_guess_is_another_files_solution_on_this_mesh(tmp_path):
+    """[guess] name = "solution" in a single-phase file: problems/passive-step.toml is solved (its
+    own Hermite-Simpson mesh and multistart) and resampled onto 20 trapezoidal nodes, keeping its
+    duration and end states (the resampling is exact at the ends); from it one solve reaches the
+    passive gait (torques at IPOPT's zero; 1e-6 N m)."""
+    text = BASE.split("[[phases]]")[0].replace("periodic = true\n", "")
+    text = text.replace('name = "hermite-simpson"\nnodes = 6', 'name = "trapezoidal"\nnodes = 20')
+    text = text.replace('name = "linear"\namplitude_deg = 20\nrate_deg_per_s = 60', 'name = "solution"\nproblem = "passive-step"')
+    text += textwrap.dedent("""
+        [model]
+        urdf = "models/compass_walker.urdf"
+
+        [[constraints]]
+        module = "periodicity"
+
+        [[constraints]]
+        module = "heel_strike"
+        min_step_length = 0.05
+
+        [[constraints]]
+        module = "swing_foot_clearance"
+        """)
+    loaded = load_problem(write(tmp_path, text))
+    passive = load_problem("passive-step").solve(progress=False)
+    guess = loaded.guess
+    assert guess.q.shape == (2, 20)
+    assert guess.dt * 19 == pytest.approx(passive.period, rel=1e-12)
+    np.testing.assert_allclose(guess.q[:, [0, -1]], passive.q[[0, -1]].T, atol=1e-12)
+    assert loaded.metadata["guess"]["problem"] == str(ROOT / "problems" / "passive-step.toml")
+    solution = loaded.solve(progress=False)
+    assert solution.success and solution.max_abs_torque < 1e-6
+
+
 # --- errors in multiphase files ---------------------------------------------------------------------------
 BASE = """
 name = "stride"
