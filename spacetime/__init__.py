@@ -4,7 +4,7 @@ from .bifurcation import attractor, bifurcation_diagram, period_doubling_slope, 
 from .compass_walker import CompassWalkerParameters, compass_walker_urdf, write_compass_walker
 from .constraints import (CenterOfMassPosition, Duration, FixedState, FrameAboveGround, FrameOrientation,
                           FramePosition, HeelStrike, JointRange, JointVelocityRange, LengtheningVelocityLimit,
-                          Periodicity, Rest, SegmentAngleRange, SegmentAngularVelocityRange,
+                          MirrorSymmetric, Periodicity, Rest, SegmentAngleRange, SegmentAngularVelocityRange,
                           SwingFootClearance, TorqueRange, UrdfJointLimits)
 from .five_link_biped import FiveLinkBipedParameters, five_link_biped_urdf, write_five_link_biped
 from .contacts import Contact, contact_axes, contact_impulse, impact, impact_transition
@@ -16,6 +16,7 @@ from .limit_cycle import (LimitCycle, StrideCycle, StrideStability, find_limit_c
                           floquet_multipliers, poincare_map, stride_stability)
 from .errors import CompileError, ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
 from .mesh import MeshRefinement, refine_mesh
+from .mirror import MirrorMap, mirror_map, mirror_transition, mirrored_names
 from .model import ROOTS, Model
 from .modules import Module, register
 from .continuation import solve_continuation, with_weights
@@ -72,6 +73,8 @@ __all__ = [
     "MechanicalWork",
     "MeshRefinement",
     "MinimumTime",
+    "MirrorMap",
+    "MirrorSymmetric",
     "Model",
     "ModelError",
     "Module",
@@ -141,6 +144,9 @@ __all__ = [
     "load_problem",
     "load_results",
     "load_sweep",
+    "mirror_map",
+    "mirror_transition",
+    "mirrored_names",
     "multiphase_results",
     "node_fractions",
     "opensim_motion",

@@ -9,7 +9,8 @@ import casadi
 import numpy as np
 import pinocchio as pin
 
-from .errors import ProblemError
+from .errors import ModelError, ProblemError
+from .mirror import mirror_map
 from .modules import Module, register
 
 
@@ -138,25 +139,71 @@ class Periodicity(Module):
     """The last state, carried through a transition map, is the first state.
 
     transition "heel_strike": the walker's impact and leg relabelling (no final state is given,
-    only that it maps onto the initial one); "identity": plain periodicity.
+    only that it maps onto the initial one); "identity": plain periodicity; "mirror": the model's
+    left/right mirror image (`spacetime.mirror_map`), moved back by `forward` (m) along x: a
+    half-stride, periodic modulo the mirror and a forward step.
     """
 
     transition: str = "heel_strike"
+    forward: float = 0.0  # m; "mirror" only
     name = "periodicity"
     kind = "constraint"
     mx_ready = True
 
     def __post_init__(self):
-        if self.transition not in ("heel_strike", "identity"):
-            raise ProblemError(f"{self.name}: transition must be 'heel_strike' or 'identity', "
+        if self.transition not in PERIODICITY_TRANSITIONS:
+            raise ProblemError(f"{self.name}: transition must be one of {', '.join(PERIODICITY_TRANSITIONS)}, "
                                f"got {self.transition!r}")
+        if isinstance(self.forward, bool) or not isinstance(self.forward, (int, float)) or not math.isfinite(self.forward):
+            raise ProblemError(f"{self.name}: forward must be a finite number (m), got {self.forward!r}")
+        if self.forward and self.transition != "mirror":
+            raise ProblemError(f"{self.name}: a forward step goes with transition 'mirror', not '{self.transition}'")
 
     def add(self, problem, nodes, nlp):
         q_end, v_end = nodes.q[:, -1], nodes.v[:, -1]
         if self.transition == "heel_strike":
             q_end, v_end = problem.require_walker(self.name).heel_strike(q_end, v_end)
-        gap = casadi.vertcat(q_end - nodes.q[:, 0], v_end - nodes.v[:, 0])
+        elif self.transition == "mirror":
+            q_end, v_end = _mirror(self.name, problem.model).transition(self.forward)(q_end, v_end)
+        gap_q = q_end - nodes.q[:, 0]
+        if problem.model.nq != problem.model.nv:
+            # On the Lie group (a free-flyer's quaternion): nv rows, none repeating the transcription's
+            # unit-norm row.
+            gap_q = problem.model.difference(nodes.q[:, 0], q_end)
+        gap = casadi.vertcat(gap_q, v_end - nodes.v[:, 0])
         nlp.constrain(f"{self.name}({self.transition})", gap, nodes=[0])
+
+
+PERIODICITY_TRANSITIONS = ("heel_strike", "identity", "mirror")
+
+
+def _mirror(module: str, model):
+    """The model's mirror map, its ModelError as the module's ProblemError."""
+    try:
+        return mirror_map(model)
+    except ModelError as exc:
+        raise ProblemError(f"{module}: {exc}") from None
+
+
+@register
+@dataclass(frozen=True)
+class MirrorSymmetric(Module):
+    """The motion is its own left/right mirror image (`spacetime.mirror_map`): a squat, a jump
+    with both legs together. q equals its mirror image at every node; v and a at the first node
+    where they are decisions of their own (the transcription then carries the symmetry to the
+    other nodes, and imposing it there too would repeat constraints)."""
+
+    name = "mirror_symmetric"
+    kind = "constraint"
+    mx_ready = True
+
+    def add(self, problem, nodes, nlp):
+        mirror = _mirror(self.name, problem.model)
+        nlp.constrain(f"{self.name}(q)", mirror.configuration_asymmetry(nodes.q))
+        decisions = {variable[0] for variable in nlp.variables}
+        for label, quantity in (("v", nodes.v), ("a", nodes.a)):
+            if label in decisions:
+                nlp.constrain(f"{self.name}({label})", mirror.velocity_asymmetry(quantity[:, 0]), nodes=[0])
 
 
 @register

@@ -3,8 +3,9 @@
 Each `Phase` is a `Problem` (its own model or walker, transcription, node count, Duration,
 constraints and objectives) and the map from its last state to the next phase's first:
 "heel_strike" (the phase's walker: impact at its swing foot, legs relabelled into the next
-stance model), "identity", or a casadi.Function (q-, v-) -> (q+, v+). With `periodic=True` the
-last phase's transition carries its end onto the first phase's start: a stride of two steps of a
+stance model), "identity", "mirror" (the model's left/right mirror image, `spacetime.mirror`;
+`mirror_transition` adds a forward step) or a casadi.Function (q-, v-) -> (q+, v+). With
+`periodic=True` the last phase's transition carries its end onto the first phase's start: a stride of two steps of a
 walker with unequal legs, or a period-two gait.
 
 Every phase is built by its own `Problem.build`, unchanged, and its variables, constraint blocks
@@ -22,14 +23,15 @@ from dataclasses import dataclass, field
 import casadi
 import numpy as np
 
-from .errors import ProblemError, SolverError
+from .errors import ModelError, ProblemError, SolverError
+from .mirror import mirror_map
 from .nlp import NLP
 from .problem import Problem
 from .solve import (COMPILE_FROM_DOF, DEFAULT_IPOPT, _SOLVERS, Solution, _solution, objective_and_violations,
                     run_nlpsol, with_discretisation_error)
 from .transcription import Guess, Nodes
 
-TRANSITIONS = ("heel_strike", "identity")
+TRANSITIONS = ("heel_strike", "identity", "mirror")
 
 
 @dataclass
@@ -104,6 +106,11 @@ class MultiphaseProblem:
             if inputs != ((model.nq, 1), (model.nv, 1)):
                 raise ProblemError(f"{where}: the function takes inputs of sizes {inputs}, the phase's state is "
                                    f"q ({model.nq}, 1) and v ({model.nv}, 1)")
+        elif before.transition == "mirror":  # the left/right mirror image, no forward step
+            try:
+                function = mirror_map(model).transition()
+            except ModelError as exc:
+                raise ProblemError(f"{where} (mirror): {exc}") from None
         elif before.transition == "identity":
             q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
             function = casadi.Function("identity", [q, v], [q, v])

@@ -1,0 +1,281 @@
+"""The left/right mirror map: names, signs, and the geometry and dynamics it must respect.
+
+The independent checks use Pinocchio's numeric algorithms only (forward kinematics, CRBA, RNEA),
+with the reflection M = diag(1, -1, 1) written here: a mirrored configuration must put every
+frame at the reflection (p -> M p, R -> M R M) of its partner's placement, and for the velocity
+map S, M(mirror q) = S M(q) S^T and RNEA(mirror q, S v, S a) = S RNEA(q, v, a).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import casadi
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import spacetime as st
+
+M = np.diag([1.0, -1.0, 1.0])
+
+
+def _leg(side: str, y: float, thigh_mass: float = 1.0, knee_z: float = -0.4, names=("hip", "knee", "thigh", "shin")):
+    hip, knee, thigh, shin = (f"{side}{n}" for n in names)
+    return f"""
+  <link name="{thigh}"><inertial><origin xyz="0 0 -0.2"/><mass value="{thigh_mass}"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.002"/></inertial></link>
+  <link name="{shin}"><inertial><origin xyz="0.01 0 -0.2"/><mass value="0.5"/>
+    <inertia ixx="0.005" ixy="0" ixz="0.001" iyy="0.006" iyz="0" izz="0.001"/></inertial></link>
+  <link name="{side}foot"/>
+  <joint name="{hip}" type="revolute"><parent link="torso"/><child link="{thigh}"/>
+    <origin xyz="0 {y} 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="100" velocity="10"/></joint>
+  <joint name="{knee}" type="revolute"><parent link="{thigh}"/><child link="{shin}"/>
+    <origin xyz="0 0 {knee_z}"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="100" velocity="10"/></joint>
+  <joint name="{side}ankle" type="fixed"><parent link="{shin}"/><child link="{side}foot"/>
+    <origin xyz="0 0 -0.4"/></joint>"""
+
+
+def biped_urdf(right_thigh_mass: float = 1.0, right_knee_z: float = -0.4, sides=("left_", "right_")) -> str:
+    """A planar biped: a torso and two legs 0.2 m apart, hips and knees about y."""
+    return f"""<robot name="biped">
+  <link name="torso"><inertial><origin xyz="0.02 0 0.3"/><mass value="10"/>
+    <inertia ixx="0.3" ixy="0" ixz="0.01" iyy="0.3" iyz="0" izz="0.1"/></inertial></link>
+  {_leg(sides[0], 0.1)}
+  {_leg(sides[1], -0.1, right_thigh_mass, right_knee_z)}
+</robot>"""
+
+
+def _placements(model: st.Model, q: np.ndarray) -> list[pin.SE3]:
+    data = model.pinocchio.createData()
+    pin.framesForwardKinematics(model.pinocchio, data, q)
+    return [pin.SE3(p) for p in data.oMf]
+
+
+def _check_equivariance(model: st.Model, mirror: st.MirrorMap, tolerance: float, states: int = 3):
+    """Mirroring twice is the identity; every paired frame (and every frame mapped to itself)
+    lands at the reflection of its partner; the mass matrix and RNEA are equivariant. The
+    tolerance is the model's own asymmetry (its URDF decimals, or its base's center of mass)."""
+    S = mirror.v_matrix
+    np.testing.assert_array_equal(S @ S, np.eye(model.nv))
+    np.testing.assert_array_equal(mirror.q_matrix @ mirror.q_matrix, np.eye(model.nq))
+    rng = np.random.default_rng(7)
+    frames = model.frame_names
+    unmirrored = {name for name, _ in mirror.unmirrored_frames}
+    data = model.pinocchio.createData()
+    for _ in range(states):
+        q, v = model.random_state(rng)
+        a = rng.uniform(-1, 1, model.nv)
+        qm = mirror.configuration(q)
+        np.testing.assert_allclose(mirror.configuration(qm), q, atol=1e-15)
+        original, mirrored = _placements(model, q), _placements(model, qm)
+        for i, name in enumerate(frames[1:], start=1):
+            if name in unmirrored:
+                continue
+            # a frame name may be used twice (ANYmal's joint and fixed-joint frames): k-th with k-th
+            k = frames[:i].count(name)
+            j = [n for n, other in enumerate(frames) if other == mirror.partner(name)][k]
+            np.testing.assert_allclose(mirrored[j].translation, M @ original[i].translation, atol=tolerance)
+            np.testing.assert_allclose(mirrored[j].rotation, M @ original[i].rotation @ M, atol=tolerance)
+        mass = pin.crba(model.pinocchio, data, q).copy()
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        mass_m = pin.crba(model.pinocchio, data, qm).copy()
+        mass_m = np.triu(mass_m) + np.triu(mass_m, 1).T
+        scale = np.abs(mass).max()
+        np.testing.assert_allclose(mass_m, S @ mass @ S.T, atol=tolerance * scale)
+        tau = pin.rnea(model.pinocchio, data, q, v, a).copy()
+        tau_m = pin.rnea(model.pinocchio, data, qm, S @ v, S @ a).copy()
+        np.testing.assert_allclose(tau_m, S @ tau, atol=tolerance * np.abs(tau).max())
+
+
+# --- names ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("name, expected", [
+    ("leg_left_1_joint", ["leg_right_1_joint"]), ("l_hip", ["r_hip"]), ("hip_l", ["hip_r"]),
+    ("L_elbow", ["R_elbow"]), ("FL_HAA", ["FR_HAA"]), ("LF_HAA", ["RF_HAA"]), ("RH_KFE", ["LH_KFE"]),
+    ("RL_calf_joint", ["RR_calf_joint"]), ("LeftUpLeg", ["RightUpLeg"]), ("hipLeft", ["hipRight"]),
+    ("lHip", ["rHip"]), ("RARM_ELBOW", ["LARM_ELBOW"]), ("LEFT-knee", ["RIGHT-knee"]),
+    ("torso_2_joint", []), ("root_joint", []), ("FH", []), ("lr", []),
+])
+def test_mirrored_names(name, expected):
+    """The name rules: a side token swapped (case kept) where it stands alone between separators,
+    as the side letter of a leg code (FL, RL = rear left, LF, RH) or as a camel-case/prefix word."""
+    assert st.mirrored_names(name) == expected
+
+
+# --- real robots ----------------------------------------------------------------------------
+def test_solo12_mirror_map():
+    """Solo-12 (FL/FR/HL/HR): the legs swap, the abduction joints (HAA, about x) change sign, the
+    flexion joints (about y) keep it; the base's y, and its quaternion's x and z, change sign."""
+    solo = st.Model.from_robot("solo12")
+    mirror = st.mirror_map(solo)
+    assert ("FL_HAA", "FR_HAA") in mirror.joint_pairs and ("HL_KFE", "HR_KFE") in mirror.joint_pairs
+    assert ("FL_FOOT", "FR_FOOT") in mirror.frame_pairs and mirror.unmirrored_frames == ()
+    q = np.arange(1.0, solo.nq + 1)
+    qm = mirror.configuration(q)
+    np.testing.assert_array_equal(qm[:7], [1, -2, 3, -4, 5, -6, 7])
+    fl, fr = (solo.configuration_index(f"{leg}_HAA") for leg in ("FL", "FR"))
+    assert qm[fr] == -q[fl] and qm[fr + 1] == q[fl + 1] and qm[fr + 2] == q[fl + 2]
+    np.testing.assert_array_equal(np.diag(mirror.v_matrix)[:6], [1, -1, 1, -1, 1, -1])
+    assert mirror.forward_index == 0
+    _check_equivariance(solo, mirror, 1e-5)  # Solo's URDF is symmetric to 9e-7 (its decimals)
+
+
+@pytest.mark.parametrize("robot, tolerance, pairs", [
+    ("talos_reduced", 2e-3, 14),  # the base's center of mass is 2.6 mm off the sagittal plane
+    ("anymal_c_simple_description/anymal", 2e-4, 6),  # LF/RF/LH/RH; the base's COM off by 0.1 mm
+    ("simple_humanoid", 1e-5, 13),  # LLEG_/RLEG_ prefixes, exactly symmetric
+    ("bolt", 1e-5, 3),
+])
+def test_robots_mirror_maps(robot, tolerance, pairs):
+    """Humanoids and quadrupeds of example-robot-data, each to its own asymmetry."""
+    model = st.Model.from_robot(robot)
+    mirror = st.mirror_map(model, tolerance=tolerance)
+    assert len(mirror.joint_pairs) == pairs
+    _check_equivariance(model, mirror, 10 * tolerance)
+
+
+def test_talos_signs_and_its_asymmetric_base():
+    """Talos's legs: hip yaw (about z) and roll (about x) change sign, pitch (about y) keeps it.
+    At the default tolerance the map is refused: the base's center of mass is off the sagittal
+    plane (its URDF), and the message says which body and by how much."""
+    talos = st.Model.from_robot("talos_reduced")
+    with pytest.raises(st.ModelError, match=r"the body of joint 'root_joint' \(no partner by name or pairs: "
+                                            r"mapped to itself\) is not its own mirror image.*relative mismatch 0.001, expected below 1e-05"):
+        st.mirror_map(talos)
+    mirror = st.mirror_map(talos, tolerance=2e-3)
+    q = np.zeros(talos.nq)
+    for joint, angle in (("leg_left_1_joint", 0.1), ("leg_left_2_joint", 0.2), ("leg_left_3_joint", 0.3)):
+        q[talos.configuration_index(joint)] = angle
+    qm = mirror.configuration(q)
+    assert [qm[talos.configuration_index(f"leg_right_{k}_joint")] for k in (1, 2, 3)] == [-0.1, -0.2, 0.3]
+    assert ("gripper_left_joint", "gripper_right_joint") in mirror.joint_pairs
+    # The tool frames at the wrists are turned differently on the two sides: no mirror image.
+    with pytest.raises(st.ModelError, match=r"frame 'wrist_left_tool_joint' has no mirror image"):
+        mirror.partner("wrist_left_tool_joint")
+
+
+# --- small models written here --------------------------------------------------------------
+def test_planar_biped_mirror_map_and_transition():
+    """A planar-xz biped with left_/right_ legs: the legs swap with their signs kept (hips and
+    knees about y), the base's (x, z, pitch) is its own mirror image; the transition moves the
+    mirror image back by the forward step along x, on numbers and on casadi symbols alike."""
+    biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
+    mirror = st.mirror_map(biped)
+    assert mirror.joint_pairs == (("left_hip", "right_hip"), ("left_knee", "right_knee"))
+    assert ("left_foot", "right_foot") in mirror.frame_pairs
+    assert mirror.q_sign == (1.0,) * biped.nq
+    q = np.array([0.3, 0.9, 0.1, 0.4, -0.5, -0.2, 0.7])
+    np.testing.assert_array_equal(mirror.configuration(q), [0.3, 0.9, 0.1, -0.2, 0.7, 0.4, -0.5])
+    _check_equivariance(biped, mirror, 1e-12)
+    v = np.arange(7.0)
+    q_plus, v_plus = st.mirror_transition(biped, forward=0.25)(q, v)
+    np.testing.assert_allclose(np.array(q_plus).ravel(), mirror.configuration(q) - [0.25, 0, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(np.array(v_plus).ravel(), mirror.velocity(v))
+    nodes = casadi.SX.sym("q", biped.nq, 3)
+    mirrored = casadi.Function("f", [nodes], [mirror.configuration(nodes)])(np.repeat(q[:, None], 3, axis=1))
+    np.testing.assert_array_equal(np.array(mirrored), np.repeat(mirror.configuration(q)[:, None], 3, axis=1))
+
+
+def test_fixed_root_forward_step_is_refused():
+    fixed = st.Model.from_urdf(biped_urdf(), root="fixed")
+    with pytest.raises(st.ModelError, match="a forward step needs a base that translates along x"):
+        st.mirror_transition(fixed, forward=0.1)
+
+
+@pytest.mark.parametrize("urdf, message", [
+    (biped_urdf(right_knee_z=-0.45), r"joint 'right_knee' is not the mirror image of 'left_knee' "
+                                     r"\(paired by name or pairs\): at the neutral configuration"),
+    (biped_urdf(right_thigh_mass=1.2), r"the body of joint 'right_hip' does not mirror the body of 'left_hip': "
+                                       r"mass 1.2 kg against 1 kg"),
+])
+def test_asymmetric_biped_is_refused(urdf, message):
+    """A leg 5 cm longer, or a thigh 20% heavier, on the right: the names pair the legs, the
+    geometry does not."""
+    with pytest.raises(st.ModelError, match=message):
+        st.mirror_map(st.Model.from_urdf(urdf, root="planar-xz"))
+
+
+def test_names_that_do_not_tell_are_paired_by_hand():
+    """Legs called a_ and b_: without pairs, each leg is its own mirror image and the check
+    refuses the hip; with pairs the map is the left/right biped's (frames follow their joints);
+    a wrong pairing (a hip with a knee) is refused by the same check."""
+    biped = st.Model.from_urdf(biped_urdf(sides=("a_", "b_")), root="planar-xz")
+    with pytest.raises(st.ModelError, match=r"the body of joint 'a_hip' \(no partner by name or pairs: mapped to "
+                                            r"itself\) is not its own mirror image: mass 1 kg against 1 kg, center"):
+        st.mirror_map(biped)
+    mirror = st.mirror_map(biped, pairs={"a_hip": "b_hip", "a_knee": "b_knee"})
+    reference = st.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
+    assert (mirror.q_index, mirror.q_sign) == (reference.q_index, reference.q_sign)
+    assert mirror.partner("a_foot") == "b_foot"
+    _check_equivariance(biped, mirror, 1e-12)
+    with pytest.raises(st.ModelError, match=r"joint 'b_knee' is not the mirror image of 'a_hip'"):
+        st.mirror_map(biped, pairs={"a_hip": "b_knee", "a_knee": "b_hip"})
+
+
+@pytest.mark.parametrize("pairs, message", [
+    ({"a_hip": "nope"}, r"pairs: 'nope' is neither a joint nor a frame; joints: root_joint, a_hip"),
+    ({"a_hip": "b_hip", "b_hip": "a_knee"}, r"pairs: 'b_hip' is paired with both 'a_hip' and 'a_knee'"),
+    ({"a_hip": "b_foot"}, r"pairs: 'a_hip' and 'b_foot' must both be joints or both frames"),
+    (["a_hip", "b_hip"], r"pairs must be a dict of joint \(or frame\) name -> name"),
+])
+def test_bad_pairs(pairs, message):
+    biped = st.Model.from_urdf(biped_urdf(sides=("a_", "b_")), root="planar-xz")
+    with pytest.raises(st.ModelError, match=message):
+        st.mirror_map(biped, pairs=pairs)
+
+
+def test_ambiguous_names_gravity_and_plane_are_refused():
+    """A name that could pair with two others; gravity with a sideways part (its mirror image
+    is another gravity); a plane other than the sagittal one; a tolerance that is no fraction."""
+    ambiguous = biped_urdf(sides=("l_x_l_", "r_x_l_")).replace('name="torso"', 'name="torso"', 1)
+    ambiguous = ambiguous.replace("</robot>", _leg("l_x_r_", 0.3) + "\n</robot>")
+    with pytest.raises(st.ModelError, match=r"joint 'l_x_l_hip' could pair by name with any of l_x_r_hip, r_x_l_hip"):
+        st.mirror_map(st.Model.from_urdf(ambiguous, root="planar-xz"))
+    biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
+    biped.gravity = [0, 1, -9.81]
+    with pytest.raises(st.ModelError, match=r"gravity \(0, 1, -9.81\) m/s\^2 is not symmetric about the xz plane"):
+        st.mirror_map(biped)
+    with pytest.raises(st.ModelError, match=r"mirror plane 'yz' is not one of xz"):
+        st.mirror_map(biped, plane="yz")
+    with pytest.raises(st.ModelError, match=r"mirror tolerance must be a number between 0 and 1, got 0"):
+        st.mirror_map(biped, tolerance=0)
+
+
+def test_mirror_map_checks_array_sizes():
+    mirror = st.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
+    with pytest.raises(st.ModelError, match=r"mirror: q has shape \(3,\), the model needs 7 rows"):
+        mirror.configuration(np.zeros(3))
+    with pytest.raises(st.ModelError, match=r"mirror: v has 2 rows, the model 7"):
+        mirror.velocity(casadi.SX.sym("v", 2))
+
+
+# --- use in problems ------------------------------------------------------------------------
+def test_mirror_is_a_multiphase_transition():
+    """"mirror" is one of the transitions a phase (and a problem file) can name; the map built
+    for it is the model's mirror map."""
+    from spacetime.multiphase import TRANSITIONS
+
+    assert "mirror" in TRANSITIONS
+    biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
+    problem = st.Problem(model=biped, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()])
+    motion = st.MultiphaseProblem([st.Phase(problem, transition="mirror")], periodic=True)
+    q, v = np.linspace(-1, 1, 7), np.arange(7.0)
+    q_plus, v_plus = motion._maps[0](q, v)
+    mirror = st.mirror_map(biped)
+    np.testing.assert_array_equal(np.array(q_plus).ravel(), mirror.configuration(q))
+    np.testing.assert_array_equal(np.array(v_plus).ravel(), mirror.velocity(v))
+
+
+def test_mirror_transition_of_an_asymmetric_model_names_the_phase():
+    lopsided = st.Model.from_urdf(biped_urdf(right_thigh_mass=1.2), root="planar-xz")
+    problem = st.Problem(model=lopsided, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()],
+                         name="step")
+    with pytest.raises(st.ProblemError, match=r"transition 'step' -> 'step' \(mirror\): .*the body of joint 'right_hip'"):
+        st.MultiphaseProblem([st.Phase(problem, transition="mirror")], periodic=True)
+
+
+def test_periodicity_forward_needs_the_mirror():
+    with pytest.raises(st.ProblemError, match="periodicity: a forward step goes with transition 'mirror', not 'identity'"):
+        st.Periodicity("identity", forward=0.3)
+    with pytest.raises(st.ProblemError, match="periodicity: transition must be one of heel_strike, identity, mirror"):
+        st.Periodicity("mirrored")
