@@ -430,10 +430,11 @@ def _check_geometry(model, M, q_map, v_map, frame_pairs, blocks, tolerance: floa
                          f"'{pinocchio_model.names[joint_id]}'" if other_id != joint_id else
                          f"the body of joint '{pinocchio_model.names[joint_id]}' (no partner by name or pairs: mapped "
                          "to itself) is not its own mirror image")
+                offset = float(np.linalg.norm(world_m.lever - M @ world.lever))
                 raise ModelError(
-                    f"{model.source}: {which}: mass {world_m.mass:.6g} kg against {world.mass:.6g} kg, "
-                    f"center of mass {_vector(world_m.lever)} m against the reflection {_vector(M @ world.lever)} m "
-                    f"(relative mismatch {max(errors):.2g}, expected below {tolerance:g})")
+                    f"{model.source}: {which}: mass {world_m.mass:.6g} kg against {world.mass:.6g} kg, center of "
+                    f"mass {offset:.3g} m from the reflection's (relative mismatch {max(errors):.2g}, expected below "
+                    f"{tolerance:g})")
     return pairs, unmirrored, largest
 
 

@@ -279,3 +279,110 @@ def test_periodicity_forward_needs_the_mirror():
         st.Periodicity("identity", forward=0.3)
     with pytest.raises(st.ProblemError, match="periodicity: transition must be one of heel_strike, identity, mirror"):
         st.Periodicity("mirrored")
+
+
+SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+SOLO_STANDING = [0, 0, 0.222946147, 0, 0, 0, 1, 0, 0.8, -1.6, 0, 0.8, -1.6, 0, -0.8, 1.6, 0, -0.8, 1.6]
+
+
+def solo_sway(solo: st.Model, nodes: int = 7, shift: float = 0.02, duration: float = 0.5):
+    """Half a period of a lateral sway of Solo-12: at rest with its center of mass `shift` (m) to
+    the left, it ends at the mirror image of its start (Periodicity("mirror")): at rest, as far
+    to the right; the next half-period is the mirror image of this one. Feet held where they
+    stand, trunk level, least integral of squared torques."""
+    q0 = np.array(SOLO_STANDING)
+    data = solo.pinocchio.createData()
+    pin.framesForwardKinematics(solo.pinocchio, data, q0)
+    com = pin.centerOfMass(solo.pinocchio, data, q0)
+    problem = st.Problem(
+        model=solo, transcription=st.Trapezoidal(nodes=nodes), name="solo sway",
+        contacts=[st.Contact(f, mu=0.8, point=tuple(data.oMf[solo.frame_id(f)].translation)) for f in SOLO_FEET],
+        constraints=[st.Duration(duration, duration), st.Rest("initial"), st.Periodicity("mirror"),
+                     st.CenterOfMassPosition(at=0.0, y=shift, z=com[2]), st.FrameOrientation("base_link"),
+                     st.UrdfJointLimits()],
+        objectives=[st.TorqueSquared(integral=True)])
+    return problem, st.Guess(q=np.repeat(q0[:, None], nodes, axis=1), dt=duration / (nodes - 1))
+
+
+@pytest.mark.slow
+def test_solo_sway_is_periodic_modulo_the_mirror():
+    """The solved half-period ends at the mirror image of its start: checked with the joints'
+    names and Pinocchio's center of mass (the front-left leg ends where the front-right began,
+    abduction negated; the center of mass 2 cm to the right, at rest). And the mirrored half-period
+    is a motion too: at every node, RNEA at the mirrored state minus the mirrored contact forces
+    (reflected, M f, and moved to the partner foot) gives zero on the base and the mirrored
+    torques S tau on the motors. Tolerances: IPOPT's tol 1e-9 on torques of order 1 N m."""
+    solo = st.Model.from_robot("solo12")
+    problem, guess = solo_sway(solo)
+    solution = st.solve(problem, guess, {"tol": 1e-9}, progress=False, compiled=False, check_discretisation=False)
+    assert solution.success, solution.status
+    first, last = solution.q[0], solution.q[-1]
+    data = solo.pinocchio.createData()
+    assert pin.centerOfMass(solo.pinocchio, data, first)[1] == pytest.approx(0.02, abs=1e-9)
+    assert pin.centerOfMass(solo.pinocchio, data, last)[1] == pytest.approx(-0.02, abs=1e-9)
+    np.testing.assert_allclose(solution.v[-1], 0, atol=1e-9)
+    for left, right in (("FL", "FR"), ("HL", "HR")):
+        for joint, sign in (("HAA", -1), ("HFE", 1), ("KFE", 1)):
+            i, j = (solo.configuration_index(f"{leg}_{joint}") for leg in (left, right))
+            assert last[i] == pytest.approx(sign * first[j], abs=1e-9)
+            assert last[j] == pytest.approx(sign * first[i], abs=1e-9)
+    mirror = st.mirror_map(solo)
+    S = mirror.v_matrix
+    actuated = [solo.velocity_index(j) for j in solution.actuated]
+    tau = np.zeros((solution.nodes, solo.nv))
+    tau[:, actuated] = solution.tau
+    for k in range(solution.nodes):
+        q, v, a = solution.q[k], solution.v[k], solution.a[k]
+        original = pin.rnea(solo.pinocchio, data, q, v, a).copy()
+        mirrored = pin.rnea(solo.pinocchio, data, mirror.configuration(q), S @ v, S @ a).copy()
+        for foot in SOLO_FEET:
+            f = solution.forces[foot][k]
+            J = pin.computeFrameJacobian(solo.pinocchio, data, q, solo.frame_id(foot), pin.LOCAL_WORLD_ALIGNED)
+            original -= J[:3].T @ f
+            J = pin.computeFrameJacobian(solo.pinocchio, data, mirror.configuration(q),
+                                         solo.frame_id(mirror.partner(foot)), pin.LOCAL_WORLD_ALIGNED)
+            mirrored -= J[:3].T @ (M @ f)
+        np.testing.assert_allclose(original, tau[k], atol=1e-8)  # the solved half: Newton's laws hold
+        # Solo's URDF is symmetric to 9e-7 of its reach and mass (its decimals, `largest_error`):
+        # in torques up to 0.6 N m that is up to 3e-5 N m of difference.
+        np.testing.assert_allclose(mirrored, S @ tau[k], atol=1e-4)
+
+
+def _biped_swing(model: st.Model, transcription, constraints=()):
+    """The biped hanging from a motored pivot at its torso (root revolute-y) moves its legs
+    together from one posture to another in 1 s, at rest at both ends, least squared torques."""
+    start, end = [0.0, 0.3, -0.5, 0.3, -0.5], [0.2, -0.4, -0.2, -0.4, -0.2]
+    problem = st.Problem(model=model, transcription=transcription, name="swing",
+                         constraints=[st.FixedState("initial", q=start, v=[0] * 5),
+                                      st.FixedState("final", q=end, v=[0] * 5), st.Duration(1, 1), *constraints],
+                         objectives=[st.TorqueSquared(integral=True)])
+    n = len(st.node_fractions(transcription))
+    q = np.linspace(start, end, n).T
+    q[1] += 0.3 * np.sin(np.linspace(0, np.pi, n))  # the left hip off the symmetric path
+    return problem, st.Guess(q=q, dt=1 / (n - 1))
+
+
+@pytest.mark.parametrize("transcription", [st.FiniteDifferences(nodes=15), st.HermiteSimpson(nodes=15)])
+def test_mirror_symmetric_changes_nothing_when_the_optimum_is_symmetric(transcription):
+    """The swing is a symmetric problem: from a guess with the left hip off the symmetric path,
+    its optimum is symmetric anyway (q, v and a, to 1e-9), and `mirror_symmetric` (q at every
+    node; v and a at the first node for Hermite-Simpson, whose v and a are decisions) finds the
+    same cost (to 1e-9 relative: IPOPT's tol 1e-10)."""
+    biped = st.Model.from_urdf(biped_urdf(), root="revolute-y")
+    mirror = st.mirror_map(biped)
+    free, guess = _biped_swing(biped, transcription)
+    symmetric, _ = _biped_swing(biped, transcription, [st.MirrorSymmetric()])
+    solutions = [st.solve(p, guess, {"tol": 1e-10}, progress=False, compiled=False, check_discretisation=False)
+                 for p in (free, symmetric)]
+    assert all(s.success for s in solutions)
+    for quantity in ("v", "a"):
+        assert np.abs(mirror.velocity_asymmetry(getattr(solutions[0], quantity).T)).max() < 1e-9
+    assert np.abs(mirror.configuration_asymmetry(solutions[0].q.T)).max() < 1e-9
+    assert solutions[1].objective == pytest.approx(solutions[0].objective, rel=1e-9)
+
+
+def test_mirror_symmetric_on_an_asymmetric_model_is_refused():
+    lopsided = st.Model.from_urdf(biped_urdf(right_thigh_mass=1.2), root="revolute-y")
+    problem, guess = _biped_swing(lopsided, st.FiniteDifferences(nodes=5), [st.MirrorSymmetric()])
+    with pytest.raises(st.ProblemError, match=r"mirror_symmetric: .*the body of joint 'right_hip' does not mirror"):
+        st.solve(problem, guess, progress=False)
