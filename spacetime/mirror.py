@@ -99,7 +99,7 @@ class MirrorMap:
     permutations: mirrored q[i] = q_sign[i] * q[q_index[i]] (and the same for v, accelerations
     and generalized forces with v_index, v_sign). Built by `mirror_map`; an involution."""
 
-    model: str  # the model's source
+    source: str  # the model's source (its URDF file)
     plane: str
     joint_pairs: tuple[tuple[str, str], ...]  # (joint, partner), each pair once; the others map to themselves
     frame_pairs: tuple[tuple[str, str], ...]
@@ -145,7 +145,7 @@ class MirrorMap:
         without a mirror image."""
         for frame, error in self.unmirrored_frames:
             if frame == name:
-                raise ModelError(f"{self.model}: frame '{name}' has no mirror image in this model (the geometric "
+                raise ModelError(f"{self.source}: frame '{name}' has no mirror image in this model (the geometric "
                                  f"check found it {error:.2g} away, relative to the model's reach)")
         for a, b in self.joint_pairs + self.frame_pairs:
             if name in (a, b):
@@ -157,9 +157,10 @@ class MirrorMap:
 
         A half-stride that advanced by `forward` ends, through this map, where it started:
         periodic modulo the mirror map and a forward step (a multiphase transition)."""
-        forward = float(forward)
+        if isinstance(forward, bool) or not isinstance(forward, (int, float)) or not math.isfinite(forward):
+            raise ModelError(f"{self.source}: the forward step must be a finite number (m), got {forward!r}")
         if forward != 0.0 and self.forward_index is None:
-            raise ModelError(f"{self.model}: a forward step needs a base that translates along x (a free-flyer "
+            raise ModelError(f"{self.source}: a forward step needs a base that translates along x (a free-flyer "
                              "or planar-xz root); this model has none")
         nq, nv = len(self.q_index), len(self.v_index)
         q, v = casadi.SX.sym("q", nq), casadi.SX.sym("v", nv)
@@ -488,7 +489,7 @@ def mirror_map(model, pairs: dict[str, str] | None = None, plane: str = "xz",
     frames, names = model.pinocchio.frames, model.pinocchio.names
     joint_pairs = tuple(sorted({tuple(sorted((names[a], names[b]))) for a, b, _ in blocks if a != b}))
     frame_names = tuple(sorted({tuple(sorted((frames[a].name, frames[b].name))) for a, b in frame_pairs if a != b}))
-    return MirrorMap(model=model.source, plane=plane, joint_pairs=joint_pairs, frame_pairs=frame_names,
+    return MirrorMap(source=model.source, plane=plane, joint_pairs=joint_pairs, frame_pairs=frame_names,
                      unmirrored_frames=tuple(unmirrored), q_index=tuple(q_map[0]), q_sign=tuple(q_map[1]),
                      v_index=tuple(v_map[0]), v_sign=tuple(v_map[1]), forward_index=_forward_index(model),
                      largest_error=largest)
