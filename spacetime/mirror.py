@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi
@@ -131,14 +132,15 @@ class MirrorMap:
         """The mirror image of v (or of an acceleration, or of generalized forces): numpy or casadi."""
         return _apply(v, self.v_index, self.v_sign, "v")
 
-    def configuration_asymmetry(self, q):
+    def configuration_asymmetry(self, q, entries: Sequence[int] | None = None):
         """The independent rows of q - mirror(q) (one per pair, one per entry that changes sign):
-        zero exactly when q is its own mirror image. numpy or casadi, a vector or (nq, nodes)."""
-        return _asymmetry(q, self.q_index, self.q_sign, "q")
+        zero exactly when q is its own mirror image. numpy or casadi, a vector or (nq, nodes);
+        `entries`: only the rows of these q indices."""
+        return _asymmetry(q, self.q_index, self.q_sign, "q", entries)
 
-    def velocity_asymmetry(self, v):
+    def velocity_asymmetry(self, v, entries: Sequence[int] | None = None):
         """The independent rows of v - mirror(v), as `configuration_asymmetry` (also for accelerations)."""
-        return _asymmetry(v, self.v_index, self.v_sign, "v")
+        return _asymmetry(v, self.v_index, self.v_sign, "v", entries)
 
     def partner(self, name: str) -> str:
         """The mirror partner of a joint or frame (itself when it has none); ModelError for a frame
@@ -189,8 +191,9 @@ def _apply(x, index, sign, label):
     return signs * x[list(index)]
 
 
-def _asymmetry(x, index, sign, label):
-    rows = [i for i, (j, s) in enumerate(zip(index, sign)) if j > i or (j == i and s < 0)]
+def _asymmetry(x, index, sign, label, entries=None):
+    rows = [i for i, (j, s) in enumerate(zip(index, sign))
+            if (j > i or (j == i and s < 0)) and (entries is None or i in entries)]
     difference = x - _apply(x, index, sign, label)
     return difference[rows, :] if isinstance(difference, (casadi.SX, casadi.MX, casadi.DM)) else difference[rows]
 

@@ -8,7 +8,7 @@ map S, M(mirror q) = S M(q) S^T and RNEA(mirror q, S v, S a) = S RNEA(q, v, a).
 
 from __future__ import annotations
 
-import logging
+import dataclasses
 
 import casadi
 import numpy as np
@@ -386,3 +386,33 @@ def test_mirror_symmetric_on_an_asymmetric_model_is_refused():
     problem, guess = _biped_swing(lopsided, st.FiniteDifferences(nodes=5), [st.MirrorSymmetric()])
     with pytest.raises(st.ProblemError, match=r"mirror_symmetric: .*the body of joint 'right_hip' does not mirror"):
         st.solve(problem, guess, progress=False)
+
+
+@pytest.mark.slow
+def test_solo_squat_with_a_symmetric_base_is_the_squat():
+    """problems/solo-squat.toml is a symmetric problem and its optimum is symmetric: adding
+    `mirror_symmetric(base_only)` (the base's y, roll and yaw at every node; the feet held at
+    mirrored points make the joints follow) finds the same cost (to 1e-8 relative, IPOPT's tol
+    1e-9) and a motion that is its own mirror image in every coordinate (1e-8)."""
+    loaded = st.load_problem("solo-squat")
+    free = st.solve(loaded.problem, loaded.guess, loaded.ipopt, progress=False, compiled=False,
+                    check_discretisation=False)
+    problem = dataclasses.replace(loaded.problem, constraints=[*loaded.problem.constraints,
+                                                               st.MirrorSymmetric(base_only=True)])
+    symmetric = st.solve(problem, loaded.guess, loaded.ipopt, progress=False, compiled=False,
+                         check_discretisation=False)
+    assert free.success and symmetric.success
+    assert symmetric.objective == pytest.approx(free.objective, rel=1e-8)
+    mirror = st.mirror_map(problem.model)
+    for solution in (free, symmetric):
+        assert np.abs(mirror.configuration_asymmetry(solution.q.T)).max() < 1e-8
+        assert np.abs(mirror.velocity_asymmetry(solution.v.T)).max() < 1e-8
+
+
+def test_mirror_symmetric_base_only_needs_a_floating_base():
+    biped = st.Model.from_urdf(biped_urdf(), root="revolute-y")
+    problem, guess = _biped_swing(biped, st.FiniteDifferences(nodes=5), [st.MirrorSymmetric(base_only=True)])
+    with pytest.raises(st.ProblemError, match=r"mirror_symmetric: base_only needs a floating base"):
+        st.solve(problem, guess, progress=False)
+    with pytest.raises(st.ProblemError, match=r"mirror_symmetric: base_only must be true or false, got 'yes'"):
+        st.MirrorSymmetric(base_only="yes")
