@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import ModelError, ProblemError
-from .mirror import mirror_map
+from .mirror import TOLERANCE as MIRROR_TOLERANCE, mirror_map
 from .modules import Module, register
 
 
@@ -146,6 +146,7 @@ class Periodicity(Module):
 
     transition: str = "heel_strike"
     forward: float = 0.0  # m; "mirror" only
+    mirror_tolerance: float = MIRROR_TOLERANCE  # "mirror" only: the model's asymmetry allowed (see mirror_map)
     name = "periodicity"
     kind = "constraint"
     mx_ready = True
@@ -164,7 +165,8 @@ class Periodicity(Module):
         if self.transition == "heel_strike":
             q_end, v_end = problem.require_walker(self.name).heel_strike(q_end, v_end)
         elif self.transition == "mirror":
-            q_end, v_end = _mirror(self.name, problem.model).transition(self.forward)(q_end, v_end)
+            mirror = _mirror(self.name, problem.model, self.mirror_tolerance)
+            q_end, v_end = mirror.transition(self.forward)(q_end, v_end)
         gap_q = q_end - nodes.q[:, 0]
         if problem.model.nq != problem.model.nv:
             # On the Lie group (a free-flyer's quaternion): nv rows, none repeating the transcription's
@@ -177,10 +179,10 @@ class Periodicity(Module):
 PERIODICITY_TRANSITIONS = ("heel_strike", "identity", "mirror")
 
 
-def _mirror(module: str, model):
+def _mirror(module: str, model, tolerance: float):
     """The model's mirror map, its ModelError as the module's ProblemError."""
     try:
-        return mirror_map(model)
+        return mirror_map(model, tolerance=tolerance)
     except ModelError as exc:
         raise ProblemError(f"{module}: {exc}") from None
 
@@ -199,6 +201,7 @@ class MirrorSymmetric(Module):
     """
 
     base_only: bool = False
+    tolerance: float = MIRROR_TOLERANCE  # the model's asymmetry allowed (see mirror_map)
     name = "mirror_symmetric"
     kind = "constraint"
     mx_ready = True
@@ -209,7 +212,7 @@ class MirrorSymmetric(Module):
 
     def add(self, problem, nodes, nlp):
         model = problem.model
-        mirror = _mirror(self.name, model)
+        mirror = _mirror(self.name, model, self.tolerance)
         q_entries = v_entries = None
         if self.base_only:
             if model.nv == 0 or model.pinocchio.joints[1].shortname() not in ("JointModelFreeFlyer",

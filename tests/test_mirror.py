@@ -416,3 +416,40 @@ def test_mirror_symmetric_base_only_needs_a_floating_base():
         st.solve(problem, guess, progress=False)
     with pytest.raises(st.ProblemError, match=r"mirror_symmetric: base_only must be true or false, got 'yes'"):
         st.MirrorSymmetric(base_only="yes")
+
+
+def test_mirror_modules_from_a_problem_file_table_and_their_tolerance():
+    """Problem files name the modules by table: periodicity with transition "mirror" and a
+    forward step, mirror_symmetric; both take the tolerance that an asymmetric robot needs
+    (Talos's base, whose center of mass is 8.4 mm off the sagittal plane)."""
+    from spacetime.modules import create
+
+    periodicity = create({"module": "periodicity", "transition": "mirror", "forward": 0.3}, "constraint")
+    assert (periodicity.transition, periodicity.forward) == ("mirror", 0.3)
+    assert isinstance(create({"module": "mirror_symmetric", "base_only": True}, "constraint"), st.MirrorSymmetric)
+    talos = st.Model.from_robot("talos_reduced")
+    q0 = talos.neutral()
+    for tolerance, outcome in ((1e-5, "refused"), (2e-3, "built")):
+        problem = st.Problem(model=talos, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()],
+                             constraints=[st.Periodicity("mirror", mirror_tolerance=tolerance)], name="talos")
+        guess = st.Guess(q=np.repeat(q0[:, None], 3, axis=1), dt=0.1)
+        if outcome == "refused":
+            with pytest.raises(st.ProblemError, match=r"periodicity: .*the body of joint 'root_joint'"):
+                problem.build(guess)
+        else:
+            nlp, _ = problem.build(guess)
+            assert any(block.module == "periodicity(mirror)" for block in nlp.blocks)
+
+
+def test_free_flyer_forward_step():
+    """Solo-12: the transition's forward step moves the mirrored base back along x only."""
+    solo = st.Model.from_robot("solo12")
+    q, v = solo.random_state(np.random.default_rng(3))
+    q_plus, v_plus = st.mirror_transition(solo, forward=0.3)(q, v)
+    mirror = st.mirror_map(solo)
+    expected = mirror.configuration(q)
+    expected[0] -= 0.3
+    np.testing.assert_allclose(np.array(q_plus).ravel(), expected, atol=1e-15)
+    np.testing.assert_allclose(np.array(v_plus).ravel(), mirror.velocity(v), atol=1e-15)
+    with pytest.raises(st.ModelError, match=r"the forward step must be a finite number \(m\), got nan"):
+        mirror.transition(float("nan"))
