@@ -453,3 +453,82 @@ def test_free_flyer_forward_step():
     np.testing.assert_allclose(np.array(v_plus).ravel(), mirror.velocity(v), atol=1e-15)
     with pytest.raises(st.ModelError, match=r"the forward step must be a finite number \(m\), got nan"):
         mirror.transition(float("nan"))
+
+
+SWAY_FILE = """
+name = "solo-sway"
+periodic = true
+
+[model]
+robot = "solo12"
+root = "free-flyer"
+
+[transcription]
+name = "trapezoidal"
+nodes = 7
+
+[guess]
+name = "linear-configuration"
+initial = {standing}
+final = {standing}
+duration = 0.5
+
+{contacts}
+
+[[constraints]]
+module = "duration"
+lower = 0.5
+upper = 0.5
+
+[[constraints]]
+module = "rest"
+node = "initial"
+
+[[constraints]]
+module = "center_of_mass_position"
+at = 0.0
+y = 0.02
+z = {height}
+
+[[constraints]]
+module = "frame_orientation"
+frame = "base_link"
+
+[[constraints]]
+module = "urdf_joint_limits"
+
+[[objectives]]
+module = "torque_squared"
+integral = true
+
+[ipopt]
+tol = 1e-9
+
+[[phases]]
+name = "sway"
+transition = "mirror"
+"""
+
+
+@pytest.mark.slow
+def test_multiphase_file_with_a_mirror_transition(tmp_path):
+    """The sway as a multiphase problem file: one phase whose "mirror" transition closes the
+    period. It solves to the single-phase Periodicity("mirror") optimum (the same conditions; the
+    multiphase gap compares the quaternion entry by entry, the periodicity on the Lie group), to
+    1e-7 relative on the cost (IPOPT's tol 1e-9)."""
+    solo = st.Model.from_robot("solo12")
+    data = solo.pinocchio.createData()
+    q0 = np.array(SOLO_STANDING)
+    pin.framesForwardKinematics(solo.pinocchio, data, q0)
+    contacts = "\n".join(f'[[contacts]]\nframe = "{foot}"\nmu = 0.8\npoint = {data.oMf[solo.frame_id(foot)].translation.tolist()}\n'
+                         for foot in SOLO_FEET)
+    height = pin.centerOfMass(solo.pinocchio, data, q0)[2]
+    path = tmp_path / "solo-sway.toml"
+    path.write_text(SWAY_FILE.format(standing=SOLO_STANDING, contacts=contacts, height=height))
+    loaded = st.load_problem(path)
+    assert loaded.problem.phases[0].transition == "mirror"
+    whole = loaded.solve(progress=False, compiled=False)
+    problem, guess = solo_sway(solo)
+    single = st.solve(problem, guess, {"tol": 1e-9}, progress=False, compiled=False, check_discretisation=False)
+    assert whole.success and single.success
+    assert whole.objective == pytest.approx(single.objective, rel=1e-7)
