@@ -12,9 +12,10 @@ its body-frame velocity (v, w) -> (M v, -M w).
 Joints and frames pair when their names differ only by side tokens (left/right, Left/Right,
 LEFT/RIGHT, l/r, L/R between separators, the leg letters of FL/FR, RL/RR, LF/RF, LH/RH, camel
 case LeftArm/lHip, prefix letters LLEG/RARM); names with no partner map to themselves. `pairs`
-gives partners by hand where names do not tell. Every pairing is then checked at random
-configurations with Pinocchio's forward kinematics: frame placements and velocities, and the
-bodies' inertias, must be the mirror images of their partners'.
+gives partners by hand where names do not tell. Every pairing is then checked at the neutral
+and at random configurations with Pinocchio's kinematics: each joint's motion (world twists) and
+each body's inertia must be the mirror image of its partner's (else ModelError); frames that are
+not at the mirror image of their partner (a camera on one side) are listed as unmirrored.
 """
 
 from __future__ import annotations
