@@ -55,6 +55,10 @@ from .errors import SolverError
 from .nlp import NLP
 
 
+BOUND_RELAXATION = 1e-8
+CHOICES = {"hessian": ("lagrangian", "objective"), "inequalities": ("barrier", "active-set")}
+
+
 @dataclass(frozen=True)
 class WitkinKassOptions:
     """Settings of the iteration; `spacetime.solve.solve(..., options={...})` takes these keys."""
@@ -69,6 +73,10 @@ class WitkinKassOptions:
     initial_regularization: float = 1e-12  # first delta, times the largest |H_ii|
     max_line_search_failures: int = 8  # in a row, each retried with a 10x larger delta
     dual_regularization: float = 1e-6  # eps of the KKT system, times the largest |H_ii|
+    hessian: str = "lagrangian"       # or "objective": the seed's H, the objective's alone
+    inequalities: str = "barrier"     # or "active-set"
+    barrier_init: float = 1.0         # mu of the log barrier on the inequalities' slacks, first
+    barrier_final: float = 1e-11      # ... and last
 
     @classmethod
     def from_dict(cls, options: dict | None, where: str = "witkin-kass") -> "WitkinKassOptions":
@@ -78,14 +86,17 @@ class WitkinKassOptions:
             if key not in accepted:
                 raise SolverError(f"{where}: unknown option '{key}'; accepted: {', '.join(accepted)}")
             default = getattr(cls, key)
-            if isinstance(default, bool):
+            if key in CHOICES:
+                if value not in CHOICES[key]:
+                    raise SolverError(f"{where}: option '{key}' must be one of {', '.join(CHOICES[key])}, got {value!r}")
+            elif isinstance(default, bool):
                 if not isinstance(value, bool):
                     raise SolverError(f"{where}: option '{key}' must be true or false, got {value!r}")
             elif isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise SolverError(f"{where}: option '{key}' must be a positive number, got {value!r}")
             elif isinstance(default, int) and int(value) != value:
                 raise SolverError(f"{where}: option '{key}' must be an integer, got {value!r}")
-        return cls(**{k: (int(v) if isinstance(getattr(cls, k), int) and not isinstance(v, bool) else v)
+        return cls(**{k: (int(v) if isinstance(getattr(cls, k), int) and not isinstance(v, (bool, str)) else v)
                       for k, v in options.items()})
 
 
@@ -146,7 +157,8 @@ class _Rows:
             return np.maximum(0.0, np.maximum(self.lower - c, c - self.upper))
 
 
-def _regularised(H: sparse.csc_matrix, previous: float, minimum: float = 0.0) -> tuple[sparse.csc_matrix, float]:
+def _regularised(H: sparse.csc_matrix, previous: float, minimum: float = 0.0,
+                 scale: float | None = None) -> tuple[sparse.csc_matrix, float]:
     """H + delta I, positive definite, with the smallest delta tried (after IPOPT's rule).
 
     Positive definiteness is read from the pivots of a sparse LU with diagonal pivoting
@@ -154,7 +166,7 @@ def _regularised(H: sparse.csc_matrix, previous: float, minimum: float = 0.0) ->
     inertia (Sylvester)."""
     n = H.shape[0]
     identity = sparse.identity(n, format="csc")
-    scale = max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
+    scale = scale or max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
     smallest = 1e-12 * scale
     delta = 0.0 if previous == 0.0 else max(smallest, previous / 3)
     delta = max(delta, minimum)
@@ -168,16 +180,24 @@ def _regularised(H: sparse.csc_matrix, previous: float, minimum: float = 0.0) ->
 
 
 def _positive_definite(A: sparse.csc_matrix) -> bool:
+    return _positive_pivots(A) == A.shape[0]
+
+
+def _positive_pivots(A: sparse.csc_matrix) -> int:
+    """How many eigenvalues of the symmetric A are positive (-1: unknown, a zero or off-diagonal
+    pivot), read from the pivots of a sparse LU with diagonal pivoting (Sylvester's law of inertia)."""
     try:
         lu = sparse_linalg.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                                 options={"SymmetricMode": True})
     except RuntimeError:  # an exactly zero pivot: singular
-        return False
-    return bool(np.array_equal(lu.perm_r, lu.perm_c) and np.all(lu.U.diagonal() > 0))
+        return -1
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return -1
+    return int(np.count_nonzero(lu.U.diagonal() > 0))
 
 
 def _kkt_solve(H: sparse.csc_matrix, J: sparse.csr_matrix, rhs_x: np.ndarray, rhs_c: np.ndarray,
-               eps: float, y_previous: np.ndarray):
+               eps: float, y_previous: np.ndarray, inertia: bool = False, exact: bool = False):
     """Solve [H J^T; J -eps I] [d; y] = [rhs_x; rhs_c - eps y_previous] by sparse LU.
 
     The -eps I block with the previous multipliers on the right (a proximal step on the
@@ -185,13 +205,24 @@ def _kkt_solve(H: sparse.csc_matrix, J: sparse.csr_matrix, rhs_x: np.ndarray, rh
     nearly dependent (a swing foot grazing the slope at neighbouring nodes), and changes no
     fixed point: at d = 0 with y = y_previous the rows hold exactly. Rows of J that are zero (a
     clearance condition behind the stance foot, where it cannot bind) are left out, y = 0.
+    With `exact`, the system is solved with eps = 0 when that is not singular (the rows then
+    hold exactly in the linearisation; eps still serves the inertia test).
     Returns d, y and a function that solves for d with other right-hand sides."""
     n, m = H.shape[0], J.shape[0]
     nonzero = np.flatnonzero(np.diff(J.indptr) > 0)
     Jn = J[nonzero]
     K = sparse.bmat([[H, Jn.T], [Jn, -eps * sparse.identity(len(nonzero))]], format="csc")
+    if inertia and _positive_pivots(K) != n:
+        return None
+    lu = None
+    if exact:
+        try:
+            lu = sparse_linalg.splu(sparse.bmat([[H, Jn.T], [Jn, None]], format="csc"))
+            eps = 0.0
+        except RuntimeError:
+            pass
     try:
-        lu = sparse_linalg.splu(K)
+        lu = lu or sparse_linalg.splu(K)
     except RuntimeError:
         raise SolverError("witkin-kass: the linearised constraints could not be solved (singular system)") from None
 
@@ -216,11 +247,18 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
     `penalty` (rho of the merit function) and `time_s` since the start.
     """
     settings = options if isinstance(options, WitkinKassOptions) else WitkinKassOptions.from_dict(options)
+    if settings.inequalities == "barrier" and len(_Rows(nlp).inequality):
+        return _interior(nlp, nlp.x0 if x0 is None else x0, settings, progress)
     x_sym = nlp.x
     f_sym, g_sym = nlp.f, nlp.g
-    H_sym, grad_sym = casadi.hessian(f_sym, x_sym)
+    # The curvature of the step's quadratic model: the objective's (the seed's), or the Lagrangian's
+    # f + y^T g with the multipliers y of the previous projection (the constraints' curvature too).
+    y_sym = nlp.symbols.sym("y", g_sym.numel())
+    lagrangian = f_sym + (casadi.dot(y_sym, g_sym) if settings.hessian == "lagrangian" else 0)
+    H_sym = casadi.hessian(lagrangian, x_sym)[0]
+    grad_sym = casadi.gradient(f_sym, x_sym)
     J_sym = casadi.jacobian(g_sym, x_sym)
-    derivatives = casadi.Function("wk_derivatives", [x_sym], [f_sym, grad_sym, H_sym, g_sym, J_sym])
+    derivatives = casadi.Function("wk_derivatives", [x_sym, y_sym], [f_sym, grad_sym, H_sym, g_sym, J_sym])
     values = casadi.Function("wk_values", [x_sym], [f_sym, g_sym])
     hessian, jacobian = _Csc(derivatives.sparsity_out(2)), _Csc(derivatives.sparsity_out(4))
     rows = _Rows(nlp)
@@ -241,7 +279,7 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
               f"{len(rows.inequality)} inequality rows (bounds included)")
         print(" iter    objective    violation   |s_a|      |s_b|      |step|     alpha     delta    active")
     for iteration in range(settings.max_iter + 1):
-        f, grad, H, g, Jg = derivatives(x)
+        f, grad, H, g, Jg = derivatives(x, multipliers[:rows.m])
         f, grad, g = float(f), np.array(grad).ravel(), np.array(g).ravel()
         c = rows.values(g, x)
         excess = rows.excess(c)
@@ -255,15 +293,18 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
         H = hessian(H)
         if iteration == 0:  # a cautious start: delta decays by 3 per iteration from this
             delta = settings.initial_regularization * max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
-        H, delta = _regularised(H, delta, boost)
-
-        # Step 1: the Newton step on the objective alone.
-        s_a = sparse_linalg.spsolve(H, -grad)
-        # Step 2: the least-H-norm projection onto the linearised active rows, J (s_a + s_b) + C = 0.
         for row in np.flatnonzero((excess > 0) & rows.is_inequality):
             active[int(row)] = rows.lower[row] if c[row] < rows.lower[row] else rows.upper[row]
-        eps = settings.dual_regularization / max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
-        step, y, working, resolve = _active_set_step(H, J, grad, c, rows, active, multipliers, eps, settings)
+        if settings.hessian == "objective":
+            H, delta = _regularised(H, delta, boost)
+            eps = settings.dual_regularization / max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
+            # Step 2: the least-H-norm projection onto the linearised active rows, J (s_a + s_b) + C = 0.
+            step, y, working, resolve = _active_set_step(H, J, grad, c, rows, active, multipliers, eps, settings)
+        else:
+            H, delta, (step, y, working, resolve) = _convexified_step(H, J, grad, c, rows, active, multipliers,
+                                                                      delta, boost, settings)
+        # Step 1 (logged): the Newton step on the model's curvature alone, H s_a = -dR/dS.
+        s_a = _newton_step(H, grad)
         s_b = step - s_a
         multipliers = np.zeros(len(c))
         multipliers[working] = y
@@ -278,7 +319,10 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
                   "step": float(np.abs(step).max(initial=0)), "regularisation": delta, "active": len(active),
                   "penalty": rho}
         if violation <= settings.constr_viol_tol and record["step"] <= settings.step_tol * scale:
-            record.update(alpha=0.0, time_s=time.perf_counter() - start)
+            # The last step too, if it keeps the constraints: near a solution it is the most exact.
+            alpha = 1.0 if merit_terms(x + step)[1].max(initial=0.0) <= settings.constr_viol_tol else 0.0
+            x = x + alpha * step
+            record.update(alpha=alpha, time_s=time.perf_counter() - start)
             log.append(record)
             _print(progress, record)
             status, success = "Solve_Succeeded", True
@@ -312,19 +356,69 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
     return WitkinKassResult(x=x, status=status, success=success, iterations=len(log), log=tuple(log))
 
 
+def _newton_step(H: sparse.csc_matrix, grad: np.ndarray) -> np.ndarray:
+    """H s_a = -grad; NaN where H + delta I is singular (the Lagrangian's, positive definite only
+    on the constraints' tangent space, may be)."""
+    try:
+        return sparse_linalg.splu(H).solve(-grad)
+    except RuntimeError:
+        return np.full(grad.size, np.nan)
+
+
+def _convexified_step(H, J, grad, c, rows: _Rows, active: dict[int, float], multipliers: np.ndarray,
+                      previous: float, boost: float, settings: WitkinKassOptions):
+    """The step with the Lagrangian's Hessian H + delta I, delta the smallest tried for which
+    every KKT system of the active-set loop has the inertia of a minimum: n positive and m
+    negative eigenvalues, i.e. H + delta I positive definite on the tangent space of the working
+    rows (IPOPT's inertia correction). H itself need not be: the dynamics constraints' curvature
+    weighted by large multipliers makes it strongly indefinite in the full space, and making it
+    positive definite there takes a delta that shrinks every step to a gradient step."""
+    eps = settings.dual_regularization / max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
+    saved = dict(active)
+
+    def solve(candidate):
+        active.clear()
+        active.update(saved)
+        return _active_set_step(candidate, J, grad, c, rows, active, multipliers, eps, settings, inertia=True)
+
+    return _inertia_corrected(H, previous, boost, solve)
+
+
+def _inertia_corrected(H, previous: float, boost: float, solve, scale: float | None = None):
+    """H + delta I and solve(H + delta I), delta the smallest tried (from previous / 3, at least
+    boost) for which solve does not return None (a KKT system without a minimum's inertia)."""
+    n = H.shape[0]
+    identity = sparse.identity(n, format="csc")
+    scale = scale or max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
+    smallest = 1e-12 * scale
+    delta = max(0.0 if previous == 0.0 else max(smallest, previous / 3), boost)
+    while True:
+        candidate = (H + delta * identity).tocsc()
+        result = solve(candidate)
+        if result is not None:
+            return candidate, delta, result
+        delta = smallest * 100 if delta == 0.0 else delta * 8
+        if delta > 1e20 * scale:
+            raise SolverError("witkin-kass: the Lagrangian's Hessian could not be made positive definite "
+                              "on the constraints' tangent space")
+
+
 def _active_set_step(H, J, grad, c, rows: _Rows, active: dict[int, float], multipliers: np.ndarray,
-                     eps: float, settings: WitkinKassOptions):
+                     eps: float, settings: WitkinKassOptions, inertia: bool = False):
     """The step s_a + s_b on the equality rows and the active inequality rows, the active set
     updated in place until the step violates no inactive row's linearisation and every active
     row's multiplier pushes towards the feasible side (a primal-dual active-set loop)."""
     inequality = rows.inequality
     seen = set()
-    for _ in range(settings.max_active_set_changes):
+    for change in range(settings.max_active_set_changes):
         held = np.array(sorted(active), dtype=int)
         working = np.concatenate([rows.equality, held]).astype(int)
         target = np.concatenate([rows.lower[rows.equality], [active[i] for i in held]])
         Jw = J[working]
-        step, y, resolve = _kkt_solve(H, Jw, -grad, target - c[working], eps, multipliers[working])
+        solved = _kkt_solve(H, Jw, -grad, target - c[working], eps, multipliers[working], inertia)
+        if solved is None:  # not a minimum's inertia: the caller raises delta
+            return None
+        step, y, resolve = solved
         # Multiplier signs: H d + grad = -Jw^T y, so a row held at its lower bound pushes up when y <= 0.
         y_held = y[len(rows.equality):]
         at_lower = np.array([active[i] == rows.lower[i] for i in held], dtype=bool)
@@ -338,8 +432,8 @@ def _active_set_step(H, J, grad, c, rows: _Rows, active: dict[int, float], multi
         added = {int(i): rows.lower[i] for i in inequality[below & free]}
         added.update({int(i): rows.upper[i] for i in inequality[above & free]})
         key = (frozenset(active.items()))
-        if (not added and not wrong.size) or key in seen:
-            break
+        if (not added and not wrong.size) or key in seen or change == settings.max_active_set_changes - 1:
+            break  # (on the last pass the set is left as the step was computed with)
         seen.add(key)
         for i in wrong:
             del active[int(i)]
@@ -360,4 +454,198 @@ def _print(progress: bool, record: dict) -> None:
     if progress:
         print(f"{record['iteration']:5d} {record['objective']:12.6e} {record['violation']:10.3e} "
               f"{record['objective_step']:10.3e} {record['projection_step']:10.3e} {record['step']:10.3e} "
-              f"{record['alpha']:8.2e} {record['regularisation']:8.1e} {record['active']:6d}", flush=True)
+              f"{record['alpha']:8.2e} {record['regularisation']:8.1e} "
+              + (f"{record['barrier']:8.1e}" if "barrier" in record else f"{record['active']:6d}"), flush=True)
+
+
+def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: bool) -> WitkinKassResult:
+    """The iteration with every inequality row as an equality on a slack inside a log barrier.
+
+    Each inequality row c_i(S) (a bounded variable too) gets a slack t_i, c_i(S) - t_i = 0, and
+    the objective becomes R - mu sum(log(t_i - lower_i) + log(upper_i - t_i)): the two steps are
+    then taken on this barrier objective with equality constraints only (the barrier's Hessian,
+    mu / (t - bound)^2, is part of the objective's), each step cut to stay inside the bounds
+    (fraction to the boundary 0.99), and mu is lowered monotonically, by 5 (or to mu^1.5) each
+    time the barrier problem is solved to 10 mu, from `barrier_init` to `barrier_final`.
+    Why: held by an active set, a swing foot that touches the slope early on stays there (the
+    grazing-foot local minimum); the barrier keeps every inequality strictly inside while the
+    motion is far from optimal, as IPOPT's monotone barrier from mu = 1 does.
+    """
+    rows = _Rows(nlp)
+    equality, inequality = rows.equality, rows.inequality
+    k = len(inequality)
+    # The bounds relaxed by 1e-8 (IPOPT's bound_relax_factor): a row that is identically at its
+    # bound (the clearance behind the stance foot is 0 by construction) has no strict interior.
+    lower, upper = rows.lower[inequality], rows.upper[inequality]
+    with np.errstate(invalid="ignore"):
+        lower = lower - BOUND_RELAXATION * np.maximum(1.0, np.abs(lower))
+        upper = upper + BOUND_RELAXATION * np.maximum(1.0, np.abs(upper))
+    has_lower, has_upper = np.isfinite(lower), np.isfinite(upper)
+    x_sym = nlp.x
+    n = x_sym.numel()
+    t_sym, mu_sym = nlp.symbols.sym("t", k), nlp.symbols.sym("mu")
+    z_sym = casadi.vertcat(x_sym, t_sym)
+    c_sym = casadi.vertcat(nlp.g, x_sym[rows.variables.tolist()]) if rows.variables.size else nlp.g
+    residual = casadi.vertcat(c_sym[equality.tolist()] - rows.lower[equality], c_sym[inequality.tolist()] - t_sym)
+    low_rows, up_rows = np.flatnonzero(has_lower), np.flatnonzero(has_upper)
+    barrier = -mu_sym * (casadi.sum1(casadi.log(t_sym[low_rows.tolist()] - lower[low_rows]))
+                         + casadi.sum1(casadi.log(upper[up_rows] - t_sym[up_rows.tolist()])))
+    # The objective in IPOPT's gradient-based scaling (largest gradient at the start at most 100):
+    # mu is then measured against the objective's slopes whatever its units.
+    x_start = np.clip(np.array(x0, dtype=float).ravel(), nlp.lbx, nlp.ubx)
+    gradient0 = np.array(casadi.Function("grad_f", [x_sym], [casadi.gradient(nlp.f, x_sym)])(x_start)).ravel()
+    f_scale = min(1.0, 100.0 / max(float(np.abs(gradient0).max(initial=0.0)), 1e-300))
+    scaled = f_scale * nlp.f
+    f_sym = scaled + barrier
+    y_sym = nlp.symbols.sym("y", residual.numel())
+    # The barrier's curvature is added below as the primal-dual Sigma, not differentiated here.
+    lagrangian = scaled + (casadi.dot(y_sym, residual) if settings.hessian == "lagrangian" else 0)
+    derivatives = casadi.Function("wk_barrier", [z_sym, y_sym, mu_sym],
+                                  [f_sym, casadi.gradient(f_sym, z_sym), casadi.hessian(lagrangian, z_sym)[0],
+                                   residual, casadi.jacobian(residual, z_sym), nlp.f])
+    values = casadi.Function("wk_barrier_values", [z_sym, mu_sym], [f_sym, residual, nlp.f])
+    hessian, jacobian = _Csc(derivatives.sparsity_out(2)), _Csc(derivatives.sparsity_out(4))
+
+    x = x_start
+    c0 = np.array(casadi.Function("c", [x_sym], [c_sym])(x)).ravel()[inequality]
+    t = _pushed_inside(c0, lower, upper)
+    z = np.concatenate([x, t])
+    mu = settings.barrier_init
+    gap_low = lambda t: np.where(has_lower, t - lower, 1.0)  # noqa: E731
+    gap_up = lambda t: np.where(has_upper, upper - t, 1.0)  # noqa: E731
+    z_low = np.where(has_lower, mu / gap_low(t), 0.0)  # the bounds' multipliers (IPOPT's z_L, z_U)
+    z_up = np.where(has_upper, mu / gap_up(t), 0.0)
+    m = len(equality) + k
+    multipliers, delta, rho, boost, failures = np.zeros(m), 0.0, 0.0, 0.0, 0
+    log, start = [], time.perf_counter()
+    status, success = "Maximum_Iterations_Exceeded", False
+    if progress:
+        print(f"witkin-kass (barrier): {n} variables, {len(equality)} equality rows, {k} inequality rows on slacks")
+        print(" iter    objective    violation   |s_a|      |s_b|      |step|     alpha     delta    barrier")
+    for iteration in range(settings.max_iter + 1):
+        f, grad, H, c, Jc, objective = derivatives(z, multipliers, mu)
+        f, grad, c = float(f), np.array(grad).ravel(), np.array(c).ravel()
+        if not (math.isfinite(f) and np.all(np.isfinite(grad)) and np.all(np.isfinite(c))):
+            status = "Non_Finite_Values"
+            break
+        violation = float(np.abs(c).max(initial=0.0))  # the slacks are inside their bounds
+        if iteration == settings.max_iter:
+            break
+        H, J = hessian(H), jacobian(Jc).tocsr()
+        scale_h = max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))  # the motion's curvature, not the barrier's
+        if iteration == 0:
+            delta = settings.initial_regularization * scale_h
+        t = z[n:]
+        sigma = np.where(has_lower, z_low / gap_low(t), 0.0) + np.where(has_upper, z_up / gap_up(t), 0.0)
+        H = (H + sparse.diags(np.concatenate([np.zeros(n), sigma]))).tocsc()
+        eps = settings.dual_regularization / scale_h
+        if settings.hessian == "objective":
+            H, delta = _regularised(H, delta, boost, scale=scale_h)
+            step, y, resolve = _kkt_solve(H, J, -grad, -c, eps, multipliers, exact=True)
+        else:
+            H, delta, (step, y, resolve) = _inertia_corrected(
+                H, delta, boost, lambda A: _kkt_solve(A, J, -grad, -c, eps, multipliers, True, exact=True), scale=scale_h)
+        dt = step[n:]
+        dz_low = np.where(has_lower, mu / gap_low(t) - z_low - z_low / gap_low(t) * dt, 0.0)
+        dz_up = np.where(has_upper, mu / gap_up(t) - z_up + z_up / gap_up(t) * dt, 0.0)
+        s_a = _newton_step(H, grad)
+        # Barrier subproblem solved (its KKT conditions to 10 mu): lower mu, and step again.
+        # grad here is the barrier objective's, mu / gap in place of z: its KKT error, with complementarity
+        dual = float(np.abs(grad + J.T @ y).max(initial=0.0)) / max(1.0, np.abs(y).mean() / 100) if y.size else 0.0
+        dual = max(dual, float(np.abs(np.where(has_lower, gap_low(t) * z_low - mu, 0.0)).max(initial=0.0)),
+                   float(np.abs(np.where(has_upper, gap_up(t) * z_up - mu, 0.0)).max(initial=0.0)))
+        scale = 1.0 + np.abs(z).max()
+        record = {"iteration": iteration, "objective": float(objective), "violation": violation,
+                  "objective_step": float(np.abs(s_a).max(initial=0)), "projection_step": float(np.abs(step - s_a).max(initial=0)),
+                  "step": float(np.abs(step).max(initial=0)), "regularisation": delta,
+                  "active": int(np.count_nonzero(np.minimum(np.where(has_lower, z[n:] - lower, np.inf),
+                                                            np.where(has_upper, upper - z[n:], np.inf)) < 1e-6)),
+                  "barrier": mu, "barrier_error": dual}
+        if mu <= settings.barrier_final and violation <= settings.constr_viol_tol and record["step"] <= settings.step_tol * scale:
+            record.update(alpha=0.0, penalty=rho, time_s=time.perf_counter() - start)
+            log.append(record)
+            _print(progress, record)
+            status, success = "Solve_Succeeded", True
+            break
+        if mu > settings.barrier_final and max(violation, dual, record["step"]) <= 10 * mu:
+            mu = max(settings.barrier_final, min(mu / 5, mu ** 1.5))
+            rho, boost, failures = 0.0, 0.0, 0
+            record.update(alpha=0.0, penalty=rho, time_s=time.perf_counter() - start)
+            log.append(record)
+            _print(progress, record)
+            continue
+        multipliers = y
+        # rho from the step's predicted decrease (Nocedal & Wright 18.36), not from |y|: the slacks'
+        # multipliers mu / gap become huge near their bounds, and such a rho rejects every step that
+        # trades a tiny violation for a lower objective.
+        violation_1 = float(np.abs(c).sum())
+        if violation > settings.constr_viol_tol:  # (below it, rounding would drive rho to infinity)
+            rho = max(rho, (float(grad @ step) + 0.5 * max(float(step @ (H @ step)), 0.0)) / (0.9 * violation_1))
+        slope = float(grad @ step) - rho * violation_1
+        merit = f + rho * violation_1
+        tau = max(0.99, 1 - mu)
+        alpha = _to_the_boundary(z[n:], step[n:], lower, upper, has_lower, has_upper, tau)
+        alpha_z = min(_to_the_boundary(z_low, dz_low, 0.0, np.inf, has_lower, False, tau),
+                      _to_the_boundary(z_up, dz_up, 0.0, np.inf, has_upper, False, tau))
+        first, trial = alpha, None
+        while alpha >= settings.min_alpha:
+            candidate = z + alpha * step
+            f_new, c_new, _ = values(candidate, mu)
+            c_new = np.array(c_new).ravel()
+            if float(f_new) + rho * np.abs(c_new).sum() <= merit + settings.armijo * alpha * min(slope, 0.0):
+                trial = candidate
+                break
+            if alpha == first and settings.second_order_correction:
+                corrected = candidate + resolve(np.zeros(z.size), -c_new)
+                if _inside(corrected[n:], lower, upper, has_lower, has_upper):
+                    f_soc, c_soc, _ = values(corrected, mu)
+                    if float(f_soc) + rho * np.abs(np.array(c_soc).ravel()).sum() <= merit + settings.armijo * alpha * min(slope, 0.0):
+                        trial = corrected
+                        break
+            alpha /= 2
+        record.update(alpha=alpha if trial is not None else 0.0, penalty=rho, time_s=time.perf_counter() - start)
+        log.append(record)
+        _print(progress, record)
+        if trial is None:
+            failures += 1
+            if failures > settings.max_line_search_failures:
+                status = "Line_Search_Failed"
+                break
+            boost = max(10 * delta, 1e-6 * scale_h)
+            continue
+        z, failures = trial, 0
+        # A step cut short by the line search (not by the bounds): the quadratic model is trusted too
+        # far, so the next one starts with a 10x larger delta (Levenberg-Marquardt's damping).
+        boost = max(10 * delta, 1e-6 * scale_h) if alpha < 0.1 * first else 0.0
+        # The bounds' multipliers: their own step, kept within 1e10 of mu / gap (IPOPT's safeguard)
+        t = z[n:]
+        z_low = np.where(has_lower, np.clip(z_low + alpha_z * dz_low, mu / (1e10 * gap_low(t)), 1e10 * mu / gap_low(t)), 0.0)
+        z_up = np.where(has_upper, np.clip(z_up + alpha_z * dz_up, mu / (1e10 * gap_up(t)), 1e10 * mu / gap_up(t)), 0.0)
+    return WitkinKassResult(x=z[:n], status=status, success=success, iterations=len(log), log=tuple(log))
+
+
+def _pushed_inside(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, push: float = 1e-2) -> np.ndarray:
+    """Slacks at the rows' values, moved strictly inside their bounds (IPOPT's bound push)."""
+    with np.errstate(invalid="ignore"):
+        width = np.where(np.isfinite(lower) & np.isfinite(upper), upper - lower, np.inf)
+        low = lower + np.minimum(push * np.maximum(1.0, np.abs(lower)), push * width)
+        high = upper - np.minimum(push * np.maximum(1.0, np.abs(upper)), push * width)
+    low, high = np.where(np.isfinite(lower), low, -np.inf), np.where(np.isfinite(upper), high, np.inf)
+    return np.clip(c, low, high)
+
+
+def _to_the_boundary(t, dt, lower, upper, has_lower, has_upper, tau: float) -> float:
+    """The largest alpha <= 1 with t + alpha dt no nearer its bounds than (1 - tau) of the way."""
+    alpha = 1.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        towards_lower = has_lower & (dt < 0)
+        if towards_lower.any():
+            alpha = min(alpha, float(np.min(-tau * (t - lower)[towards_lower] / dt[towards_lower])))
+        towards_upper = has_upper & (dt > 0)
+        if towards_upper.any():
+            alpha = min(alpha, float(np.min(tau * (upper - t)[towards_upper] / dt[towards_upper])))
+    return alpha
+
+
+def _inside(t, lower, upper, has_lower, has_upper) -> bool:
+    return bool(np.all(~has_lower | (t > lower)) and np.all(~has_upper | (t < upper)))
