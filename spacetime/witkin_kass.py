@@ -488,8 +488,9 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
     c_sym = casadi.vertcat(nlp.g, x_sym[rows.variables.tolist()]) if rows.variables.size else nlp.g
     residual = casadi.vertcat(c_sym[equality.tolist()] - rows.lower[equality], c_sym[inequality.tolist()] - t_sym)
     low_rows, up_rows = np.flatnonzero(has_lower), np.flatnonzero(has_upper)
-    barrier = -mu_sym * (casadi.sum1(casadi.log(t_sym[low_rows.tolist()] - lower[low_rows]))
-                         + casadi.sum1(casadi.log(upper[up_rows] - t_sym[up_rows.tolist()])))
+    logs = ([casadi.sum1(casadi.log(t_sym[low_rows.tolist()] - casadi.DM(lower[low_rows])))] if low_rows.size else []) + (
+        [casadi.sum1(casadi.log(casadi.DM(upper[up_rows]) - t_sym[up_rows.tolist()]))] if up_rows.size else [])
+    barrier = -mu_sym * sum(logs)
     # The objective in IPOPT's gradient-based scaling (largest gradient at the start at most 100):
     # mu is then measured against the objective's slopes whatever its units.
     x_start = np.clip(np.array(x0, dtype=float).ravel(), nlp.lbx, nlp.ubx)

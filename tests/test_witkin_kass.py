@@ -16,6 +16,10 @@ from spacetime.witkin_kass import WitkinKassOptions
 from test_downhill_walk import downhill_walk, seed_guess
 
 MASS, DURATION, DISTANCE = 2.0, 1.0, 0.5
+# The seed's iteration as the seed describes it: the objective's Hessian alone, inequalities by an
+# active set (the default has the Lagrangian's Hessian and a log barrier on the inequalities).
+SEED = {"hessian": "objective", "inequalities": "active-set"}
+VARIANTS = [{}, SEED, {"hessian": "objective"}, {"inequalities": "active-set"}]
 POINT_MASS = f"""<robot name="point_mass"><link name="base"/>
 <link name="mass"><inertial><mass value="{MASS}"/><origin xyz="0 0 0"/>
 <inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/></inertial></link>
@@ -50,8 +54,10 @@ def passive(walker):
     return st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
 
 
-@pytest.mark.parametrize("solver", ["witkin-kass", "sqpmethod"])
-def test_rest_to_rest_matches_ipopt_and_the_cubic(solver):
+@pytest.mark.parametrize("solver, options", [("witkin-kass", v) for v in VARIANTS] + [("sqpmethod", {})],
+                         ids=["witkin-kass", "witkin-kass-seed", "witkin-kass-objective-barrier",
+                              "witkin-kass-lagrangian-active-set", "sqpmethod"])
+def test_rest_to_rest_matches_ipopt_and_the_cubic(solver, options):
     """Trapezoidal collocation at 41 nodes, started at rest with a wrong duration. Both solvers
     solve the same NLP as IPOPT, so they must agree with it to solver tolerance (1e-6 N m; measured
     witkin-kass 1e-10). The discrete optimum differs from the continuous cubic by the
@@ -62,7 +68,7 @@ def test_rest_to_rest_matches_ipopt_and_the_cubic(solver):
     problem = rest_to_rest(st.Trapezoidal(n))
     guess = st.Guess(q=np.zeros((1, n)), dt=0.7 * DURATION / (n - 1))
     reference = st.solve(problem, guess, progress=False)
-    solution = st.solve(problem, guess, progress=False, solver=solver)
+    solution = st.solve(problem, guess, progress=False, solver=solver, options=options)
     assert solution.success and solution.solver == solver, solution.status
     assert solution.max_constraint_violation < 1e-9
     np.testing.assert_allclose(solution.tau, reference.tau, atol=1e-6)
@@ -73,11 +79,13 @@ def test_rest_to_rest_matches_ipopt_and_the_cubic(solver):
     assert np.abs(solution.tau[middle, 0] - u[middle]).max() < 0.3
 
 
-def test_witkin_kass_log_and_result_fields():
+@pytest.mark.parametrize("options", [{}, SEED], ids=["default", "seed"])
+def test_witkin_kass_log_and_result_fields(options):
     """The iteration log has one entry per iteration, ends feasible, and the Solution carries
     the same fields as IPOPT's."""
     problem = rest_to_rest(st.Trapezoidal(21))
-    solution = st.solve(problem, st.Guess(q=np.zeros((1, 21)), dt=0.05), progress=False, solver="witkin-kass")
+    solution = st.solve(problem, st.Guess(q=np.zeros((1, 21)), dt=0.05), progress=False, solver="witkin-kass",
+                        options=options)
     assert solution.iterations == len(solution.log) > 1
     assert solution.log[0]["violation"] == pytest.approx(DISTANCE)  # the guess: at rest at 0, the end at L
     assert solution.log[-1]["violation"] < 1e-10
@@ -90,7 +98,8 @@ def test_bspline_of_one_cubic_piece_is_the_closed_form():
     boundary conditions leave exactly one: the closed-form optimum, at every node and between
     (positions to 1e-12 m, forces to 1e-9 N: only rounding)."""
     problem = rest_to_rest(st.BSpline(nodes=15, control_points=4, degree=3))
-    solution = st.solve(problem, st.Guess(q=np.zeros((1, 15)), dt=0.05), progress=False, solver="witkin-kass")
+    solution = st.solve(problem, st.Guess(q=np.zeros((1, 15)), dt=0.05), progress=False, solver="witkin-kass",
+                        options=SEED)
     assert solution.success
     x, u = cubic(solution.t)
     np.testing.assert_allclose(solution.q[:, 0], x, atol=1e-12)
@@ -114,13 +123,14 @@ def test_bspline_basis_is_a_partition_of_unity_with_exact_derivatives():
 
 def test_witkin_kass_finds_the_passive_gait_on_the_bspline_walker(walker, passive):
     """The seed's +-30 deg guess, at its own duration (0.667 s), with the B-spline transcription
-    (20 control points, 100 collocation nodes): one Witkin-Kass solve reaches the passive gait.
+    (20 control points, 100 collocation nodes): one solve with the seed's iteration (objective
+    Hessian, active set) reaches the passive gait (the default variant does not here; README).
     The spline cannot represent the passive gait exactly, so torques are ~2e-3 N m, not zero
     (measured 1.66e-3; bound 5e-3), but the state after heel strike and the period equal the
     simulator's limit cycle to 1e-4 rad and 1e-5 s (measured 2e-8 rad and 3e-8 s), and the
     period equals IPOPT's gait of the shipped problem (trapezoidal, 0.734539 s) to 1e-4 s."""
     problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
-    solution = st.solve(problem, seed_guess(problem, 30, 90), progress=False, solver="witkin-kass")
+    solution = st.solve(problem, seed_guess(problem, 30, 90), progress=False, solver="witkin-kass", options=SEED)
     assert solution.success, solution.status
     assert solution.max_abs_torque < 5e-3
     np.testing.assert_allclose(solution.q[0], passive.q, atol=1e-4)
@@ -139,6 +149,10 @@ def test_unknown_witkin_kass_option_names_the_accepted_ones():
         WitkinKassOptions.from_dict({"maxiter": 3})
     with pytest.raises(st.SolverError, match=r"option 'max_iter' must be an integer"):
         WitkinKassOptions.from_dict({"max_iter": 2.5})
+    with pytest.raises(st.SolverError, match=r"option 'hessian' must be one of lagrangian, objective, got 'gauss'"):
+        WitkinKassOptions.from_dict({"hessian": "gauss"})
+    with pytest.raises(st.SolverError, match=r"option 'inequalities' must be one of barrier, active-set, got 1"):
+        WitkinKassOptions.from_dict({"inequalities": 1})
 
 
 @pytest.mark.parametrize("parameters, message", [
@@ -152,20 +166,43 @@ def test_bad_bspline_parameters(parameters, message):
 
 
 @pytest.mark.slow
-def test_witkin_kass_reaches_the_ipopt_gait_of_the_shipped_problem(walker):
-    """The seed's experiment from the +-30 deg guess, solved with Witkin-Kass only: first on the
-    reduced B-spline parameterisation (20 control points), then, warm-started from that motion,
-    on the shipped problem's trapezoidal collocation at 100 nodes. It ends on IPOPT's passive
-    gait of that problem (the multistart's, computed here): angles at every node to 1e-4 rad
-    (measured 1e-9), period to 1e-6 s, torques ~0 (measured 1.4e-11 N m). Started directly on
-    the trapezoidal problem, Witkin-Kass ends in the grazing-foot local minimum (see README)."""
+def test_seed_iteration_reaches_the_ipopt_gait_through_the_bspline(walker):
+    """The seed's experiment from the +-30 deg guess with the seed's iteration (objective
+    Hessian, active set): first on the reduced B-spline parameterisation (20 control points),
+    then, warm-started from that motion, on the shipped problem's trapezoidal collocation at 100
+    nodes. It ends on IPOPT's passive gait of that problem (the multistart's, computed here):
+    angles at every node to 1e-4 rad (measured 1e-9), period to 1e-6 s, torques ~0 (measured
+    1.4e-11 N m). Started directly on the trapezoidal problem, this variant ends in the
+    grazing-foot local minimum (see README)."""
     coarse = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
-    first = st.solve(coarse, seed_guess(coarse, 30, 90), progress=False, solver="witkin-kass")
+    first = st.solve(coarse, seed_guess(coarse, 30, 90), progress=False, solver="witkin-kass", options=SEED)
     assert first.success, first.status
     fine = downhill_walk(walker, st.Trapezoidal(100))
-    solution = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass")
+    solution = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass",
+                        options=SEED)
     reference = st.solve_multistart(fine, seed_guess(fine, 30, 90), progress=False)
     assert solution.success, solution.status
     assert solution.max_abs_torque < 1e-8
+    np.testing.assert_allclose(solution.q, reference.q, atol=1e-4)
+    assert solution.period == pytest.approx(reference.period, abs=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("amplitude_deg, rate_deg_per_s", [(1, 3), (30, 90)], ids=["+-1 deg", "+-30 deg"])
+def test_witkin_kass_reaches_the_ipopt_gait_from_both_seed_guesses(walker, amplitude_deg, rate_deg_per_s):
+    """The seed's experiments as the seed ran them: one Witkin-Kass solve from each linear guess
+    at its own duration, directly on the shipped problem (trapezoidal, 100 nodes), default
+    options (the Lagrangian's Hessian, the inequalities in a log barrier). It ends on the passive
+    gait that IPOPT's multistart finds from the same guess (computed here): the angles at every
+    node to 1e-4 rad and the period to 1e-6 s (measured 4e-7 rad and 5e-10 s: the barrier's last
+    mu and IPOPT's tolerances), torques below 1e-7 N m (measured 2e-9 and 8e-9) against the 1-10
+    N m of the local minima. A single IPOPT start ends in such a minimum from either guess."""
+    problem = downhill_walk(walker, st.Trapezoidal(100))
+    guess = seed_guess(problem, amplitude_deg, rate_deg_per_s)
+    solution = st.solve(problem, guess, progress=False, solver="witkin-kass")
+    reference = st.solve_multistart(problem, guess, progress=False)
+    assert solution.success, solution.status
+    assert solution.max_constraint_violation < 1e-8
+    assert solution.max_abs_torque < 1e-7
     np.testing.assert_allclose(solution.q, reference.q, atol=1e-4)
     assert solution.period == pytest.approx(reference.period, abs=1e-6)
