@@ -1,9 +1,9 @@
 """The spacetime-constraints iteration of Witkin & Kass (1988), on the NLP a problem assembles.
 
-Each iteration, from the motion S (the decision vector), with R the objective, H its Hessian and
-C, J the constraint violations and their Jacobian:
+Each iteration, from the motion S (the decision vector), with R the objective, H the Hessian of
+its quadratic model and C, J the constraint violations and their Jacobian:
 
-1. the objective step: a Newton step on R alone, H s_a = -dR/dS;
+1. the objective step: a Newton step on the model alone, H s_a = -dR/dS;
 2. the projection step: the least-norm s_b that puts the combined step on the constraints'
    linearisation, J (s_a + s_b) + C = 0;
 
@@ -11,11 +11,29 @@ then S <- S + alpha (s_a + s_b), alpha from a line search on an exact-penalty me
 stops when the constraints hold and the projection undoes the objective step (s_a + s_b = 0):
 lowering the objective further would require violating the constraints.
 
+Two options decide what H is and how inequalities enter; the defaults were chosen by
+measurement on the seed's downhill walk (README, "Solvers"):
+- `hessian="lagrangian"` (default): H is the Hessian of R + y^T C, y the multipliers of the
+  previous projection, so the constraints' curvature is in the model and the iteration converges
+  quadratically (it is then Newton's method on the optimality conditions, an SQP step written as
+  the two steps). `hessian="objective"` is the seed's: R's Hessian alone. Its fixed points are
+  the same, but with curved constraints (the periodicity through the heel strike, the
+  trapezoidal rule's dt (v_k + v_k+1)) and their multipliers of 1e3-1e5, the missing curvature
+  makes it converge only linearly, ending next to, not at, a minimum.
+- `inequalities="barrier"` (default): each inequality row (bounded variables too) becomes an
+  equality on a slack inside a log barrier whose weight mu falls from 1 to 1e-11
+  (`_interior`), so every step stays strictly inside the inequalities, IPOPT-fashion.
+  `inequalities="active-set"`: rows are added when a step would violate them and dropped when
+  their multipliers pull away. Held by an active set, a swing foot that touches the slope in the
+  first steps stays there, and the iteration ends in the grazing-foot local minimum (0.59 s);
+  with the barrier, from either seed guess, it ends in the passive gait.
+
 Choices, and why:
-- The least norm of s_b is measured with H (regularised to be positive definite), not the plain
-  Euclidean norm: the projection then spoils the objective as little as possible, and S + s_a +
-  s_b is the minimiser of R's quadratic model on the linearised constraints. With the Euclidean
-  norm the fixed points of the iteration are not optima unless H is a multiple of the identity.
+- The least norm of s_b is measured with H (made positive definite where the step needs it),
+  not the plain Euclidean norm: the projection then spoils the objective as little as possible,
+  and S + s_a + s_b is the minimiser of the quadratic model on the linearised constraints. With
+  the Euclidean norm the fixed points of the iteration are not optima unless H is a multiple of
+  the identity.
 - C and J are evaluated at S, the point the whole step starts from, so J (s_a + s_b) + C = 0
   predicts that the constraints hold after the step. The seed paper (Brogan, Granata & Sheth)
   writes that they are evaluated after step 1; with that reading the linearisation predicts a
@@ -23,20 +41,24 @@ Choices, and why:
 - s_b is the solution of a sparse KKT system; the same matrix gives s_a + s_b directly, which is
   what is solved: where H is singular (angles and velocities on which the torques depend only
   through the constraints) s_a and s_b are each of order 1/regularisation and cancel.
-- H is regularised by adding delta I, delta raised until H + delta I is positive definite (its
-  inertia from a sparse LU with diagonal pivots) and lowered again when it is not needed.
-- Variable bounds are constraint rows; inequality rows (and bounds) enter by an active set: the
-  rows a step would violate are added and rows whose multipliers pull away from their bound are
-  dropped, until the set settles (at most `max_active_set_changes` re-solves per iteration).
-- The KKT system has a small -eps I block with the previous multipliers on the right (a
-  proximal step on the multipliers): near-dependent active rows (a swing foot grazing the slope
-  at neighbouring nodes) then get bounded multipliers; the fixed points are unchanged.
-- Merit: R + rho * (sum of constraint violations), rho at least 1.1 times the largest
-  multiplier, so that the step is a descent direction of the merit's linear model;
-  backtracking from the full step, with one second-order correction (a projection of the
-  violation at the trial point) before the first halving, against the curvature of the dynamics
-  constraints. After a failed line search the iteration is retried with a 10x larger delta
-  (shorter, more gradient-like steps), up to `max_line_search_failures` times in a row.
+- H is regularised by adding delta I. The objective's Hessian is made positive definite (its
+  inertia from a sparse LU with diagonal pivots); the Lagrangian's, indefinite in the full space
+  wherever the multipliers are large, only on the constraints' tangent space: delta is the
+  smallest that gives the KKT matrix n positive eigenvalues (IPOPT's inertia correction).
+  delta is lowered again (by 3 per iteration) when it is not needed.
+- The active set's KKT system has a small -eps I block with the previous multipliers on the
+  right (a proximal step on the multipliers): near-dependent active rows (a swing foot grazing
+  the slope at neighbouring nodes) then get bounded multipliers; the fixed points are unchanged.
+  With slacks every row has its own -1 in J, so the barrier's system is solved with eps = 0.
+- Merit: R + rho * (sum of constraint violations), backtracking from the full step (in the
+  barrier, from the largest step that keeps 1% of each slack's distance to its bound), with one
+  second-order correction (a projection of the violation at the trial point) before the first
+  halving, against the curvature of the constraints. Active set: rho at least 1.1 times the
+  largest multiplier; barrier: rho from the step's predicted decrease (Nocedal & Wright 18.36),
+  since the slacks' multipliers mu / gap grow huge near their bounds. After a failed line
+  search the iteration is retried with a 10x larger delta (shorter, more gradient-like steps),
+  up to `max_line_search_failures` times in a row; in the barrier a step the line search cut
+  below a tenth also starts the next with a 10x larger delta (Levenberg-Marquardt damping).
 """
 
 from __future__ import annotations
@@ -63,7 +85,7 @@ CHOICES = {"hessian": ("lagrangian", "objective"), "inequalities": ("barrier", "
 class WitkinKassOptions:
     """Settings of the iteration; `spacetime.solve.solve(..., options={...})` takes these keys."""
 
-    max_iter: int = 500
+    max_iter: int = 1000
     constr_viol_tol: float = 1e-10    # largest constraint violation at convergence
     step_tol: float = 1e-9            # |s_a + s_b|_inf / (1 + |S|_inf) at convergence
     max_active_set_changes: int = 30  # re-solves per iteration while the active set settles
@@ -243,8 +265,10 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
     The log has, per iteration: `iteration`, `objective`, `violation` (largest constraint
     violation, bounds included), `objective_step` (|s_a|_inf, the Newton step on R alone),
     `projection_step` (|s_b|_inf), `step` (|s_a + s_b|_inf), `alpha` (the line search's
-    fraction), `regularisation` (delta added to H), `active` (inequality rows in the active set),
-    `penalty` (rho of the merit function) and `time_s` since the start.
+    fraction), `regularisation` (delta added to H), `active` (inequality rows in the active set;
+    barrier: rows within 1e-6 of a bound), `penalty` (rho of the merit function) and `time_s`
+    since the start; with the barrier also `barrier` (mu) and `barrier_error` (the barrier
+    problem's optimality error, mu is lowered when it is below 10 mu).
     """
     settings = options if isinstance(options, WitkinKassOptions) else WitkinKassOptions.from_dict(options)
     if settings.inequalities == "barrier" and len(_Rows(nlp).inequality):
@@ -463,13 +487,17 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
 
     Each inequality row c_i(S) (a bounded variable too) gets a slack t_i, c_i(S) - t_i = 0, and
     the objective becomes R - mu sum(log(t_i - lower_i) + log(upper_i - t_i)): the two steps are
-    then taken on this barrier objective with equality constraints only (the barrier's Hessian,
-    mu / (t - bound)^2, is part of the objective's), each step cut to stay inside the bounds
-    (fraction to the boundary 0.99), and mu is lowered monotonically, by 5 (or to mu^1.5) each
-    time the barrier problem is solved to 10 mu, from `barrier_init` to `barrier_final`.
-    Why: held by an active set, a swing foot that touches the slope early on stays there (the
-    grazing-foot local minimum); the barrier keeps every inequality strictly inside while the
-    motion is far from optimal, as IPOPT's monotone barrier from mu = 1 does.
+    then taken on this barrier objective with equality constraints only, each step cut to stay
+    inside the bounds (fraction to the boundary 0.99), and mu is lowered monotonically, by 5 (or
+    to mu^1.5) each time the barrier problem is solved to 10 mu, from `barrier_init` to
+    `barrier_final`. After IPOPT (Waechter & Biegler 2006), whose monotone barrier from mu = 1
+    is also what finds the passive gait in its multistart: the barrier's curvature is the
+    primal-dual Sigma = z / gap with the bounds' multipliers z stepped alongside (the primal
+    mu / gap^2 is badly conditioned), the bounds are relaxed by 1e-8, and the objective is
+    scaled so that its largest gradient at the start is at most 100 (mu is then measured against
+    the objective's slopes whatever their units). Why a barrier: held by an active set, a swing
+    foot that touches the slope early on stays there (the grazing-foot local minimum); the
+    barrier keeps every inequality strictly inside while the motion is far from optimal.
     """
     rows = _Rows(nlp)
     equality, inequality = rows.equality, rows.inequality

@@ -194,9 +194,10 @@ def test_witkin_kass_reaches_the_ipopt_gait_from_both_seed_guesses(walker, ampli
     at its own duration, directly on the shipped problem (trapezoidal, 100 nodes), default
     options (the Lagrangian's Hessian, the inequalities in a log barrier). It ends on the passive
     gait that IPOPT's multistart finds from the same guess (computed here): the angles at every
-    node to 1e-4 rad and the period to 1e-6 s (measured 4e-7 rad and 5e-10 s: the barrier's last
-    mu and IPOPT's tolerances), torques below 1e-7 N m (measured 2e-9 and 8e-9) against the 1-10
-    N m of the local minima. A single IPOPT start ends in such a minimum from either guess."""
+    node to 1e-4 rad and the period to 1e-6 s (measured 4e-10 / 1e-9 rad and 2e-10 / 5e-10 s: both
+    solvers' tolerances), torques below 1e-7 N m (measured 2e-9 / 8e-9: the barrier's last mu)
+    against the 0.15-10 N m of the local minima. A single IPOPT start ends in such a minimum
+    from either guess."""
     problem = downhill_walk(walker, st.Trapezoidal(100))
     guess = seed_guess(problem, amplitude_deg, rate_deg_per_s)
     solution = st.solve(problem, guess, progress=False, solver="witkin-kass")
