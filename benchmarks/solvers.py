@@ -14,6 +14,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import pathlib
 import platform
 import sys
@@ -30,6 +31,7 @@ from spacetime.solve import CAREFUL_BARRIER  # noqa: E402
 SLOPE = 0.0525
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
 CONTROL_POINTS = (8, 10, 12, 16, 20, 30)
+SEED = {"hessian": "objective", "inequalities": "active-set"}  # the seed's iteration
 
 
 SHIPPED = st.load_problem("downhill-walk").problem  # the seed's problem, problems/downhill-walk.toml
@@ -59,23 +61,34 @@ def solvers_table(walker, passive) -> list[dict]:
     for name, (amplitude, rate) in GUESSES.items():
         problem = downhill_walk(walker, st.Trapezoidal(100))
         guess = guess_for(problem, amplitude, rate)
+        wk = lambda options: (lambda: st.solve(problem, guess, progress=False, solver="witkin-kass",  # noqa: E731
+                                               options=options))
         runs = [
             ("ipopt, one start", lambda: st.solve(problem, guess, progress=False)),
             ("ipopt, multistart (10)", lambda: st.solve_multistart(problem, guess, progress=False)),
-            ("witkin-kass, one start", lambda: st.solve(problem, guess, progress=False, solver="witkin-kass")),
-            ("witkin-kass, multistart (5)",
-             lambda: st.solve_multistart(problem, guess, progress=False, solver="witkin-kass")),
-            ("witkin-kass, b-spline(20) then trapezoidal", lambda: two_stage(walker, amplitude, rate)),
-            ("sqpmethod + osqp, one start", lambda: st.solve(
+            ("witkin-kass (lagrangian, barrier: default)", wk({})),
+            ("witkin-kass (objective, barrier)", wk({"hessian": "objective"})),
+            ("witkin-kass (lagrangian, active set)", wk({"inequalities": "active-set"})),
+            ("witkin-kass (objective, active set: seed)", wk(SEED)),
+            ("witkin-kass seed, b-spline(20) then trapezoidal", lambda: two_stage(walker, amplitude, rate)),
+            ("sqpmethod + osqp", lambda: st.solve(
                 problem, guess, progress=False, solver="sqpmethod",
                 options={"qpsol": "osqp", "convexify_strategy": "regularize"})),
+            ("sqpmethod + piqp", lambda: st.solve(
+                problem, guess, progress=False, solver="sqpmethod",
+                options={"qpsol": "piqp", "convexify_strategy": "regularize", "qpsol_options": {"error_on_fail": False}})),
             ("sqpmethod + qrqp, 2 iterations only", lambda: st.solve(
                 problem, guess, progress=False, solver="sqpmethod", options={"max_iter": 2})),
         ]
+        reference = None  # IPOPT's multistart gait: angles of every other run against it
         for label, run in runs:
             solution = run()
-            rows.append(row(label, name, solution, passive))
-            print(f"  {name:9s} {label:45s} {solution.status:28s} {solution.iterations:5d} it "
+            reference = solution if label.startswith("ipopt, multistart") else reference
+            r = row(label, name, solution, passive)
+            r["q_vs_ipopt_multistart_rad"] = (float(np.abs(solution.q - reference.q).max())
+                                              if reference is not None and np.all(np.isfinite(solution.q)) else None)
+            rows.append(r)
+            print(f"  {name:9s} {label:48s} {solution.status:28s} {solution.iterations:5d} it "
                   f"{solution.solve_time_s:7.2f} s  period {solution.period:.6g} s", flush=True)
         ipopt_time = {r["guess"]: r["solve_time_s"] for r in rows if r["run"] == "ipopt, multistart (10)"}
         for r in rows:
@@ -84,12 +97,13 @@ def solvers_table(walker, passive) -> list[dict]:
 
 
 def two_stage(walker, amplitude, rate):
-    """Witkin-Kass on the reduced B-spline parameterisation, then on the full trapezoidal
-    problem from that motion; iterations and times are the sums of both."""
+    """The seed's Witkin-Kass iteration on the reduced B-spline parameterisation, then on the
+    full trapezoidal problem from that motion; iterations and times are the sums of both."""
     coarse = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
-    first = st.solve(coarse, guess_for(coarse, amplitude, rate), progress=False, solver="witkin-kass")
+    first = st.solve(coarse, guess_for(coarse, amplitude, rate), progress=False, solver="witkin-kass", options=SEED)
     fine = downhill_walk(walker, st.Trapezoidal(100))
-    second = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass")
+    second = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass",
+                      options=SEED)
     return dataclasses.replace(second, iterations=first.iterations + second.iterations,
                                solve_time_s=first.solve_time_s + second.solve_time_s,
                                success=first.success and second.success)
@@ -100,7 +114,9 @@ def control_points_table(walker, passive) -> list[dict]:
     for m in CONTROL_POINTS:
         problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=m))
         guess = guess_for(problem, 30, 90)
-        for label, run in (("witkin-kass", lambda: st.solve(problem, guess, progress=False, solver="witkin-kass")),
+        for label, run in (("witkin-kass (seed)",
+                            lambda: st.solve(problem, guess, progress=False, solver="witkin-kass", options=SEED)),
+                           ("witkin-kass (default)", lambda: st.solve(problem, guess, progress=False, solver="witkin-kass")),
                            ("ipopt (monotone barrier)", lambda: st.solve(problem, guess, CAREFUL_BARRIER, progress=False))):
             solution = run()
             r = row(label, "+-30 deg", solution, passive)
@@ -123,18 +139,22 @@ def main() -> None:
     solvers = solvers_table(walker, passive)
     print("b-spline transcription, 100 collocation nodes, from the +-30 deg guess:")
     spline = control_points_table(walker, passive)
-    print("\n| guess | run | status | iterations | time (s) | time / IPOPT multistart | period (s) | max torque (N m) | passive gait |")
-    print("|---|---|---|---:|---:|---:|---:|---:|---|")
+    print("\n| guess | run | status | iterations | time (s) | / IPOPT multistart | period (s) | max torque (N m) "
+          "| angles vs IPOPT (rad) |")
+    print("|---|---|---|---:|---:|---:|---:|---:|---:|")
     for r in solvers:
+        q = r["q_vs_ipopt_multistart_rad"]
         print(f"| {r['guess']} | {r['run']} | {r['status']} | {r['iterations']} | {r['solve_time_s']:.2f} | "
               f"{r['time_vs_ipopt_multistart']:.2f} | {r['period_s']:.6g} | {r['max_abs_torque']:.2g} | "
-              f"{'yes' if r['passive_gait'] else 'no'} |")
+              f"{'-' if q is None else f'{q:.1e}'} |")
     print("\n| control points | solver | status | iterations | time (s) | period error (s) | q+ error (rad) | max torque (N m) |")
     print("|---:|---|---|---:|---:|---:|---:|---:|")
     for r in spline:
         print(f"| {r['control_points']} | {r['run']} | {r['status']} | {r['iterations']} | {r['solve_time_s']:.2f} | "
               f"{r['period_error_s']:.1e} | {r['q0_error_rad']:.1e} | {r['max_abs_torque']:.2e} |")
-    payload = {"created": time.strftime("%Y-%m-%dT%H:%M:%S"), "machine": platform.platform(),
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    print(f"load average (1 min) at the end: {load}")
+    payload = {"created": time.strftime("%Y-%m-%dT%H:%M:%S"), "machine": platform.platform(), "load_average": load,
                "python": platform.python_version(), "passive_period_s": passive.period,
                "solvers": solvers, "control_points": spline}
     pathlib.Path(args.out).write_text(json.dumps(payload, indent=2, default=float))

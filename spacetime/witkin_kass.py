@@ -319,14 +319,18 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
             delta = settings.initial_regularization * max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
         for row in np.flatnonzero((excess > 0) & rows.is_inequality):
             active[int(row)] = rows.lower[row] if c[row] < rows.lower[row] else rows.upper[row]
-        if settings.hessian == "objective":
-            H, delta = _regularised(H, delta, boost)
-            eps = settings.dual_regularization / max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
-            # Step 2: the least-H-norm projection onto the linearised active rows, J (s_a + s_b) + C = 0.
-            step, y, working, resolve = _active_set_step(H, J, grad, c, rows, active, multipliers, eps, settings)
-        else:
-            H, delta, (step, y, working, resolve) = _convexified_step(H, J, grad, c, rows, active, multipliers,
-                                                                      delta, boost, settings)
+        try:
+            if settings.hessian == "objective":
+                H, delta = _regularised(H, delta, boost)
+                eps = settings.dual_regularization / max(1.0, float(np.abs(H.diagonal()).max(initial=0.0)))
+                # Step 2: the least-H-norm projection onto the linearised active rows, J (s_a + s_b) + C = 0.
+                step, y, working, resolve = _active_set_step(H, J, grad, c, rows, active, multipliers, eps, settings)
+            else:
+                H, delta, (step, y, working, resolve) = _convexified_step(H, J, grad, c, rows, active, multipliers,
+                                                                          delta, boost, settings)
+        except SolverError:  # a singular KKT system or no usable delta: the iteration cannot go on
+            status = "Step_Failed"
+            break
         # Step 1 (logged): the Newton step on the model's curvature alone, H s_a = -dR/dS.
         s_a = _newton_step(H, grad)
         s_b = step - s_a
@@ -568,12 +572,17 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
         sigma = np.where(has_lower, z_low / gap_low(t), 0.0) + np.where(has_upper, z_up / gap_up(t), 0.0)
         H = (H + sparse.diags(np.concatenate([np.zeros(n), sigma]))).tocsc()
         eps = settings.dual_regularization / scale_h
-        if settings.hessian == "objective":
-            H, delta = _regularised(H, delta, boost, scale=scale_h)
-            step, y, resolve = _kkt_solve(H, J, -grad, -c, eps, multipliers, exact=True)
-        else:
-            H, delta, (step, y, resolve) = _inertia_corrected(
-                H, delta, boost, lambda A: _kkt_solve(A, J, -grad, -c, eps, multipliers, True, exact=True), scale=scale_h)
+        try:
+            if settings.hessian == "objective":
+                H, delta = _regularised(H, delta, boost, scale=scale_h)
+                step, y, resolve = _kkt_solve(H, J, -grad, -c, eps, multipliers, exact=True)
+            else:
+                H, delta, (step, y, resolve) = _inertia_corrected(
+                    H, delta, boost, lambda A: _kkt_solve(A, J, -grad, -c, eps, multipliers, True, exact=True),
+                    scale=scale_h)
+        except SolverError:  # a singular KKT system or no usable delta: the iteration cannot go on
+            status = "Step_Failed"
+            break
         dt = step[n:]
         dz_low = np.where(has_lower, mu / gap_low(t) - z_low - z_low / gap_low(t) * dt, 0.0)
         dz_up = np.where(has_upper, mu / gap_up(t) - z_up + z_up / gap_up(t) * dt, 0.0)
