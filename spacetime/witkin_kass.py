@@ -350,9 +350,7 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
             # The last step too, if it keeps the constraints: near a solution it is the most exact.
             alpha = 1.0 if merit_terms(x + step)[1].max(initial=0.0) <= settings.constr_viol_tol else 0.0
             x = x + alpha * step
-            record.update(alpha=alpha, time_s=time.perf_counter() - start)
-            log.append(record)
-            _print(progress, record)
+            _append(log, record, progress, start, alpha=alpha)
             status, success = "Solve_Succeeded", True
             break
         merit = f + rho * violation_1
@@ -370,9 +368,7 @@ def minimize(nlp: NLP, x0: np.ndarray | None = None, options: WitkinKassOptions 
                     trial = corrected
                     break
             alpha /= 2
-        record.update(alpha=alpha if trial is not None else 0.0, time_s=time.perf_counter() - start)
-        log.append(record)
-        _print(progress, record)
+        _append(log, record, progress, start, alpha=alpha if trial is not None else 0.0)
         if trial is None:
             failures += 1
             if failures > settings.max_line_search_failures:
@@ -476,6 +472,13 @@ def _second_order_correction(candidate, rows: _Rows, working, active, resolve, v
     c = rows.values(np.array(g).ravel(), candidate)
     target = np.array([active[int(i)] if rows.is_inequality[i] else rows.lower[i] for i in working])
     return candidate + resolve(np.zeros(candidate.size), target - c[working])
+
+
+def _append(log: list, record: dict, progress: bool, start: float, **fields) -> None:
+    """The iteration's record, completed with `fields` and the time since `start`, logged and printed."""
+    record.update(fields, time_s=time.perf_counter() - start)
+    log.append(record)
+    _print(progress, record)
 
 
 def _print(progress: bool, record: dict) -> None:
@@ -600,17 +603,13 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
                                                             np.where(has_upper, upper - z[n:], np.inf)) < 1e-6)),
                   "barrier": mu, "barrier_error": dual}
         if mu <= settings.barrier_final and violation <= settings.constr_viol_tol and record["step"] <= settings.step_tol * scale:
-            record.update(alpha=0.0, penalty=rho, time_s=time.perf_counter() - start)
-            log.append(record)
-            _print(progress, record)
+            _append(log, record, progress, start, alpha=0.0, penalty=rho)
             status, success = "Solve_Succeeded", True
             break
         if mu > settings.barrier_final and max(violation, dual, record["step"]) <= 10 * mu:
             mu = max(settings.barrier_final, min(mu / 5, mu ** 1.5))
             rho, boost, failures = 0.0, 0.0, 0
-            record.update(alpha=0.0, penalty=rho, time_s=time.perf_counter() - start)
-            log.append(record)
-            _print(progress, record)
+            _append(log, record, progress, start, alpha=0.0, penalty=rho)
             continue
         multipliers = y
         # rho from the step's predicted decrease (Nocedal & Wright 18.36), not from |y|: the slacks'
@@ -641,9 +640,7 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
                         trial = corrected
                         break
             alpha /= 2
-        record.update(alpha=alpha if trial is not None else 0.0, penalty=rho, time_s=time.perf_counter() - start)
-        log.append(record)
-        _print(progress, record)
+        _append(log, record, progress, start, alpha=alpha if trial is not None else 0.0, penalty=rho)
         if trial is None:
             failures += 1
             if failures > settings.max_line_search_failures:
@@ -675,7 +672,7 @@ def _pushed_inside(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, push: fl
 def _to_the_boundary(t, dt, lower, upper, has_lower, has_upper, tau: float) -> float:
     """The largest alpha <= 1 with t + alpha dt no nearer its bounds than (1 - tau) of the way."""
     alpha = 1.0
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         towards_lower = has_lower & (dt < 0)
         if towards_lower.any():
             alpha = min(alpha, float(np.min(-tau * (t - lower)[towards_lower] / dt[towards_lower])))
