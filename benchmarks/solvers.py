@@ -71,12 +71,12 @@ def solvers_table(walker, passive) -> list[dict]:
             ("witkin-kass (lagrangian, active set)", wk({"inequalities": "active-set"})),
             ("witkin-kass (objective, active set: seed)", wk(SEED)),
             ("witkin-kass seed, b-spline(20) then trapezoidal", lambda: two_stage(walker, amplitude, rate)),
-            ("sqpmethod + osqp", lambda: st.solve(
+            # (osqp, regularised: diverged to a period of 1e12 s in 500 iterations before the MX
+            # assembly; now one solve does not finish in 120 s, so it is left out)
+            ("sqpmethod + piqp, 200 iterations", lambda: st.solve(
                 problem, guess, progress=False, solver="sqpmethod",
-                options={"qpsol": "osqp", "convexify_strategy": "regularize"})),
-            ("sqpmethod + piqp", lambda: st.solve(
-                problem, guess, progress=False, solver="sqpmethod",
-                options={"qpsol": "piqp", "convexify_strategy": "regularize", "qpsol_options": {"error_on_fail": False}})),
+                options={"qpsol": "piqp", "convexify_strategy": "regularize", "max_iter": 200,
+                         "qpsol_options": {"error_on_fail": False}})),
             ("sqpmethod + qrqp, 2 iterations only", lambda: st.solve(
                 problem, guess, progress=False, solver="sqpmethod", options={"max_iter": 2})),
         ]
