@@ -15,7 +15,7 @@ from .lifting import LifterParameters, lifter_urdf, write_lifter
 from .limit_cycle import (LimitCycle, StrideCycle, StrideStability, find_limit_cycle, find_stride_cycle,
                           floquet_multipliers, poincare_map, stride_stability)
 from .errors import CompileError, ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
-from .mesh import MeshRefinement, refine_mesh
+from .mesh import MeshRefinement, MultiphaseMeshRefinement, refine_mesh, refine_multiphase_mesh
 from .mirror import MirrorMap, mirror_map, mirror_transition, mirrored_names
 from .model import ROOTS, Model
 from .modules import Module, register
@@ -27,7 +27,8 @@ from .problem_file import LoadedProblem, available_problems, load_problem, probl
 from .export import opensim_motion, read_opensim_motion, write_opensim_motion
 from .multiphase import MultiphaseProblem, MultiphaseSolution, Phase, solve_multiphase
 from .multiphase_file import LoadedMultiphase
-from .jump import JointAccelerationSquared, JumperParameters, jump_problem, jumper_urdf, write_jumper
+from .flight import BallisticCenterOfMass, ConservedAngularMomentum, centroidal_angular_momentum
+from .jump import JointAccelerationSquared, JumperParameters, jump_problem, jumper_urdf, solve_jump, write_jumper
 from .report import report_html, write_report
 from .results import (Results, Trajectory, load_results, multiphase_results, results_model, simulation_results,
                       solution_results, write_results)
@@ -130,6 +131,10 @@ __all__ = [
     "impact",
     "impact_transition",
     "jump_problem",
+    "solve_jump",
+    "BallisticCenterOfMass",
+    "ConservedAngularMomentum",
+    "centroidal_angular_momentum",
     "jumper_urdf",
     "write_jumper",
     "JumperParameters",
@@ -158,6 +163,8 @@ __all__ = [
     "read_opensim_motion",
     "read_reference",
     "refine_mesh",
+    "refine_multiphase_mesh",
+    "MultiphaseMeshRefinement",
     "register",
     "report_html",
     "results_model",

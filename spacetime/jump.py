@@ -33,10 +33,11 @@ from . import urdf_writer as parts
 from .constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
                           UrdfJointLimits)
 from .contacts import Contact, impact_transition
-from .errors import ModelError, ProblemError
+from .errors import ModelError, ProblemError, SolverError
+from .mesh import MultiphaseMeshRefinement, refine_multiphase_mesh
 from .model import Model
 from .modules import register
-from .multiphase import MultiphaseProblem, Phase
+from .multiphase import MultiphaseProblem, Phase, solve_multiphase
 from .objectives import TorqueSquared, _Objective
 from .problem import Problem
 from .transcription import Guess, HermiteSimpson
@@ -217,3 +218,26 @@ def jump_guess(model: Model, start: np.ndarray, distance: float, instants: tuple
     flight_q = extended[:, None] + np.outer(landed - extended, f) + np.outer(up, 4 * f * (1 - f))
     return [Guess(q=stance_q, dt=stance / (instants[0] - 1)), Guess(q=flight_q, dt=flight / (instants[1] - 1)),
             Guess(q=np.repeat(landed[:, None], instants[2], axis=1), dt=landing / (instants[2] - 1))]
+
+
+def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, max_rounds: int = 4,
+               **problem_options) -> MultiphaseMeshRefinement:
+    """Solve the three-phase jump (`jump_problem(model, distance, **problem_options)`) and refine
+    its flight's mesh until the flight's discretisation error is at most `tolerance` (rad) on every
+    interval, so that the flight is the motion the solved torques really produce (ballistic centre
+    of mass, conserved angular momentum) and not one that lives in the transcription's error.
+
+    Three stages, each warm-starting the next: stance + flight alone (the flight ending on the
+    ground at the distance), then the whole jump with the landing, then `refine_multiphase_mesh`.
+    """
+    motion, guesses = jump_problem(model, distance, **problem_options)
+    stance, flight = motion.phases[0], motion.phases[1]
+    take_off = MultiphaseProblem([stance, Phase(flight.problem, "identity")], name=f"take-off {distance} m")
+    first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False)
+    if not first.success:
+        raise SolverError(f"{take_off.name}: IPOPT did not converge ({first.status}, {first.iterations} iterations)")
+    warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + [guesses[2]]
+    whole = solve_multiphase(motion, warm, progress=False)
+    if not whole.success:
+        raise SolverError(f"{motion.name}: IPOPT did not converge ({whole.status}, {whole.iterations} iterations)")
+    return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds)

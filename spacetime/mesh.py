@@ -90,3 +90,54 @@ def refine_mesh(problem, solution: Solution, tolerance: float = 1e-6, *, max_rou
         solution = solve(problem, guess_from_solution(solution, problem), ipopt, progress=False)
     return MeshRefinement(solution=solution, problem=problem, converged=converged, tolerance=float(tolerance),
                           rounds=tuple(rounds))
+
+
+@dataclass(frozen=True, eq=False)
+class MultiphaseMeshRefinement:
+    """What refinement of a multiphase motion reached: the last solution and problem, and per solve
+    the mesh points and largest interval error of each phase that has one (phases with contacts
+    have none: `spacetime.discretisation` does not yet include contact forces)."""
+
+    solution: object  # MultiphaseSolution
+    problem: object  # the refined MultiphaseProblem
+    converged: bool
+    tolerance: float  # rad
+    rounds: tuple[dict, ...]  # per solve: {phase: {"nodes", "max_q_rad", "max_v_rad_s"}}, "status", "iterations"
+
+
+def refine_multiphase_mesh(problem, solution, tolerance: float = 1e-4, *, max_rounds: int = 4,
+                           max_split: int = 4, ipopt: dict | None = None) -> MultiphaseMeshRefinement:
+    """Refine the mesh of every phase of a multiphase motion whose discretisation error in q exceeds
+    `tolerance` (rad), re-solving the whole motion warm-started from the last solution, until none
+    does, or `max_rounds` re-solves, or a failed solve (as `refine_mesh` does for one phase)."""
+    from .multiphase import solve_multiphase  # multiphase imports solve, as this module does
+
+    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+        raise ProblemError(f"mesh refinement: tolerance must be a positive number (rad), got {tolerance!r}")
+    rounds = []
+    for round_ in range(max_rounds + 1):
+        errors = {name: phase.discretisation_error for name, phase in zip(solution.phase_names, solution.phases)
+                  if phase.discretisation_error is not None}
+        if not errors:
+            raise ProblemError(f"{problem.name}: mesh refinement needs the discretisation error of at least one "
+                               "phase (solve with check_discretisation=True; phases with contacts have none)")
+        record = {name: {"nodes": problem.phase(name).problem.transcription.nodes, "max_q_rad": error.max_q,
+                         "max_v_rad_s": error.max_v} for name, error in errors.items()}
+        rounds.append({"phases": record, "status": solution.status, "iterations": solution.iterations,
+                       "objective": solution.objective})
+        converged = all(error.max_q <= tolerance for error in errors.values())
+        if converged or not solution.success or round_ == max_rounds:
+            break
+        phases = []
+        for phase in problem.phases:
+            error = errors.get(phase.name)
+            if error is not None and error.max_q > tolerance:
+                transcription = _refined_transcription(phase.problem.transcription, error.q, tolerance, max_split)
+                phase = dataclasses.replace(phase, problem=dataclasses.replace(phase.problem,
+                                                                               transcription=transcription))
+            phases.append(phase)
+        problem = dataclasses.replace(problem, phases=phases)
+        guesses = [guess_from_solution(s, p.problem) for s, p in zip(solution.phases, problem.phases)]
+        solution = solve_multiphase(problem, guesses, ipopt, progress=False)
+    return MultiphaseMeshRefinement(solution=solution, problem=problem, converged=converged,
+                                    tolerance=float(tolerance), rounds=tuple(rounds))
