@@ -8,7 +8,7 @@ from .constraints import (CenterOfMassPosition, Duration, FixedState, FrameAbove
                           SwingFootClearance, TorqueRange, UrdfJointLimits)
 from .five_link_biped import FiveLinkBipedParameters, five_link_biped_urdf, write_five_link_biped
 from .contacts import Contact, contact_axes, contact_impulse, impact, impact_transition
-from .discretisation import DiscretisationError, discretisation_error
+from .discretisation import DiscretisationError, discretisation_error, reintegrate
 from .engine import Engine
 from .guesses import guess_from_results, guess_from_simulation, guess_from_solution, guess_from_trajectory
 from .lifting import LifterParameters, lifter_urdf, write_lifter
@@ -164,6 +164,7 @@ __all__ = [
     "read_reference",
     "refine_mesh",
     "refine_multiphase_mesh",
+    "reintegrate",
     "MultiphaseMeshRefinement",
     "register",
     "report_html",

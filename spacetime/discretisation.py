@@ -68,8 +68,10 @@ def _lagrange(times: np.ndarray, values: np.ndarray):
     return at
 
 
-def discretisation_error(problem, solution, rtol: float = RTOL, atol: float = ATOL) -> DiscretisationError:
-    """Re-integrate every interval of `solution` (a `Solution` of `problem`) and compare with its nodes."""
+def _interval_runs(problem, solution, rtol: float, atol: float, accumulate: bool):
+    """Yield (interval nodes, the re-integrated states (nv * 2, len(nodes) - 1) or None) for each
+    interval, each started from its first solved node or, with `accumulate`, from where the
+    previous interval's re-integration ended."""
     model = problem.model
     if model.nq != model.nv:
         raise ProblemError(f"{problem.name}: the discretisation error needs q' = v (nq = nv); "
@@ -81,9 +83,8 @@ def discretisation_error(problem, solution, rtol: float = RTOL, atol: float = AT
     n, nv = len(solution.t), model.nv
     tau = np.zeros((n, nv))
     tau[:, [model.velocity_index(joint) for joint in solution.actuated]] = solution.tau
-    found = intervals(problem.transcription, n)
-    errors_q, errors_v = np.zeros(len(found)), np.zeros(len(found))
-    for index, nodes in enumerate(found):
+    y = np.concatenate([solution.q[0], solution.v[0]])
+    for index, nodes in enumerate(intervals(problem.transcription, n)):
         nodes = list(nodes)
         times = solution.t[nodes]
         torque = _lagrange(times, tau[nodes])
@@ -91,12 +92,43 @@ def discretisation_error(problem, solution, rtol: float = RTOL, atol: float = AT
         def rate(t, y, torque=torque):
             return np.concatenate([y[nv:], pin.aba(pinocchio_model, data, y[:nv], y[nv:], torque(t))])
 
-        y0 = np.concatenate([solution.q[nodes[0]], solution.v[nodes[0]]])
+        y0 = y if accumulate else np.concatenate([solution.q[nodes[0]], solution.v[nodes[0]]])
         run = solve_ivp(rate, (times[0], times[-1]), y0, method="DOP853", t_eval=times[1:], rtol=rtol, atol=atol)
         if not run.success or run.y.shape[1] != len(times) - 1:
-            errors_q[index] = errors_v[index] = np.nan
             logger.warning("%s: re-integrating interval %d failed: %s", problem.name, index, run.message)
+            yield nodes, None
+            if accumulate:
+                return
             continue
-        errors_q[index] = np.abs(run.y[:nv].T - solution.q[nodes[1:]]).max()
-        errors_v[index] = np.abs(run.y[nv:].T - solution.v[nodes[1:]]).max()
-    return DiscretisationError(intervals=tuple(tuple(nodes) for nodes in found), q=errors_q, v=errors_v)
+        y = run.y[:, -1]
+        yield nodes, run.y
+
+
+def discretisation_error(problem, solution, rtol: float = RTOL, atol: float = ATOL) -> DiscretisationError:
+    """Re-integrate every interval of `solution` (a `Solution` of `problem`) and compare with its nodes."""
+    nv = problem.model.nv
+    found, errors_q, errors_v = [], [], []
+    for nodes, states in _interval_runs(problem, solution, rtol, atol, accumulate=False):
+        found.append(tuple(nodes))
+        if states is None:
+            errors_q.append(np.nan)
+            errors_v.append(np.nan)
+            continue
+        errors_q.append(np.abs(states[:nv].T - solution.q[nodes[1:]]).max())
+        errors_v.append(np.abs(states[nv:].T - solution.v[nodes[1:]]).max())
+    return DiscretisationError(intervals=tuple(found), q=np.array(errors_q), v=np.array(errors_v))
+
+
+def reintegrate(problem, solution, rtol: float = RTOL, atol: float = ATOL) -> tuple[np.ndarray, np.ndarray]:
+    """The whole phase re-integrated from its first solved state with its solved torques (varying
+    between the nodes as the transcription assumes): q (n, nq) and v (n, nv) at its nodes, the
+    motion those torques really produce; its distance from the solved nodes accumulates the
+    intervals' errors (NaN after an interval whose integration failed)."""
+    n, nv = len(solution.t), problem.model.nv
+    q, v = np.full((n, nv), np.nan), np.full((n, nv), np.nan)
+    q[0], v[0] = solution.q[0], solution.v[0]
+    for nodes, states in _interval_runs(problem, solution, rtol, atol, accumulate=True):
+        if states is None:
+            break
+        q[nodes[1:]], v[nodes[1:]] = states[:nv].T, states[nv:].T
+    return q, v

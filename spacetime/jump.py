@@ -221,7 +221,7 @@ def jump_guess(model: Model, start: np.ndarray, distance: float, instants: tuple
 
 
 def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, max_rounds: int = 4,
-               **problem_options) -> MultiphaseMeshRefinement:
+               ipopt: dict | None = None, **problem_options) -> MultiphaseMeshRefinement:
     """Solve the three-phase jump (`jump_problem(model, distance, **problem_options)`) and refine
     its flight's mesh until the flight's discretisation error is at most `tolerance` (rad) on every
     interval, so that the flight is the motion the solved torques really produce (ballistic centre
@@ -240,4 +240,4 @@ def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, 
     whole = solve_multiphase(motion, warm, progress=False)
     if not whole.success:
         raise SolverError(f"{motion.name}: IPOPT did not converge ({whole.status}, {whole.iterations} iterations)")
-    return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds)
+    return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds, ipopt=ipopt)

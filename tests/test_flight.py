@@ -111,3 +111,27 @@ def test_modules_are_registered_and_refuse_contact_phases(leg):
     with pytest.raises(st.ProblemError, match="conserved_angular_momentum holds only in flight, and this phase has "
                                               "contacts \\(heel\\)"):
         problem.build(guess)
+
+
+def test_reintegrate_reproduces_a_spinning_rigid_flight(leg):
+    """`reintegrate` of the locked body's closed-form spinning flight, with the constant joint
+    torques that keep it locked (spinning at constant rate in free fall, the internal loads are
+    steady in the body), lands where the closed form says, and agrees with the nodes all along
+    (DOP853 at 1e-12: 1e-8). With the torques 10 % off, the joints move and it does not."""
+    mesh_points, duration = 5, 0.4
+    transcription = st.HermiteSimpson(nodes=mesh_points)
+    t = duration * transcription.fractions()
+    q, v = _rigid_flight(leg, t, np.array([0.1, 0.0, 0.6]), np.array([1.2, 0.0, 2.0]), 0.3, -1.5)
+    model, data = leg.pinocchio, leg.pinocchio.createData()
+    M, h = pin.crba(model, data, q[:, 0]), pin.nonLinearEffects(model, data, q[:, 0], v[:, 0])
+    base_acceleration = -np.linalg.solve(M[:3, :3], h[:3])  # joints locked: their acceleration zero
+    tau = M[3:, :3] @ base_acceleration + h[3:]
+    joints = [j for j in leg.joint_names if j != "root_joint"]
+    problem = SimpleNamespace(model=leg, contacts=[], name="flight", transcription=transcription)
+    solution = SimpleNamespace(t=t, q=q.T, v=v.T, tau=np.repeat(tau[None], t.size, axis=0), actuated=joints)
+    q_again, v_again = st.reintegrate(problem, solution)
+    np.testing.assert_allclose(q_again, q.T, atol=1e-8)
+    np.testing.assert_allclose(v_again, v.T, atol=1e-8)
+    solution.tau = 1.1 * solution.tau
+    q_off, _ = st.reintegrate(problem, solution)
+    assert np.abs(q_off[-1, 3:] - q[3:, -1]).max() > 1e-3

@@ -15,6 +15,8 @@ MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
 G = 9.81
 DISTANCE = 0.3
 MU = 0.8
+JUMPS = (0.3, 0.4)  # m (0.2 m: IPOPT stops at 1000 iterations while refining; README)
+FLIGHT_TOLERANCE = 1e-3  # rad, each flight interval's re-integration error after refinement
 
 
 @pytest.fixture(scope="module")
@@ -114,35 +116,68 @@ def test_take_off_and_ballistic_flight_land_at_the_distance(leg):
     _check_contact_forces(stance, pin.computeTotalMass(model) * G, "initial")
 
 
+@pytest.fixture(scope="module", params=JUMPS)
+def jump_solution(request, leg):
+    """The whole jump of each distance, its flight mesh refined to FLIGHT_TOLERANCE (solve_jump)."""
+    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE)
+
+
 @pytest.mark.slow
-def test_three_phase_jump_lands_at_the_distance_and_comes_to_rest(leg):
-    """The whole jump, stance, flight and landing through the impact, warm-started from the
-    take-off and flight above. Checked: the sole lands at 0.3 m and stays there; the impact
-    stops heel and toe (Pinocchio's Jacobians at the landing's first node); it ends at rest in the
-    crouch with the contact forces carrying the weight; all forces in the pyramid.
-    Not checked here: the ballistics of this optimum's flight. IPOPT converges to a flight whose
-    angular momentum about the centre of mass goes from 0.51 to -0.32 kg m^2/s though its rate is
-    zero at every node (a motion the grid does not resolve, which the optimizer uses; README,
-    "The Witkin & Kass jump")."""
-    take_off, motion, guesses = _take_off_and_flight(leg)
-    assert take_off.success, take_off.status
-    warm = [st.Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in take_off.phases] + [guesses[2]]
-    solution = st.solve_multiphase(motion, warm, progress=False, check_discretisation=False)
-    assert solution.success, solution.status
-    stance, flight, landing = solution.phases
+def test_three_phase_jump_flight_is_ballistic_and_really_produced_by_its_torques(leg, jump_solution):
+    """The flight of the whole jump, after its mesh is refined until every interval's
+    re-integration is within FLIGHT_TOLERANCE of the nodes, checked independently:
+    - Pinocchio's centre of mass accelerates at exactly (0, -g) at every node (IPOPT, 1e-8) and
+      follows the closed-form parabola from its take-off position and velocity, position and
+      velocity, at every node (2 mm, 2 cm/s: the transcription's remaining error, measured
+      0.5 mm and 5 mm/s);
+    - Pinocchio's angular momentum about the centre of mass stays its take-off value (to
+      5e-3 kg m^2/s, measured 1.3e-3 and 1.7e-3, 1.6 % of it; on the coarse grid it went from
+      0.51 to -0.32);
+    - re-integrating the whole flight from take-off with the solved torques (DOP853 over
+      Pinocchio's ABA, `st.reintegrate`) lands in the solved state: the motion is the one
+      those torques produce (1e-2 rad and 0.1 rad/s: the intervals' errors, each below
+      FLIGHT_TOLERANCE, accumulated over the flight; measured 3.2e-3 rad and 0.05 rad/s)."""
+    distance, refinement = jump_solution
+    assert refinement.converged and refinement.solution.success, refinement.rounds
+    flight = refinement.solution.phase("flight")
+    model, data = leg.pinocchio, leg.pinocchio.createData()
+    for q, v, a in zip(flight.q, flight.v, flight.a):
+        pin.centerOfMass(model, data, q, v, a)
+        np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
+    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
+    t = flight.t - flight.t[0]
+    gravity = np.array([0, 0, -G])
+    np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
+    np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
+    np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=5e-3)
+    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
+    np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
+    np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
+
+
+@pytest.mark.slow
+def test_three_phase_jump_lands_at_the_distance_and_comes_to_rest(leg, jump_solution):
+    """The same jumps' landing: the sole lands flat at the asked distance (the foot's x at the
+    flight's end) and stays there; the impact stops heel and toe (Pinocchio's Jacobians at the
+    landing's first node); it ends at rest in the crouch at the distance with the contact forces
+    carrying the weight; all forces in the friction pyramid with non-negative normals; durations
+    within their bounds. Tolerances: IPOPT's (1e-8)."""
+    distance, refinement = jump_solution
+    stance, flight, landing = refinement.solution.phases
     model, data = leg.pinocchio, leg.pinocchio.createData()
     weight = pin.computeTotalMass(model) * G
-    q = landing.q[0]
+    assert flight.q[-1][0] == pytest.approx(distance, abs=1e-8)
     for frame in jump.FEET:
-        J = pin.computeFrameJacobian(model, data, q, leg.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
+        J = pin.computeFrameJacobian(model, data, landing.q[0], leg.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
         np.testing.assert_allclose(J @ landing.v[0], 0, atol=1e-8)
+        assert np.linalg.norm(J @ flight.v[-1]) > 0.1  # there was an impact to absorb
         for q in landing.q:
             assert _frame(leg, q, frame)[2] == pytest.approx(0, abs=1e-8)
-    assert landing.q[-1] == pytest.approx(jump.crouch(leg, x=DISTANCE), abs=1e-8)
+    assert landing.q[-1] == pytest.approx(jump.crouch(leg, x=distance), abs=1e-8)
     np.testing.assert_allclose(landing.v[-1], 0, atol=1e-8)
     _check_contact_forces(stance, weight, "initial")
     _check_contact_forces(landing, weight, "final")
-    for (lower, upper), phase in zip(((0.2, 0.8), (0.1, 0.5), (0.2, 0.8)), solution.phases):
+    for (lower, upper), phase in zip(((0.2, 0.8), (0.1, 0.5), (0.2, 0.8)), refinement.solution.phases):
         assert lower - 1e-6 <= phase.period <= upper + 1e-6
 
 
