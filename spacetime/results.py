@@ -597,12 +597,13 @@ def solution_results(solution, walker=None, *, problem_file: dict[str, Any] | No
 
 def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None = None,
                        command: list[str] | None = None, problem_file: dict[str, Any] | None = None,
-                       stability=True) -> tuple[dict[str, Any], Trajectory]:
+                       stability=True, model=None) -> tuple[dict[str, Any], Trajectory]:
     """result.json's metadata and the phase-concatenated trajectory of a `MultiphaseSolution`,
     ready for `write_results`. `walkers`: one per phase (or None), for step lengths and slopes.
     `stability`: True computes the stride's Floquet multipliers (`limit_cycle.stride_stability`:
     passive, or the open-loop torque replay), False skips them, or a StrideStability already
-    computed. `problem_file`: the multiphase file's metadata (`load_problem`)."""
+    computed. `problem_file`: the multiphase file's metadata (`load_problem`). `model`: the phases'
+    Model, recorded for views when there are no walkers (`model_record`)."""
     from .limit_cycle import StrideStability, stride_stability
 
     phases = solution.phases
@@ -631,7 +632,7 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
     else:
         cycle = _cycle_fields({"found": False, "reason": "not searched (stability analysis off)", "cycle": None})
     metadata, _ = solution_results(phases[0], walkers[0], ipopt=ipopt, command=command, stability=False,
-                                   problem_file=problem_file)
+                                   problem_file=problem_file, model=model)
     metadata.update({
         "kind": "multiphase", "problem": solution.problem, "status": solution.status, "success": solution.success,
         "iterations": solution.iterations, "solve_time_s": solution.solve_time_s,

@@ -193,3 +193,20 @@ def test_errors_before_solving(leg):
         jump.FrameAboveGround()
     with pytest.raises(st.ProblemError, match="joint_acceleration_squared: weight must be a non-negative"):
         jump.JointAccelerationSquared(weight=-1.0)
+
+
+def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_solution):
+    """A jump's results folder (`multiphase_results` with the model) holds the three phases' rows
+    one after the other, records the model for the views (`spacetime report DIR` animates it),
+    and the report's summary names each phase's span."""
+    from spacetime.report import summary_rows
+    from spacetime.results import results_model
+
+    _, refinement = jump_solution
+    solution = refinement.solution
+    metadata, trajectory = st.multiphase_results(solution, model=leg)
+    loaded = st.load_results(st.write_results(tmp_path / "jump", metadata, trajectory))
+    assert [p["name"] for p in loaded["phases"]] == ["stance", "flight", "landing"]
+    np.testing.assert_array_equal(loaded.phase("landing").q, solution.phase("landing").q)
+    assert results_model(loaded).nq == leg.nq
+    assert dict(summary_rows(loaded))["phase flight"].startswith(f"from {solution.phases[0].period:.6g} s")
