@@ -21,6 +21,7 @@ the floating base's three rows, is the same impact written without the redundant
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 from dataclasses import dataclass
@@ -34,6 +35,7 @@ from .constraints import (Duration, FixedState, FrameAboveGround, FramePosition,
                           UrdfJointLimits)
 from .contacts import Contact, impact_transition
 from .errors import ModelError, ProblemError, SolverError
+from .guesses import guess_from_trajectory
 from .mesh import MultiphaseMeshRefinement, refine_multiphase_mesh
 from .model import Model
 from .modules import register
@@ -221,23 +223,59 @@ def jump_guess(model: Model, start: np.ndarray, distance: float, instants: tuple
 
 
 def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, max_rounds: int = 4,
-               ipopt: dict | None = None, **problem_options) -> MultiphaseMeshRefinement:
+               start: MultiphaseMeshRefinement | None = None, ipopt: dict | None = None,
+               **problem_options) -> MultiphaseMeshRefinement:
     """Solve the three-phase jump (`jump_problem(model, distance, **problem_options)`) and refine
     its flight's mesh until the flight's discretisation error is at most `tolerance` (rad) on every
     interval, so that the flight is the motion the solved torques really produce (ballistic centre
     of mass, conserved angular momentum) and not one that lives in the transcription's error.
 
-    Three stages, each warm-starting the next: stance + flight alone (the flight ending on the
-    ground at the distance), then the whole jump with the landing, then `refine_multiphase_mesh`.
+    From scratch, three stages, each warm-starting the next: stance + flight alone (the flight
+    ending on the ground at the distance), then the whole jump with the landing, then
+    `refine_multiphase_mesh`. With `start`, a refined jump of another distance (continuation):
+    its flight mesh and its motion, the flight's forward travel stretched and the landing moved
+    to the new distance, are the guess, and refinement follows.
     """
     motion, guesses = jump_problem(model, distance, **problem_options)
-    stance, flight = motion.phases[0], motion.phases[1]
-    take_off = MultiphaseProblem([stance, Phase(flight.problem, "identity")], name=f"take-off {distance} m")
-    first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False)
-    if not first.success:
-        raise SolverError(f"{take_off.name}: IPOPT did not converge ({first.status}, {first.iterations} iterations)")
-    warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + [guesses[2]]
+    if start is not None:
+        motion, warm = _continued(motion, start, distance)
+    else:
+        stance, flight = motion.phases[0], motion.phases[1]
+        take_off = MultiphaseProblem([stance, Phase(flight.problem, "identity")], name=f"take-off {distance} m")
+        first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False)
+        if not first.success:
+            raise SolverError(f"{take_off.name}: IPOPT did not converge ({first.status}, {first.iterations} "
+                              "iterations)")
+        warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + [guesses[2]]
     whole = solve_multiphase(motion, warm, progress=False)
     if not whole.success:
         raise SolverError(f"{motion.name}: IPOPT did not converge ({whole.status}, {whole.iterations} iterations)")
     return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds, ipopt=ipopt)
+
+
+def _continued(motion: MultiphaseProblem, start: MultiphaseMeshRefinement,
+               distance: float) -> tuple[MultiphaseProblem, list[Guess]]:
+    """The jump `motion` on `start`'s flight mesh, and guesses from `start`'s solution moved to `distance`."""
+    names = [phase.name for phase in motion.phases]
+    if tuple(start.solution.phase_names) != tuple(names):
+        raise ProblemError(f"{motion.name}: start has phases {', '.join(start.solution.phase_names)}, "
+                           f"not {', '.join(names)}")
+    stance, flight, landing = start.solution.phases
+    origin = stance.q[0][0]
+    old_end, new_end = landing.q[-1][0], origin + distance
+    take_off = flight.q[0][0]
+    stretch = (new_end - take_off) / (old_end - take_off)
+    phases = list(motion.phases)
+    phases[1] = dataclasses.replace(phases[1], problem=dataclasses.replace(
+        phases[1].problem, transcription=start.problem.phase("flight").problem.transcription))
+    motion = dataclasses.replace(motion, phases=phases)
+    guesses = []
+    for phase, solution in zip(motion.phases, start.solution.phases):
+        q, v = solution.q.copy(), solution.v.copy()
+        if phase.name == "flight":  # the foot's forward travel scaled to reach the new landing
+            q[:, 0] = take_off + (q[:, 0] - take_off) * stretch
+            v[:, 0] *= stretch
+        elif phase.name == "landing":
+            q[:, 0] += new_end - old_end
+        guesses.append(guess_from_trajectory(phase.problem, solution.t, q, v))
+    return motion, guesses

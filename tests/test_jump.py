@@ -3,6 +3,7 @@ numeric algorithms and closed-form ballistics written here."""
 
 import math
 import pathlib
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -15,7 +16,7 @@ MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
 G = 9.81
 DISTANCE = 0.3
 MU = 0.8
-JUMPS = (0.3, 0.4)  # m (0.2 m: IPOPT stops at 1000 iterations while refining; README)
+JUMPS = (0.3, 0.2)  # m: 0.3 from scratch, 0.2 continued from it (from scratch it does not converge; README)
 FLIGHT_TOLERANCE = 1e-3  # rad, each flight interval's re-integration error after refinement
 
 
@@ -116,10 +117,18 @@ def test_take_off_and_ballistic_flight_land_at_the_distance(leg):
     _check_contact_forces(stance, pin.computeTotalMass(model) * G, "initial")
 
 
+@pytest.fixture(scope="module")
+def first_jump(leg):
+    """The whole jump of JUMPS[0] from scratch, its flight mesh refined to FLIGHT_TOLERANCE."""
+    return jump.solve_jump(leg, JUMPS[0], tolerance=FLIGHT_TOLERANCE)
+
+
 @pytest.fixture(scope="module", params=JUMPS)
-def jump_solution(request, leg):
-    """The whole jump of each distance, its flight mesh refined to FLIGHT_TOLERANCE (solve_jump)."""
-    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE)
+def jump_solution(request, leg, first_jump):
+    """The jump of each distance: the first from scratch, the others continued from it."""
+    if request.param == JUMPS[0]:
+        return request.param, first_jump
+    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE, start=first_jump)
 
 
 @pytest.mark.slow
@@ -193,6 +202,9 @@ def test_errors_before_solving(leg):
         jump.FrameAboveGround()
     with pytest.raises(st.ProblemError, match="joint_acceleration_squared: weight must be a non-negative"):
         jump.JointAccelerationSquared(weight=-1.0)
+    other = SimpleNamespace(solution=SimpleNamespace(phase_names=("left", "right")))
+    with pytest.raises(st.ProblemError, match="jump 0.2 m: start has phases left, right, not stance, flight, landing"):
+        jump.solve_jump(leg, 0.2, start=other)
 
 
 def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_solution):
