@@ -138,14 +138,15 @@ def test_three_phase_jump_flight_is_ballistic_and_really_produced_by_its_torques
     - Pinocchio's centre of mass accelerates at exactly (0, -g) at every node (IPOPT, 1e-8) and
       follows the closed-form parabola from its take-off position and velocity, position and
       velocity, at every node (2 mm, 2 cm/s: the transcription's remaining error, measured
-      0.5 mm and 5 mm/s);
+      0.44 / 0.23 mm and 2.7 / 3.4 mm/s at 0.3 / 0.2 m);
     - Pinocchio's angular momentum about the centre of mass stays its take-off value (to
-      5e-3 kg m^2/s, measured 1.3e-3 and 1.7e-3, 1.6 % of it; on the coarse grid it went from
-      0.51 to -0.32);
+      5e-3 kg m^2/s, measured 1.3e-3 / 1.5e-3, under 2 % of it; on the coarse grid it went
+      from 0.51 to -0.32);
     - re-integrating the whole flight from take-off with the solved torques (DOP853 over
       Pinocchio's ABA, `st.reintegrate`) lands in the solved state: the motion is the one
       those torques produce (1e-2 rad and 0.1 rad/s: the intervals' errors, each below
-      FLIGHT_TOLERANCE, accumulated over the flight; measured 3.2e-3 rad and 0.05 rad/s)."""
+      FLIGHT_TOLERANCE, accumulated over the flight; measured 2.3e-3 / 0.8e-3 rad and
+      0.041 / 0.017 rad/s)."""
     distance, refinement = jump_solution
     assert refinement.converged and refinement.solution.success, refinement.rounds
     flight = refinement.solution.phase("flight")
