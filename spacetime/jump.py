@@ -3,7 +3,7 @@
 The body is a leg or a "Luxo" lamp: a flat foot (the base, on the ground by its heel and toe),
 a shank on an ankle joint and a thigh on a knee joint, with the body's mass at the thigh's top.
 Loaded with root="planar-xz" its coordinates are the foot's x, z and pitch (the sole's centre
-below the ankle), then "ankle" and "knee" (rotations about y; positive leans the upper link
+below the ankle), then "ankle", "knee" and "toe_joint" (rotations about y; positive leans the upper link
 forward along +x). Frames: "foot" (on the sole under the ankle), "heel", "toe", "hip" (the body).
 
 The jump is three phases in one NLP (`spacetime.multiphase`):
@@ -13,10 +13,13 @@ The jump is three phases in one NLP (`spacetime.multiphase`):
   asked distance;
 - landing: the touchdown impact stops the whole flat foot, then heel and toe hold it; it ends at rest.
 
-The landing impact is `flat_foot_impact`, not `impact_transition(model, ["heel", "toe"])`: two
-points of one flat sole give four stopping conditions for the foot's three velocities (their x
-rows coincide), so that KKT system is singular. Stopping the foot's (x, z, pitch) velocities,
-the floating base's three rows, is the same impact written without the redundant row.
+The landing impact is `impact_transition(model, ["heel", "toe"])`: the toe segment's hinge
+sits above the sole, so the four stopping conditions of heel and toe are independent (two points
+of one rigid flat sole would give four conditions for three velocities, a singular KKT system).
+
+`solve_jump` solves the jump and refines the flight's mesh until the flight is the motion its
+torques produce (`spacetime.flight` has its invariants; `spacetime.discretisation.reintegrate`
+the check).
 """
 
 from __future__ import annotations
@@ -166,10 +169,10 @@ def jump_problem(model: Model, distance: float = 0.3, nodes: tuple[int, int, int
     guess per phase.
 
     Flight also minimizes `smoothing` times the integral of the joints' squared accelerations and
-    keeps the joints below `top_speed` (rad/s): on a coarse grid the optimizer otherwise finds
-    "swimming" motions, joint flailing between nodes that the transcription integrates wrongly
-    (the angular momentum about the centre of mass drifts by tens of percent), and uses them to
-    stay aloft longer for a cheaper take-off.
+    keeps the joints below `top_speed` (rad/s). On this coarse grid the optimum is still not
+    physical: the optimizer moves the joints between the nodes in ways the grid does not resolve
+    and borrows momentum from the transcription's error. `solve_jump` refines the flight's mesh
+    until re-integration with the solved torques agrees with the nodes.
     """
     if isinstance(distance, bool) or not isinstance(distance, (int, float)) or not math.isfinite(distance):
         raise ProblemError(f"jump: distance must be a finite number (m), got {distance!r}")
