@@ -222,4 +222,4 @@ def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_
     assert [p["name"] for p in loaded["phases"]] == ["stance", "flight", "landing"]
     np.testing.assert_array_equal(loaded.phase("landing").q, solution.phase("landing").q)
     assert results_model(loaded).nq == leg.nq
-    assert dict(summary_rows(loaded))["phase flight"].startswith(f"from {solution.phases[0].period:.6g} s")
+    assert dict(summary_rows(loaded))["phase flight"].startswith(f"from {solution.phases[0].period:.4g} s")
