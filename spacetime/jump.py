@@ -48,6 +48,9 @@ from .problem import Problem
 from .transcription import Guess, HermiteSimpson
 
 JOINTS = ("ankle", "knee")
+# solve_jump builds with SX: solve_jump(leg, 0.3, 1e-3) took 26 s with SX against 51 s with MX (same
+# optimum, 858.9; MX took more iterations, 178 + 193 + 69 + 61 against 118 + 61 + 50 + 56), on 2 loaded cores
+SYMBOLS = casadi.SX
 FEET = ("heel", "toe")
 
 
@@ -245,15 +248,16 @@ def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, 
     else:
         stance, flight = motion.phases[0], motion.phases[1]
         take_off = MultiphaseProblem([stance, Phase(flight.problem, "identity")], name=f"take-off {distance} m")
-        first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False)
+        first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False,
+                                 symbols=SYMBOLS)
         if not first.success:
             raise SolverError(f"{take_off.name}: IPOPT did not converge ({first.status}, {first.iterations} "
                               "iterations)")
         warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + [guesses[2]]
-    whole = solve_multiphase(motion, warm, progress=False)
+    whole = solve_multiphase(motion, warm, progress=False, symbols=SYMBOLS)
     if not whole.success:
         raise SolverError(f"{motion.name}: IPOPT did not converge ({whole.status}, {whole.iterations} iterations)")
-    return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds, ipopt=ipopt)
+    return refine_multiphase_mesh(motion, whole, tolerance, max_rounds=max_rounds, ipopt=ipopt, symbols=SYMBOLS)
 
 
 def _continued(motion: MultiphaseProblem, start: MultiphaseMeshRefinement,

@@ -106,10 +106,12 @@ class MultiphaseMeshRefinement:
 
 
 def refine_multiphase_mesh(problem, solution, tolerance: float = 1e-4, *, max_rounds: int = 4,
-                           max_split: int = 4, ipopt: dict | None = None) -> MultiphaseMeshRefinement:
+                           max_split: int = 4, ipopt: dict | None = None,
+                           symbols: type | None = None) -> MultiphaseMeshRefinement:
     """Refine the mesh of every phase of a multiphase motion whose discretisation error in q exceeds
     `tolerance` (rad), re-solving the whole motion warm-started from the last solution, until none
-    does, or `max_rounds` re-solves, or a failed solve (as `refine_mesh` does for one phase)."""
+    does, or `max_rounds` re-solves, or a failed solve (as `refine_mesh` does for one phase).
+    `symbols`: as in `solve_multiphase`."""
     from .multiphase import solve_multiphase  # multiphase imports solve, as this module does
 
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
@@ -138,6 +140,6 @@ def refine_multiphase_mesh(problem, solution, tolerance: float = 1e-4, *, max_ro
             phases.append(phase)
         problem = dataclasses.replace(problem, phases=phases)
         guesses = [guess_from_solution(s, p.problem) for s, p in zip(solution.phases, problem.phases)]
-        solution = solve_multiphase(problem, guesses, ipopt, progress=False)
+        solution = solve_multiphase(problem, guesses, ipopt, progress=False, symbols=symbols)
     return MultiphaseMeshRefinement(solution=solution, problem=problem, converged=converged,
                                     tolerance=float(tolerance), rounds=tuple(rounds))

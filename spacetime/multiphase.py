@@ -191,12 +191,13 @@ class MultiphaseSolution:
 
 def solve_multiphase(problem: MultiphaseProblem, guesses: list[Guess], ipopt: dict | None = None,
                      progress: bool = True, violation_tolerance: float = 1e-6, x0: np.ndarray | None = None,
-                     check_discretisation: bool = True, compiled: bool | None = None) -> MultiphaseSolution:
+                     check_discretisation: bool = True, compiled: bool | None = None,
+                     symbols: type | None = None) -> MultiphaseSolution:
     """Solve a multiphase problem from one guess per phase with IPOPT, as `spacetime.solve` does
     a single phase (same options, warm start `x0` from a previous MultiphaseSolution's x, and
-    each phase's discretisation error)."""
+    each phase's discretisation error). `symbols`: casadi.SX or MX (default `problem.symbols()`)."""
     start = time.perf_counter()
-    nlp, parts, all_nodes = problem.build(guesses)
+    nlp, parts, all_nodes = problem.build(guesses, symbols)
     if x0 is not None and np.shape(x0) != np.shape(nlp.x0):
         raise SolverError(f"{problem.name}: warm start x0 has {np.size(x0)} values, the problem {np.size(nlp.x0)}")
     options = {**DEFAULT_IPOPT, "print_level": 5 if progress else 0, **(ipopt or {})}
