@@ -203,6 +203,13 @@ def test_errors_before_solving(leg):
         jump.FrameAboveGround()
     with pytest.raises(st.ProblemError, match="joint_acceleration_squared: weight must be a non-negative"):
         jump.JointAccelerationSquared(weight=-1.0)
+    motion, _ = jump.jump_problem(leg, 0.2)
+    with pytest.raises(st.ProblemError, match="mesh refinement: tolerance must be a positive number \\(rad\\), got 0"):
+        st.refine_multiphase_mesh(motion, None, tolerance=0)
+    unchecked = SimpleNamespace(phase_names=("stance",), phases=(SimpleNamespace(discretisation_error=None),))
+    with pytest.raises(st.ProblemError, match="jump 0.2 m: mesh refinement needs the discretisation error of at "
+                                              "least one phase"):
+        st.refine_multiphase_mesh(motion, unchecked)
     other = SimpleNamespace(solution=SimpleNamespace(phase_names=("left", "right")))
     with pytest.raises(st.ProblemError, match="jump 0.2 m: start has phases left, right, not stance, flight, landing"):
         jump.solve_jump(leg, 0.2, start=other)
