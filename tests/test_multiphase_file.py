@@ -23,7 +23,7 @@ from spacetime.cli import main
 from spacetime.errors import ProblemError
 from spacetime.limit_cycle import REPLAY_TOLERANCE, poincare_jacobian, stride_stability, torque_replay
 from spacetime.multiphase import MultiphaseProblem, Phase, solve_multiphase
-from spacetime.problem_file import load_problem, problem_parameters
+from spacetime.problem_file import load_problem, problem_parameters, problems_folder
 from test_multiphase import discrepancy, energy, point_masses, walk_phase, work
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -118,7 +118,8 @@ def test_solve_command_writes_one_multiphase_folder_and_report(tmp_path, capsys)
     assert "periodic stride (open-loop torque replay)" in printed
     results = st.load_results(out)
     assert results["kind"] == "multiphase" and [p["name"] for p in results["phases"]] == ["left", "right"]
-    assert results["problem_file"]["path"] == str(ROOT / "problems" / "leg-length-discrepancy.toml")
+    # The shipped file: in the source tree or, installed, in the package's data folder (CI).
+    assert results["problem_file"]["path"] == str(problems_folder() / "leg-length-discrepancy.toml")
     assert [p["guess"]["name"] for p in results["problem_file"]["phases"]] == ["solution", "solution"]
     record = results["limit_cycle"]
     # The short stance ends with its long foot rising to the slope from below (the retraction), at
@@ -301,7 +302,7 @@ def test_solution_guess_is_another_files_solution_on_this_mesh(tmp_path):
     assert guess.q.shape == (2, 20)
     assert guess.dt * 19 == pytest.approx(passive.period, rel=1e-12)
     np.testing.assert_allclose(guess.q[:, [0, -1]], passive.q[[0, -1]].T, atol=1e-12)
-    assert loaded.metadata["guess"]["problem"] == str(ROOT / "problems" / "passive-step.toml")
+    assert loaded.metadata["guess"]["problem"] == str(problems_folder() / "passive-step.toml")
     solution = loaded.solve(progress=False)
     assert solution.success and solution.max_abs_torque < 1e-6
 
