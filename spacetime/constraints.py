@@ -352,24 +352,33 @@ def _end_node(module: str, node: str) -> None:
 
 @dataclass(frozen=True)
 class _SegmentRange(Module):
-    """lower <= a sagittal quantity of one body segment (a URDF link) <= upper at every node."""
+    """lower <= a sagittal quantity of one body segment (a URDF link) <= upper at every node, or
+    with `node` "initial" or "final" at that node only (a posture window at touchdown)."""
 
     link: str
     lower: float = -math.inf
     upper: float = math.inf
+    node: str | None = None
     kind = "constraint"
     mx_ready = True
 
     def __post_init__(self):
         _check_range(f"{self.name} of {self.link}", self.lower, self.upper)
+        if self.node is not None:
+            _end_node(self.name, self.node)
 
     def _function(self, model) -> casadi.Function:
         """(q, v) -> the quantity, for one node."""
         raise NotImplementedError
 
     def add(self, problem, nodes, nlp):
-        values = self._function(problem.model).map(nodes.n)(nodes.q, nodes.v)
-        nlp.constrain(f"{self.name}({self.link})", values, self.lower, self.upper)
+        if self.node is None:
+            values = self._function(problem.model).map(nodes.n)(nodes.q, nodes.v)
+            nlp.constrain(f"{self.name}({self.link})", values, self.lower, self.upper)
+            return
+        k = 0 if self.node == "initial" else nodes.n - 1
+        value = self._function(problem.model)(nodes.q[:, k], nodes.v[:, k])
+        nlp.constrain(f"{self.name}({self.link} {self.node})", value, self.lower, self.upper, nodes=[k])
 
 
 @register

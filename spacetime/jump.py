@@ -31,11 +31,12 @@ from dataclasses import dataclass
 
 import casadi
 import numpy as np
+import pinocchio as pin
 import yourdfpy
 
 from . import urdf_writer as parts
 from .constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
-                          UrdfJointLimits)
+                          SegmentAngleRange, UrdfJointLimits)
 from .contacts import Contact, impact_transition
 from .errors import ModelError, ProblemError, SolverError
 from .guesses import guess_from_trajectory
@@ -161,15 +162,34 @@ def crouch(model: Model, depth: float = 0.6, x: float = 0.0) -> np.ndarray:
     return q
 
 
-def jump_problem(model: Model, distance: float = 0.3, nodes: tuple[int, int, int] = (8, 11, 8),
+TAKE_OFFS = ("flat", "toe")  # the sole leaves the ground flat, or the heel first and the toe last
+TOUCH_DOWNS = ("flat", "toe")  # the sole lands flat, or the toe first and the heel after it
+
+
+def jump_problem(model: Model, distance: float = 0.3, nodes: tuple[int, ...] = (8, 11, 8),
                  mu: float = 0.8, start: np.ndarray | None = None,
                  durations: tuple[tuple[float, float], ...] = ((0.2, 0.8), (0.1, 0.5), (0.2, 0.8)),
                  smoothing: float = 1e-4, top_speed: float = 20.0,
-                 transcription: type = HermiteSimpson) -> tuple[MultiphaseProblem, list[Guess]]:
-    """The three-phase jump of `distance` (m, forward along x) from rest in the crouch `start`
+                 transcription: type = HermiteSimpson, take_off: str = "toe", touch_down: str = "toe",
+                 roll_nodes: int = 6, roll_durations: tuple[float, float] = (0.05, 0.4),
+                 max_roll: float | None = 0.6,
+                 phase_constraints: dict | None = None) -> tuple[MultiphaseProblem, list[Guess]]:
+    """The jump of `distance` (m, forward along x) from rest in the crouch `start`
     (default `crouch(model)`) to rest in the same crouch at `distance`, least integral of squared
     joint torques; each phase's duration free within `durations` (s). Returns the problem and one
     guess per phase.
+
+    Phases: stance (heel and toe held), with `take_off="toe"` a "push_off" on the toe alone (the
+    heel lifted, the foot rolling about the toe's tip), flight, with `touch_down="toe"` a
+    "heel_down" entered through the toe's impact (the toe held, the heel coming down onto the
+    ground), and landing, entered through the impact of heel and toe (for a toe touch-down the toe
+    is already at rest, so this is the heel's strike). `nodes` gives stance, flight and landing;
+    the rolling phases have `roll_nodes` mesh points and durations within `roll_durations` (s),
+    and with `max_roll` (rad; None: free) the foot's pitch stays within +-max_roll in them (0.6
+    rad, 34 degrees, a heel rise a human foot allows; free, the 0.3 m jump's foot rolls up to
+    1.36 rad onto the toe's tip).
+    `phase_constraints`: {phase name: extra constraint modules}, e.g. a posture window at
+    touchdown {"flight": [SegmentAngleRange("thigh", -0.3, 0.3, node="final")]}.
 
     Flight also minimizes `smoothing` times the integral of the joints' squared accelerations and
     keeps the joints below `top_speed` (rad/s). On this coarse grid the optimum is still not
@@ -179,9 +199,15 @@ def jump_problem(model: Model, distance: float = 0.3, nodes: tuple[int, int, int
     """
     if isinstance(distance, bool) or not isinstance(distance, (int, float)) or not math.isfinite(distance):
         raise ProblemError(f"jump: distance must be a finite number (m), got {distance!r}")
+    if take_off not in TAKE_OFFS:
+        raise ProblemError(f"jump: take_off must be one of {', '.join(TAKE_OFFS)}, got {take_off!r}")
+    if touch_down not in TOUCH_DOWNS:
+        raise ProblemError(f"jump: touch_down must be one of {', '.join(TOUCH_DOWNS)}, got {touch_down!r}")
     q0 = crouch(model) if start is None else np.asarray(start, dtype=float)
     q1 = q0 + np.eye(model.nq)[0] * distance
     feet = [Contact(frame, mu=mu) for frame in FEET]
+    toe = [Contact("toe", mu=mu)]
+    rolling = [] if max_roll is None else [SegmentAngleRange("foot", -max_roll, max_roll)]
     effort = [TorqueSquared(integral=True), JointAccelerationSquared(weight=smoothing)]
     joints = [joint for joint in model.joint_names if joint != "root_joint"]
     (stance_n, flight_n, landing_n), bounds = nodes, durations
@@ -189,20 +215,102 @@ def jump_problem(model: Model, distance: float = 0.3, nodes: tuple[int, int, int
                      constraints=[FixedState("initial", q=q0.tolist()), Rest("initial"), Duration(*bounds[0]),
                                   UrdfJointLimits()],
                      objectives=effort)
+    if touch_down == "flat":
+        arrival = [FramePosition("foot", "final", x=distance), *(FramePosition(frame, "final", z=0.0) for frame in FEET)]
+        impact_frames = list(FEET)
+    else:  # the toe lands where it will rest, the heel still in the air
+        toe_rest = _frame_position(model, q1, "toe")
+        arrival = [FramePosition("toe", "final", x=float(toe_rest[0]), z=0.0)]
+        impact_frames = ["toe"]
     flight = Problem(model=model, transcription=transcription(nodes=flight_n), name="flight",
-                     constraints=[*(FrameAboveGround(frame) for frame in FEET), Duration(*bounds[1]),
-                                  FramePosition("foot", "final", x=distance),
-                                  *(FramePosition(frame, "final", z=0.0) for frame in FEET), UrdfJointLimits(),
+                     constraints=[*(FrameAboveGround(frame) for frame in FEET), Duration(*bounds[1]), *arrival,
+                                  UrdfJointLimits(),
                                   *(JointVelocityRange(joint, -top_speed, top_speed) for joint in joints)],
                      objectives=effort)
     landing = Problem(model=model, transcription=transcription(nodes=landing_n), contacts=feet, name="landing",
                       constraints=[Rest("final"), FixedState("final", q=q1.tolist()), Duration(*bounds[2]),
                                    UrdfJointLimits()],
                       objectives=effort)
-    motion = MultiphaseProblem([Phase(stance, "identity"), Phase(flight, impact_transition(model, list(FEET))),
-                                Phase(landing, "identity")], name=f"jump {distance} m")
+    phases = [Phase(stance, "identity")]
+    if take_off == "toe":  # the heel leaves first: released from stance, q and v continuous
+        push_off = Problem(model=model, transcription=transcription(nodes=roll_nodes), contacts=toe, name="push_off",
+                           constraints=[FrameAboveGround("heel"), Duration(*roll_durations), UrdfJointLimits(),
+                                        *rolling],
+                           objectives=effort)
+        phases.append(Phase(push_off, "identity"))
+    phases.append(Phase(flight, impact_transition(model, impact_frames)))
+    if touch_down == "toe":  # the toe held, the heel comes down and strikes (heel and toe stopped)
+        heel_down = Problem(model=model, transcription=transcription(nodes=roll_nodes), contacts=toe, name="heel_down",
+                            constraints=[FrameAboveGround("heel"), FramePosition("heel", "final", z=0.0),
+                                         Duration(*roll_durations), UrdfJointLimits(), *rolling],
+                            objectives=effort)
+        phases.append(Phase(heel_down, impact_transition(model, list(FEET))))
+    phases.append(Phase(landing, "identity"))
+    extra = dict(phase_constraints or {})
+    unknown = sorted(set(extra) - {phase.name for phase in phases})
+    if unknown:
+        raise ProblemError(f"jump: phase_constraints names phase '{unknown[0]}', the phases are "
+                           f"{', '.join(phase.name for phase in phases)}")
+    for phase in phases:
+        if phase.name in extra:
+            phase.problem = dataclasses.replace(phase.problem, constraints=[*phase.problem.constraints,
+                                                                            *extra[phase.name]])
+    styles = "" if (take_off, touch_down) == ("flat", "flat") else f" ({take_off} take-off, {touch_down} touch-down)"
+    motion = MultiphaseProblem(phases, name=f"jump {distance} m{styles}")
     instants = tuple(_instants(phase.problem.transcription) for phase in motion.phases)
-    return motion, jump_guess(model, q0, distance, instants)
+    if len(motion.phases) == 3:
+        return motion, jump_guess(model, q0, distance, instants)
+    return motion, _rolling_guess(model, q0, distance, [phase.name for phase in motion.phases], instants)
+
+
+def _frame_position(model: Model, q: np.ndarray, frame: str) -> np.ndarray:
+    data = model.pinocchio.createData()
+    pin.framesForwardKinematics(model.pinocchio, data, q)
+    return data.oMf[model.frame_id(frame)].translation.copy()
+
+
+def rolled(model: Model, q: np.ndarray, angle: float) -> np.ndarray:
+    """q with the foot rolled forward by `angle` (rad) about the toe's tip: the heel raised, the
+    toe segment flat (toe_joint -angle) and the shank's orientation kept (ankle -angle)."""
+    out = np.array(q, dtype=float)
+    out[2] += angle
+    for joint in ("ankle", "toe_joint"):
+        out[model.configuration_index(joint)] -= angle
+    out[[0, 1]] += (_frame_position(model, q, "toe") - _frame_position(model, out, "toe"))[[0, 2]]
+    return out
+
+
+def _rolling_guess(model: Model, start: np.ndarray, distance: float, names: list[str], instants: tuple[int, ...],
+                   roll: float = 0.4, durations: dict | None = None) -> list[Guess]:
+    """A guess per phase of a jump with rolling phases: stance extends the leg, push_off rolls
+    the foot by `roll` rad about the toe, the flight flies a ballistic parabola to the toe's
+    touchdown (rolled), heel_down lowers the heel, landing holds the crouch at `distance`."""
+    durations = {"stance": 0.3, "push_off": 0.1, "flight": 0.25, "heel_down": 0.1, "landing": 0.4,
+                 **(durations or {})}
+    extended = start.copy()
+    for joint in ("ankle", "knee"):
+        extended[model.configuration_index(joint)] /= 3
+    landed = start + np.eye(model.nq)[0] * distance
+    keys = {"stance": (start, extended)}
+    leave = extended
+    if "push_off" in names:
+        leave = rolled(model, extended, roll)
+        keys["push_off"] = (extended, leave)
+    arrive = landed
+    if "heel_down" in names:
+        arrive = rolled(model, landed, roll)
+        keys["heel_down"] = (arrive, landed)
+    keys["flight"] = (leave, arrive)
+    keys["landing"] = (landed, landed)
+    guesses = []
+    for name, n in zip(names, instants):
+        a, b = keys[name]
+        s = np.linspace(0.0, 1.0, n)
+        q = a[:, None] + np.outer(b - a, s)
+        if name == "flight":
+            q += np.outer(np.eye(model.nq)[1] * 9.81 * durations[name] ** 2 / 8, 4 * s * (1 - s))
+        guesses.append(Guess(q=q, dt=durations[name] / (n - 1)))
+    return guesses
 
 
 def _instants(transcription) -> int:
@@ -231,13 +339,14 @@ def jump_guess(model: Model, start: np.ndarray, distance: float, instants: tuple
 def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, max_rounds: int = 4,
                start: MultiphaseMeshRefinement | None = None, ipopt: dict | None = None,
                **problem_options) -> MultiphaseMeshRefinement:
-    """Solve the three-phase jump (`jump_problem(model, distance, **problem_options)`) and refine
+    """Solve the jump (`jump_problem(model, distance, **problem_options)`: `take_off` and
+    `touch_down` "flat" or "toe") and refine
     its flight's mesh until the flight's discretisation error is at most `tolerance` (rad) on every
     interval, so that the flight is the motion the solved torques really produce (ballistic centre
     of mass, conserved angular momentum) and not one that lives in the transcription's error.
 
-    From scratch, three stages, each warm-starting the next: stance + flight alone (the flight
-    ending on the ground at the distance), then the whole jump with the landing, then
+    From scratch, three stages, each warm-starting the next: the phases up to the flight's end
+    alone (the flight ending on the ground at the distance), then the whole jump with the landing, then
     `refine_multiphase_mesh`. With `start`, a refined jump of another distance (continuation):
     its flight mesh and its motion, the flight's forward travel stretched and the landing moved
     to the new distance, are the guess, and refinement follows.
@@ -246,14 +355,16 @@ def solve_jump(model: Model, distance: float = 0.3, tolerance: float = 1e-4, *, 
     if start is not None:
         motion, warm = _continued(motion, start, distance)
     else:
-        stance, flight = motion.phases[0], motion.phases[1]
-        take_off = MultiphaseProblem([stance, Phase(flight.problem, "identity")], name=f"take-off {distance} m")
-        first = solve_multiphase(take_off, guesses[:2], progress=False, check_discretisation=False,
+        # the phases up to the flight's end, the flight ending on the ground without its impact
+        k = [phase.name for phase in motion.phases].index("flight")
+        before = [*motion.phases[:k], Phase(motion.phases[k].problem, "identity")]
+        take_off = MultiphaseProblem(before, name=f"take-off {distance} m")
+        first = solve_multiphase(take_off, guesses[:k + 1], progress=False, check_discretisation=False,
                                  symbols=SYMBOLS)
         if not first.success:
             raise SolverError(f"{take_off.name}: IPOPT did not converge ({first.status}, {first.iterations} "
                               "iterations)")
-        warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + [guesses[2]]
+        warm = [Guess(q=p.q.T, v=p.v.T, dt=p.period / (p.q.shape[0] - 1)) for p in first.phases] + guesses[k + 1:]
     whole = solve_multiphase(motion, warm, progress=False, symbols=SYMBOLS)
     if not whole.success:
         raise SolverError(f"{motion.name}: IPOPT did not converge ({whole.status}, {whole.iterations} iterations)")
@@ -267,22 +378,23 @@ def _continued(motion: MultiphaseProblem, start: MultiphaseMeshRefinement,
     if tuple(start.solution.phase_names) != tuple(names):
         raise ProblemError(f"{motion.name}: start has phases {', '.join(start.solution.phase_names)}, "
                            f"not {', '.join(names)}")
-    stance, flight, landing = start.solution.phases
-    origin = stance.q[0][0]
-    old_end, new_end = landing.q[-1][0], origin + distance
+    flight = start.solution.phase("flight")
+    origin = start.solution.phases[0].q[0][0]
+    old_end, new_end = start.solution.phases[-1].q[-1][0], origin + distance
     take_off = flight.q[0][0]
+    after = names.index("flight")
     stretch = (new_end - take_off) / (old_end - take_off)
     phases = list(motion.phases)
-    phases[1] = dataclasses.replace(phases[1], problem=dataclasses.replace(
-        phases[1].problem, transcription=start.problem.phase("flight").problem.transcription))
+    phases[after] = dataclasses.replace(phases[after], problem=dataclasses.replace(
+        phases[after].problem, transcription=start.problem.phase("flight").problem.transcription))
     motion = dataclasses.replace(motion, phases=phases)
     guesses = []
-    for phase, solution in zip(motion.phases, start.solution.phases):
+    for index, (phase, solution) in enumerate(zip(motion.phases, start.solution.phases)):
         q, v = solution.q.copy(), solution.v.copy()
         if phase.name == "flight":  # the foot's forward travel scaled to reach the new landing
             q[:, 0] = take_off + (q[:, 0] - take_off) * stretch
             v[:, 0] *= stretch
-        elif phase.name == "landing":
+        elif index > after:  # the phases on the ground after the flight, moved
             q[:, 0] += new_end - old_end
         guesses.append(guess_from_trajectory(phase.problem, solution.t, q, v))
     return motion, guesses
