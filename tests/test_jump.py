@@ -18,6 +18,7 @@ DISTANCE = 0.3
 MU = 0.8
 JUMPS = (0.3, 0.2)  # m: 0.3 from scratch, 0.2 continued from it (from scratch it does not converge; README)
 FLIGHT_TOLERANCE = 1e-3  # rad, each flight interval's re-integration error after refinement
+FLAT = {"take_off": "flat", "touch_down": "flat"}  # the sole leaves and lands flat (three phases)
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +68,7 @@ def test_flat_landing_impact_is_regular_and_stops_heel_and_toe(leg):
 
 def _take_off_and_flight(leg):
     """Stance and flight of the jump (the flight ending with the sole on the ground at DISTANCE)."""
-    motion, guesses = jump.jump_problem(leg, DISTANCE, mu=MU)
+    motion, guesses = jump.jump_problem(leg, DISTANCE, mu=MU, **FLAT)
     stance, flight = motion.phases[0], motion.phases[1]
     two = st.MultiphaseProblem([stance, st.Phase(flight.problem, "identity")], name="take-off")
     return st.solve_multiphase(two, guesses[:2], progress=False, check_discretisation=False), motion, guesses
@@ -78,6 +79,8 @@ def _check_contact_forces(solution, weight, at_rest):
     for frame, f in solution.forces.items():
         assert np.all(f[:, 1] >= -1e-8), frame
         assert np.all(np.abs(f[:, 0]) <= MU * f[:, 1] + 1e-8), frame
+    if at_rest is None:
+        return
     k = 0 if at_rest == "initial" else -1
     assert sum(f[k][1] for f in solution.forces.values()) == pytest.approx(weight, rel=1e-8)
     assert sum(f[k][0] for f in solution.forces.values()) == pytest.approx(0, abs=1e-7)
@@ -120,7 +123,7 @@ def test_take_off_and_ballistic_flight_land_at_the_distance(leg):
 @pytest.fixture(scope="module")
 def first_jump(leg):
     """The whole jump of JUMPS[0] from scratch, its flight mesh refined to FLIGHT_TOLERANCE."""
-    return jump.solve_jump(leg, JUMPS[0], tolerance=FLIGHT_TOLERANCE)
+    return jump.solve_jump(leg, JUMPS[0], tolerance=FLIGHT_TOLERANCE, **FLAT)
 
 
 @pytest.fixture(scope="module", params=JUMPS)
@@ -128,7 +131,7 @@ def jump_solution(request, leg, first_jump):
     """The jump of each distance: the first from scratch, the others continued from it."""
     if request.param == JUMPS[0]:
         return request.param, first_jump
-    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE, start=first_jump)
+    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE, start=first_jump, **FLAT)
 
 
 @pytest.mark.slow
@@ -203,7 +206,7 @@ def test_errors_before_solving(leg):
         jump.FrameAboveGround()
     with pytest.raises(st.ProblemError, match="joint_acceleration_squared: weight must be a non-negative"):
         jump.JointAccelerationSquared(weight=-1.0)
-    motion, _ = jump.jump_problem(leg, 0.2)
+    motion, _ = jump.jump_problem(leg, 0.2, **FLAT)
     with pytest.raises(st.ProblemError, match="mesh refinement: tolerance must be a positive number \\(rad\\), got 0"):
         st.refine_multiphase_mesh(motion, None, tolerance=0)
     unchecked = SimpleNamespace(phase_names=("stance",), phases=(SimpleNamespace(discretisation_error=None),))
@@ -212,7 +215,7 @@ def test_errors_before_solving(leg):
         st.refine_multiphase_mesh(motion, unchecked)
     other = SimpleNamespace(solution=SimpleNamespace(phase_names=("left", "right")))
     with pytest.raises(st.ProblemError, match="jump 0.2 m: start has phases left, right, not stance, flight, landing"):
-        jump.solve_jump(leg, 0.2, start=other)
+        jump.solve_jump(leg, 0.2, start=other, **FLAT)
 
 
 def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_solution):
@@ -230,3 +233,111 @@ def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_
     np.testing.assert_array_equal(loaded.phase("landing").q, solution.phase("landing").q)
     assert results_model(loaded).nq == leg.nq
     assert dict(summary_rows(loaded))["phase flight"].startswith(f"from {solution.phases[0].period:.4g} s")
+
+
+# The toe jump (the default): stance, push_off on the toe alone, flight, heel_down on the toe
+# after the toe's impact, landing after the heel's strike. Both distances from scratch.
+TOE_JUMPS = (0.3, 0.2)
+ROLL = 0.6  # rad, jump_problem's default max_roll: the foot's pitch bound on the toe
+
+
+@pytest.fixture(scope="module", params=TOE_JUMPS)
+def toe_jump(request, leg):
+    return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE)
+
+
+def _velocity_of(leg, q, v, frame):
+    data = leg.pinocchio.createData()
+    J = pin.computeFrameJacobian(leg.pinocchio, data, q, leg.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
+    return J @ v
+
+
+def _kinetic_energy(leg, q, v):
+    return 0.5 * v @ pin.crba(leg.pinocchio, leg.pinocchio.createData(), q) @ v
+
+
+@pytest.mark.slow
+def test_toe_jump_rolls_on_the_toe_flies_ballistically_and_lands_toe_first(leg, toe_jump):
+    """The toe jump of each distance, solved from scratch, checked with Pinocchio's numerics:
+    - push-off: the toe's tip stays where it stood (1e-8 m, IPOPT's tolerance) while the heel
+      rises off the ground (above it at every node, at least 5 cm up at take-off: a 0.24 m
+      heel-to-toe rolled by up to ROLL), the foot's pitch within ROLL;
+    - flight: the centre of mass accelerates at -g at every node (1e-8) and follows the
+      closed-form parabola from take-off (2 mm, 2 cm/s); the angular momentum about it stays its
+      take-off value (1e-2 kg m^2/s: the transcription's error, measured below 1.5e-3, of about
+      0.6-0.9 kg m^2/s); re-integrating the flight with its torques (DOP853 over ABA) lands on
+      the solved state (1e-2 rad, 0.1 rad/s: the intervals' errors, each under FLIGHT_TOLERANCE,
+      accumulated);
+    - touchdown: the toe lands first, where it will rest (the crouch's toe at the distance), the
+      heel still above the ground; the impact stops the toe (1e-8) and takes kinetic energy
+      away; the toe stays put while the heel comes down onto the ground; the heel's strike stops
+      heel and toe and takes energy away;
+    - landing: at rest in the crouch at the distance, the forces carrying the weight; every
+      contact force in the friction pyramid with a non-negative normal."""
+    distance, refinement = toe_jump
+    assert refinement.converged and refinement.solution.success, refinement.rounds
+    solution = refinement.solution
+    assert solution.phase_names == ("stance", "push_off", "flight", "heel_down", "landing")
+    stance, push_off, flight, heel_down, landing = solution.phases
+    model, data = leg.pinocchio, leg.pinocchio.createData()
+    weight = pin.computeTotalMass(model) * G
+    toe_start = _frame(leg, stance.q[0], "toe")
+    for q in push_off.q:
+        np.testing.assert_allclose(_frame(leg, q, "toe"), toe_start, atol=1e-8)
+        assert _frame(leg, q, "heel")[2] >= -1e-8
+    assert _frame(leg, flight.q[0], "heel")[2] > 0.05
+    assert np.all(np.abs(push_off.q[:, 2]) <= ROLL + 1e-8)
+    for q, v, a in zip(flight.q, flight.v, flight.a):
+        pin.centerOfMass(model, data, q, v, a)
+        np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
+    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
+    t = flight.t - flight.t[0]
+    gravity = np.array([0, 0, -G])
+    np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
+    np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
+    np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=1e-2)
+    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
+    np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
+    np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
+    toe_rest = _frame(leg, jump.crouch(leg, x=distance), "toe")
+    np.testing.assert_allclose(_frame(leg, flight.q[-1], "toe"), toe_rest, atol=1e-8)
+    assert _frame(leg, flight.q[-1], "heel")[2] > 0.01
+    assert np.linalg.norm(_velocity_of(leg, flight.q[-1], flight.v[-1], "toe")) > 0.1  # an impact to absorb
+    np.testing.assert_allclose(_velocity_of(leg, heel_down.q[0], heel_down.v[0], "toe"), 0, atol=1e-8)
+    assert _kinetic_energy(leg, heel_down.q[0], heel_down.v[0]) < _kinetic_energy(leg, flight.q[-1], flight.v[-1])
+    for q in heel_down.q:
+        np.testing.assert_allclose(_frame(leg, q, "toe"), toe_rest, atol=1e-8)
+    assert _frame(leg, heel_down.q[-1], "heel")[2] == pytest.approx(0, abs=1e-8)
+    for frame in jump.FEET:
+        np.testing.assert_allclose(_velocity_of(leg, landing.q[0], landing.v[0], frame), 0, atol=1e-8)
+    assert _kinetic_energy(leg, landing.q[0], landing.v[0]) < _kinetic_energy(leg, heel_down.q[-1], heel_down.v[-1])
+    assert landing.q[-1] == pytest.approx(jump.crouch(leg, x=distance), abs=1e-8)
+    np.testing.assert_allclose(landing.v[-1], 0, atol=1e-8)
+    _check_contact_forces(stance, weight, "initial")
+    _check_contact_forces(push_off, weight, None)
+    _check_contact_forces(heel_down, weight, None)
+    _check_contact_forces(landing, weight, "final")
+
+
+@pytest.mark.slow
+def test_toe_take_off_is_a_lower_cheaper_hop_than_the_flat_one(leg, first_jump, toe_jump):
+    """At 0.3 m the toe jump against the flat-footed one (both refined to FLIGHT_TOLERANCE), the
+    comparison the README reports: the sole leaving and landing pitched, the body need not turn
+    itself in the air, so the take-off is slower (vertical centre-of-mass speed measured 0.72
+    against 2.87 m/s), the flight shorter (0.16 against 0.50 s), the torques smaller (largest
+    16 against 66 N m) and the cost about an eighth (103 against 859). Asserted with margins."""
+    distance, toe = toe_jump
+    if distance != JUMPS[0]:
+        pytest.skip("compared at the flat jump's distance only")
+    model, data = leg.pinocchio, leg.pinocchio.createData()
+
+    def take_off_speed(solution):
+        flight = solution.phase("flight")
+        pin.centerOfMass(model, data, flight.q[0], flight.v[0])
+        return data.vcom[0][2]
+
+    flat, toe = first_jump.solution, toe.solution
+    assert take_off_speed(toe) < 0.5 * take_off_speed(flat)
+    assert toe.phase("flight").period < 0.6 * flat.phase("flight").period
+    assert toe.max_abs_torque < 0.5 * flat.max_abs_torque
+    assert toe.objective < 0.25 * flat.objective

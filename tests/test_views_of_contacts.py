@@ -39,7 +39,7 @@ def squat(tmp_path_factory):
 def take_off(tmp_path_factory):
     """The README's stance + flight of the jumper, written as one multiphase results folder."""
     leg = st.Model.from_urdf(JUMPER, root="planar-xz")
-    motion, guesses = st.jump_problem(leg, 0.3)
+    motion, guesses = st.jump_problem(leg, 0.3, take_off="flat", touch_down="flat")
     problem = st.MultiphaseProblem([motion.phases[0], st.Phase(motion.phases[1].problem, "identity")])
     solution = st.solve_multiphase(problem, guesses[:2], progress=False, check_discretisation=False)
     assert solution.success, solution.status
