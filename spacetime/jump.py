@@ -6,14 +6,23 @@ Loaded with root="planar-xz" its coordinates are the foot's x, z and pitch (the 
 below the ankle), then "ankle", "knee" and "toe_joint" (rotations about y; positive leans the upper link
 forward along +x). Frames: "foot" (on the sole under the ankle), "heel", "toe", "hip" (the body).
 
-The jump is three phases in one NLP (`spacetime.multiphase`):
+The jump is one NLP of phases (`spacetime.multiphase`); by default (take_off="toe",
+touch_down="toe") five:
 - stance: heel and toe in contact (unilateral forces in the friction cone), starting at rest in a
-  given crouch; it ends at take-off, where the contacts are simply released (q and v continuous);
-- flight: no contact, the foot above the ground; it ends with the sole flat on the ground at the
-  asked distance;
-- landing: the touchdown impact stops the whole flat foot, then heel and toe hold it; it ends at rest.
+  given crouch; it ends when the heel is released (q and v continuous);
+- push_off: the toe alone in contact, the heel above the ground, the foot rolling about the toe's
+  tip (its pitch within max_roll); it ends at take-off, the toe released;
+- flight: no contact, the foot above the ground; it ends with the toe on the ground where it will
+  rest, the heel still up;
+- heel_down: the toe's impact (`impact_transition(model, ["toe"])`) stops it, then the toe is
+  held while the heel comes down onto the ground;
+- landing: the heel's strike (the impact of heel and toe, the toe already at rest) stops the
+  whole foot, then heel and toe hold it; it ends at rest.
+With take_off="flat" stance ends at take-off, with touch_down="flat" the flight ends with the sole
+flat on the ground at the asked distance and the impact of heel and toe stops it: the three-phase
+jump, whose sole must leave and land flat, so that the body has to turn itself in the air.
 
-The landing impact is `impact_transition(model, ["heel", "toe"])`: the toe segment's hinge
+The impact of heel and toe is regular: the toe segment's hinge
 sits above the sole, so the four stopping conditions of heel and toe are independent (two points
 of one rigid flat sole would give four conditions for three velocities, a singular KKT system).
 
@@ -269,7 +278,7 @@ def _frame_position(model: Model, q: np.ndarray, frame: str) -> np.ndarray:
     return data.oMf[model.frame_id(frame)].translation.copy()
 
 
-def rolled(model: Model, q: np.ndarray, angle: float) -> np.ndarray:
+def _rolled(model: Model, q: np.ndarray, angle: float) -> np.ndarray:
     """q with the foot rolled forward by `angle` (rad) about the toe's tip: the heel raised, the
     toe segment flat (toe_joint -angle) and the shank's orientation kept (ankle -angle)."""
     out = np.array(q, dtype=float)
@@ -294,11 +303,11 @@ def _rolling_guess(model: Model, start: np.ndarray, distance: float, names: list
     keys = {"stance": (start, extended)}
     leave = extended
     if "push_off" in names:
-        leave = rolled(model, extended, roll)
+        leave = _rolled(model, extended, roll)
         keys["push_off"] = (extended, leave)
     arrive = landed
     if "heel_down" in names:
-        arrive = rolled(model, landed, roll)
+        arrive = _rolled(model, landed, roll)
         keys["heel_down"] = (arrive, landed)
     keys["flight"] = (leave, arrive)
     keys["landing"] = (landed, landed)

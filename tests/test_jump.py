@@ -5,6 +5,7 @@ import math
 import pathlib
 from types import SimpleNamespace
 
+import casadi
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -213,6 +214,15 @@ def test_errors_before_solving(leg):
     with pytest.raises(st.ProblemError, match="jump 0.2 m: mesh refinement needs the discretisation error of at "
                                               "least one phase"):
         st.refine_multiphase_mesh(motion, unchecked)
+    with pytest.raises(st.ProblemError, match="jump: take_off must be one of flat, toe, got 'heel'"):
+        jump.jump_problem(leg, 0.2, take_off="heel")
+    with pytest.raises(st.ProblemError, match="jump: touch_down must be one of flat, toe, got 'knee'"):
+        jump.jump_problem(leg, 0.2, touch_down="knee")
+    with pytest.raises(st.ProblemError, match="jump: phase_constraints names phase 'push_off', the phases are "
+                                              "stance, flight, landing"):
+        jump.jump_problem(leg, 0.2, phase_constraints={"push_off": []}, **FLAT)
+    with pytest.raises(st.ProblemError, match="segment_angle_range: node must be 'initial' or 'final', got 'middle'"):
+        st.SegmentAngleRange("thigh", -1, 1, node="middle")
     other = SimpleNamespace(solution=SimpleNamespace(phase_names=("left", "right")))
     with pytest.raises(st.ProblemError, match="jump 0.2 m: start has phases left, right, not stance, flight, landing"):
         jump.solve_jump(leg, 0.2, start=other, **FLAT)
@@ -341,3 +351,21 @@ def test_toe_take_off_is_a_lower_cheaper_hop_than_the_flat_one(leg, first_jump, 
     assert toe.phase("flight").period < 0.6 * flat.phase("flight").period
     assert toe.max_abs_torque < 0.5 * flat.max_abs_torque
     assert toe.objective < 0.25 * flat.objective
+
+
+def test_a_touchdown_posture_window_constrains_the_flight_s_last_node_only(leg):
+    """`SegmentAngleRange(link, lower, upper, node="final")` through `phase_constraints`: one
+    row, at the flight's last node, whose value at the guess is the thigh's pitch there as
+    Pinocchio's placement gives it (atan2 of the rotation's x-z entries; round-off)."""
+    window = st.SegmentAngleRange("thigh", -0.3, 0.3, node="final")
+    motion, guesses = jump.jump_problem(leg, 0.3, phase_constraints={"flight": [window]})
+    nlp, _, nodes = motion.build(guesses, jump.SYMBOLS)
+    k = [p.name for p in motion.phases].index("flight")
+    [block] = [b for b in nlp.blocks if b.module == "flight: segment_angle_range(thigh final)"]
+    assert (block.rows, block.nodes) == (1, (nodes[k].n - 1,))
+    g = np.array(casadi.Function("g", [nlp.x], [nlp.g])(nlp.x0)).ravel()
+    data = leg.pinocchio.createData()
+    pin.framesForwardKinematics(leg.pinocchio, data, guesses[k].q[:, -1])
+    R = data.oMf[leg.frame_id("thigh")].rotation
+    assert g[block.start] == pytest.approx(math.atan2(R[0, 2], R[2, 2]), abs=1e-12)
+    assert (nlp.lbg[block.start], nlp.ubg[block.start]) == (-0.3, 0.3)
