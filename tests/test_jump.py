@@ -251,8 +251,16 @@ TOE_JUMPS = (0.3, 0.2)
 ROLL = 0.6  # rad, jump_problem's default max_roll: the foot's pitch bound on the toe
 
 
+@pytest.fixture(scope="module")
+def first_toe_jump(leg):
+    """The toe jump of TOE_JUMPS[0] (the flat jump's distance), from scratch."""
+    return jump.solve_jump(leg, TOE_JUMPS[0], tolerance=FLIGHT_TOLERANCE)
+
+
 @pytest.fixture(scope="module", params=TOE_JUMPS)
-def toe_jump(request, leg):
+def toe_jump(request, leg, first_toe_jump):
+    if request.param == TOE_JUMPS[0]:
+        return request.param, first_toe_jump
     return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE)
 
 
@@ -330,15 +338,13 @@ def test_toe_jump_rolls_on_the_toe_flies_ballistically_and_lands_toe_first(leg, 
 
 
 @pytest.mark.slow
-def test_toe_take_off_is_a_lower_cheaper_hop_than_the_flat_one(leg, first_jump, toe_jump):
+def test_toe_take_off_is_a_lower_cheaper_hop_than_the_flat_one(leg, first_jump, first_toe_jump):
     """At 0.3 m the toe jump against the flat-footed one (both refined to FLIGHT_TOLERANCE), the
     comparison the README reports: the sole leaving and landing pitched, the body need not turn
     itself in the air, so the take-off is slower (vertical centre-of-mass speed measured 0.72
     against 2.87 m/s), the flight shorter (0.16 against 0.50 s), the torques smaller (largest
     16 against 66 N m) and the cost about an eighth (103 against 859). Asserted with margins."""
-    distance, toe = toe_jump
-    if distance != JUMPS[0]:
-        pytest.skip("compared at the flat jump's distance only")
+    assert TOE_JUMPS[0] == JUMPS[0]
     model, data = leg.pinocchio, leg.pinocchio.createData()
 
     def take_off_speed(solution):
@@ -346,7 +352,7 @@ def test_toe_take_off_is_a_lower_cheaper_hop_than_the_flat_one(leg, first_jump, 
         pin.centerOfMass(model, data, flight.q[0], flight.v[0])
         return data.vcom[0][2]
 
-    flat, toe = first_jump.solution, toe.solution
+    flat, toe = first_jump.solution, first_toe_jump.solution
     assert take_off_speed(toe) < 0.5 * take_off_speed(flat)
     assert toe.phase("flight").period < 0.6 * flat.phase("flight").period
     assert toe.max_abs_torque < 0.5 * flat.max_abs_torque
