@@ -135,6 +135,24 @@ def jump_solution(request, leg, first_jump):
     return request.param, jump.solve_jump(leg, request.param, tolerance=FLIGHT_TOLERANCE, start=first_jump, **FLAT)
 
 
+def _check_flight(leg, refinement):
+    """A refined jump's flight against Pinocchio's numerics (the tolerances are the tests')."""
+    flight = refinement.solution.phase("flight")
+    model, data = leg.pinocchio, leg.pinocchio.createData()
+    for q, v, a in zip(flight.q, flight.v, flight.a):
+        pin.centerOfMass(model, data, q, v, a)
+        np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
+    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
+    t = flight.t - flight.t[0]
+    gravity = np.array([0, 0, -G])
+    np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
+    np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
+    np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=5e-3)
+    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
+    np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
+    np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
+
+
 @pytest.mark.slow
 def test_three_phase_jump_flight_is_ballistic_and_really_produced_by_its_torques(leg, jump_solution):
     """The flight of the whole jump, after its mesh is refined until every interval's
@@ -151,22 +169,9 @@ def test_three_phase_jump_flight_is_ballistic_and_really_produced_by_its_torques
       those torques produce (1e-2 rad and 0.1 rad/s: the intervals' errors, each below
       FLIGHT_TOLERANCE, accumulated over the flight; measured 2.3e-3 / 0.8e-3 rad and
       0.041 / 0.017 rad/s)."""
-    distance, refinement = jump_solution
+    _, refinement = jump_solution
     assert refinement.converged and refinement.solution.success, refinement.rounds
-    flight = refinement.solution.phase("flight")
-    model, data = leg.pinocchio, leg.pinocchio.createData()
-    for q, v, a in zip(flight.q, flight.v, flight.a):
-        pin.centerOfMass(model, data, q, v, a)
-        np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
-    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
-    t = flight.t - flight.t[0]
-    gravity = np.array([0, 0, -G])
-    np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
-    np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
-    np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=5e-3)
-    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
-    np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
-    np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
+    _check_flight(leg, refinement)
 
 
 @pytest.mark.slow
@@ -282,8 +287,8 @@ def test_toe_jump_rolls_on_the_toe_flies_ballistically_and_lands_toe_first(leg, 
       heel-to-toe rolled by up to ROLL), the foot's pitch within ROLL;
     - flight: the centre of mass accelerates at -g at every node (1e-8) and follows the
       closed-form parabola from take-off (2 mm, 2 cm/s); the angular momentum about it stays its
-      take-off value (1e-2 kg m^2/s: the transcription's error, measured below 1.5e-3, of about
-      0.6-0.9 kg m^2/s); re-integrating the flight with its torques (DOP853 over ABA) lands on
+      take-off value (5e-3 kg m^2/s: the transcription's error, measured 1.4e-4 / 4.6e-5, of
+      -0.93 / -0.63 kg m^2/s); re-integrating the flight with its torques (DOP853 over ABA) lands on
       the solved state (1e-2 rad, 0.1 rad/s: the intervals' errors, each under FLIGHT_TOLERANCE,
       accumulated);
     - touchdown: the toe lands first, where it will rest (the crouch's toe at the distance), the
@@ -297,26 +302,14 @@ def test_toe_jump_rolls_on_the_toe_flies_ballistically_and_lands_toe_first(leg, 
     solution = refinement.solution
     assert solution.phase_names == ("stance", "push_off", "flight", "heel_down", "landing")
     stance, push_off, flight, heel_down, landing = solution.phases
-    model, data = leg.pinocchio, leg.pinocchio.createData()
-    weight = pin.computeTotalMass(model) * G
+    weight = pin.computeTotalMass(leg.pinocchio) * G
     toe_start = _frame(leg, stance.q[0], "toe")
     for q in push_off.q:
         np.testing.assert_allclose(_frame(leg, q, "toe"), toe_start, atol=1e-8)
         assert _frame(leg, q, "heel")[2] >= -1e-8
     assert _frame(leg, flight.q[0], "heel")[2] > 0.05
     assert np.all(np.abs(push_off.q[:, 2]) <= ROLL + 1e-8)
-    for q, v, a in zip(flight.q, flight.v, flight.a):
-        pin.centerOfMass(model, data, q, v, a)
-        np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
-    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
-    t = flight.t - flight.t[0]
-    gravity = np.array([0, 0, -G])
-    np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
-    np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
-    np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=1e-2)
-    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
-    np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
-    np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
+    _check_flight(leg, refinement)
     toe_rest = _frame(leg, jump.crouch(leg, x=distance), "toe")
     np.testing.assert_allclose(_frame(leg, flight.q[-1], "toe"), toe_rest, atol=1e-8)
     assert _frame(leg, flight.q[-1], "heel")[2] > 0.01
