@@ -26,9 +26,11 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import spacetime as st  # noqa: E402
-from spacetime.solve import CAREFUL_BARRIER  # noqa: E402
 
 SLOPE = 0.0525
+# The single cautious IPOPT start of the control-points table, as the README measured it (the
+# multistart's own monotone start now begins at mu = 100: spacetime.solve.CAREFUL_BARRIER).
+MONOTONE_FROM_1 = {"mu_strategy": "monotone", "mu_init": 1.0}
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
 CONTROL_POINTS = (8, 10, 12, 16, 20, 30)
 SEED = {"hessian": "objective", "inequalities": "active-set"}  # the seed's iteration
@@ -117,7 +119,7 @@ def control_points_table(walker, passive) -> list[dict]:
         for label, run in (("witkin-kass (seed)",
                             lambda: st.solve(problem, guess, progress=False, solver="witkin-kass", options=SEED)),
                            ("witkin-kass (default)", lambda: st.solve(problem, guess, progress=False, solver="witkin-kass")),
-                           ("ipopt (monotone barrier)", lambda: st.solve(problem, guess, CAREFUL_BARRIER, progress=False))):
+                           ("ipopt (monotone barrier)", lambda: st.solve(problem, guess, MONOTONE_FROM_1, progress=False))):
             solution = run()
             r = row(label, "+-30 deg", solution, passive)
             r["control_points"] = m

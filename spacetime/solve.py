@@ -374,8 +374,14 @@ def with_discretisation_error(problem: Problem, solution: Solution) -> Solution:
 
 
 # The second barrier strategy of each multistart duration: a monotone barrier from a large mu
-# takes shorter first steps than the adaptive one and so often ends in a different basin.
-CAREFUL_BARRIER = {"mu_strategy": "monotone", "mu_init": 1.0}
+# takes shorter first steps than the adaptive one and so often ends in a different basin. The
+# barrier is a homotopy on every inequality at once: while mu is large the iterates stay deep
+# inside them (a swing foot well above the slope), so a contact touched in the first steps is not
+# held on the way to the optimum. IPOPT's mu is in its scaled units (objective divided by its
+# initial gradient); from mu = 100 on the compass walker, 1-5 of the ten starts reach the passive
+# gait from either seed guess with either transcription, where mu = 1 failed the seed's finite
+# differences from +-1 deg (0 of 10) and 1000 mostly ends at the duration bound (README, Solvers).
+CAREFUL_BARRIER = {"mu_strategy": "monotone", "mu_init": 100.0}
 DURATION_STRETCH = (0.6, 0.8, 1.0, 1.25, 1.5)
 
 

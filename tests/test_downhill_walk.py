@@ -78,11 +78,20 @@ def test_seed_transcription_finds_the_passive_gait_from_the_30_degree_guess(walk
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-4)
 
 
-@pytest.mark.xfail(strict=True, reason="known: from the +-1 deg guess the finite-difference problem ends in the "
-                                       "grazing-foot local minimum (0.5935 s, 0.22 N m) in all ten starts")
-def test_seed_transcription_from_the_1_degree_guess(walker, passive):
-    problem = downhill_walk(walker, st.FiniteDifferences(100))
-    solution = st.solve_multistart(problem, seed_guess(problem, 1, 3), progress=False)
+@pytest.mark.slow
+@pytest.mark.parametrize("nodes, shift", [(100, 0.0), (99, 0.0), (100, 1e-9)],
+                         ids=["100 nodes", "99 nodes", "guess + 1e-9 rad"])
+def test_seed_transcription_finds_the_passive_gait_from_the_1_degree_guess(walker, passive, nodes, shift):
+    """The seed's finite differences from +-1 deg, the hard case: with the multistart's monotone
+    barrier started at mu = 1 all ten starts ended in the grazing-foot minimum (0.5935 s, 0.22
+    N m), and whether one start escaped it depended on the last bits of the guess (1 of 10 at 101
+    nodes or with the guess shifted by 1e-9 rad, 0 of 10 at 99 and 100 nodes). From mu = 100 the
+    barrier keeps the swing foot off the slope in the first steps: 4, 1 and 4 of the ten starts
+    reach the passive gait in these three cases (4 of 10 at 101 nodes, with -1e-9 rad). The same
+    bound as from +-30 deg: IPOPT stops at its acceptable level (torques measured 2e-7 to 2e-6)."""
+    problem = downhill_walk(walker, st.FiniteDifferences(nodes))
+    guess = seed_guess(problem, 1, 3)
+    solution = st.solve_multistart(problem, st.Guess(q=guess.q + shift, dt=guess.dt), progress=False)
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-4)
 
 
@@ -98,7 +107,10 @@ def test_discretisation_error_shrinks_as_the_square_of_dt(walker, passive):
     """Trapezoidal collocation is second order: the error of the period and of the state after
     heel strike against the simulator falls about four-fold each time the number of intervals
     doubles (ratios measured 3.9-4.1; accepted 3.3-4.7). Each solve is warm-started from the
-    previous solution resampled, so only local convergence is at stake here."""
+    previous solution resampled, so only local convergence is at stake here; like the multistart's
+    polish, those solves run without IPOPT's gradient-based scaling, so that tol applies to the
+    objective in its own units (with it, one solve stopped at 1.3e-8 N m; without, 1e-11 in 7-8
+    iterations)."""
     errors, guess = [], None
     for intervals in (25, 50, 100, 200):
         problem = downhill_walk(walker, st.Trapezoidal(intervals + 1))
@@ -108,7 +120,8 @@ def test_discretisation_error_shrinks_as_the_square_of_dt(walker, passive):
         else:
             s = np.linspace(0, 1, intervals + 1)
             q = np.column_stack([np.interp(s, np.linspace(0, 1, len(previous.t)), previous.q[:, j]) for j in range(2)])
-            solution = st.solve(problem, st.Guess(q=q.T, dt=previous.period / intervals), progress=False)
+            solution = st.solve(problem, st.Guess(q=q.T, dt=previous.period / intervals),
+                                {"nlp_scaling_method": "none"}, progress=False)
         assert solution.success and solution.max_abs_torque < 1e-8
         errors.append((abs(solution.period - passive.period), np.abs(solution.q[0] - passive.q).max()))
         previous = solution
