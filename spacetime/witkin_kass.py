@@ -497,8 +497,8 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
     then taken on this barrier objective with equality constraints only, each step cut to stay
     inside the bounds (fraction to the boundary 0.99), and mu is lowered monotonically, by 5 (or
     to mu^1.5) each time the barrier problem is solved to 10 mu, from `barrier_init` to
-    `barrier_final`. After IPOPT (Waechter & Biegler 2006), whose monotone barrier from mu = 1
-    is also what finds the passive gait in its multistart: the barrier's curvature is the
+    `barrier_final`. After IPOPT (Waechter & Biegler 2006), whose monotone barrier (started at mu = 100
+    there) is also what finds the passive gait in its multistart: the barrier's curvature is the
     primal-dual Sigma = z / gap with the bounds' multipliers z stepped alongside (the primal
     mu / gap^2 is badly conditioned), the bounds are relaxed by 1e-8, and the objective is
     scaled so that its largest gradient at the start is at most 100 (mu is then measured against
