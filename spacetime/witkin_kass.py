@@ -565,6 +565,8 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
             status = "Non_Finite_Values"
             break
         violation = float(np.abs(c).max(initial=0.0))  # the slacks are inside their bounds
+        if iteration == 0:  # IPOPT's theta_min: 1e-4 of the first violation
+            small_violation = 1e-4 * max(1.0, violation)
         if iteration == settings.max_iter:
             break
         H, J = hessian(H), jacobian(Jc).tocsr()
@@ -620,6 +622,7 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
             rho = max(rho, (float(grad @ step) + 0.5 * max(float(step @ (H @ step)), 0.0)) / (0.9 * violation_1))
         slope = float(grad @ step) - rho * violation_1
         merit = f + rho * violation_1
+        nearly_feasible = violation <= small_violation
         tau = max(0.99, 1 - mu)
         alpha = _to_the_boundary(z[n:], step[n:], lower, upper, has_lower, has_upper, tau)
         alpha_z = min(_to_the_boundary(z_low, dz_low, 0.0, np.inf, has_lower, False, tau),
@@ -630,6 +633,15 @@ def _interior(nlp: NLP, x0: np.ndarray, settings: WitkinKassOptions, progress: b
             f_new, c_new, _ = values(candidate, mu)
             c_new = np.array(c_new).ravel()
             if float(f_new) + rho * np.abs(c_new).sum() <= merit + settings.armijo * alpha * min(slope, 0.0):
+                trial = candidate
+                break
+            # Nearly feasible, a descent step for the barrier objective is taken on its own Armijo
+            # test while the violation stays small (IPOPT's switching condition): the constraints'
+            # curvature makes the violation grow as alpha^2 (1e-7 after a full step from 1e-11 on
+            # the B-spline walker), times rho (set while the motion was far from feasible) that
+            # outweighs a decrease of the objective of 1e-6 and the iteration crawls (Maratos).
+            if (nearly_feasible and float(grad @ step) < 0 and np.abs(c_new).max(initial=0.0) <= small_violation
+                    and float(f_new) <= f + settings.armijo * alpha * float(grad @ step)):
                 trial = candidate
                 break
             if alpha == first and settings.second_order_correction:
