@@ -119,7 +119,8 @@ def control_points_table(walker, passive) -> list[dict]:
         for label, run in (("witkin-kass (seed)",
                             lambda: st.solve(problem, guess, progress=False, solver="witkin-kass", options=SEED)),
                            ("witkin-kass (default)", lambda: st.solve(problem, guess, progress=False, solver="witkin-kass")),
-                           ("ipopt (monotone barrier)", lambda: st.solve(problem, guess, MONOTONE_FROM_1, progress=False))):
+                           ("ipopt (monotone barrier)", lambda: st.solve(problem, guess, MONOTONE_FROM_1, progress=False)),
+                           ("ipopt (default)", lambda: st.solve(problem, guess, progress=False))):
             solution = run()
             r = row(label, "+-30 deg", solution, passive)
             r["control_points"] = m

@@ -55,7 +55,11 @@ Choices, and why:
   second-order correction (a projection of the violation at the trial point) before the first
   halving, against the curvature of the constraints. Active set: rho at least 1.1 times the
   largest multiplier; barrier: rho from the step's predicted decrease (Nocedal & Wright 18.36),
-  since the slacks' multipliers mu / gap grow huge near their bounds. After a failed line
+  since the slacks' multipliers mu / gap grow huge near their bounds; in the barrier, while the
+  violation is below 1e-4 of the first, a descent step is also accepted on the objective's own
+  Armijo test if the violation stays that small (IPOPT's switching condition; without it the
+  penalty rejects full steps whose violation grows as alpha^2 and the B-spline walker crawls
+  at 3 N m for 1000 iterations). After a failed line
   search the iteration is retried with a 10x larger delta (shorter, more gradient-like steps),
   up to `max_line_search_failures` times in a row; in the barrier a step the line search cut
   below a tenth also starts the next with a 10x larger delta (Levenberg-Marquardt damping).

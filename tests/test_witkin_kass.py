@@ -124,7 +124,7 @@ def test_bspline_basis_is_a_partition_of_unity_with_exact_derivatives():
 def test_witkin_kass_finds_the_passive_gait_on_the_bspline_walker(walker, passive):
     """The seed's +-30 deg guess, at its own duration (0.667 s), with the B-spline transcription
     (20 control points, 100 collocation nodes): one solve with the seed's iteration (objective
-    Hessian, active set) reaches the passive gait (the default variant does not here; README).
+    Hessian, active set) reaches the passive gait.
     The spline cannot represent the passive gait exactly, so torques are ~2e-3 N m, not zero
     (measured 1.66e-3; bound 5e-3), but the state after heel strike and the period equal the
     simulator's limit cycle to 1e-4 rad and 1e-5 s (measured 2e-8 rad and 3e-8 s), and the
@@ -136,6 +136,24 @@ def test_witkin_kass_finds_the_passive_gait_on_the_bspline_walker(walker, passiv
     np.testing.assert_allclose(solution.q[0], passive.q, atol=1e-4)
     assert solution.period == pytest.approx(passive.period, abs=1e-5)
     assert solution.period == pytest.approx(0.734539, abs=1e-4)
+
+
+@pytest.mark.slow
+def test_default_witkin_kass_reaches_ipopt_on_the_bspline_walker(walker):
+    """The default iteration (Lagrangian's Hessian, barrier) on the B-spline walker (20 control
+    points, 100 nodes) from the +-30 deg guess at its own duration ends on IPOPT's solution of
+    the very same NLP (st.solve's default: adaptive barrier): angles at every node to 1e-4 rad
+    and the period to 1e-6 s (measured 7e-7 rad and 3e-7 s: both solvers' tolerances on a
+    problem whose optimum has 1.7e-3 N m of torque). Without the switching condition in its line
+    search (a nearly feasible descent step taken on the objective's Armijo test) it crawled for
+    1000 iterations at 3 N m: the penalty rejected full steps whose violation grew as alpha^2."""
+    problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
+    guess = seed_guess(problem, 30, 90)
+    solution = st.solve(problem, guess, progress=False, solver="witkin-kass")
+    reference = st.solve(problem, guess, progress=False)
+    assert reference.success and solution.success, (reference.status, solution.status)
+    np.testing.assert_allclose(solution.q, reference.q, atol=1e-4)
+    assert solution.period == pytest.approx(reference.period, abs=1e-6)
 
 
 def test_unknown_solver_is_a_clear_error():
