@@ -59,6 +59,7 @@ replaced.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import ctypes
 import datetime
@@ -486,7 +487,7 @@ def results_model(results: Results):
 
     metadata, folder = results.metadata, results.folder
     record = metadata.get("model")
-    try:
+    with _rebuilding(f"{folder}/result.json"):
         if record is not None:
             return _from_record(record)
         problem_file = metadata.get("problem_file") or {}
@@ -498,13 +499,20 @@ def results_model(results: Results):
                           walker["slope_rad"])
         if metadata.get("kind") == "simulate":
             return Walker.compass(slope=metadata["slope_rad"])
-    except (KeyError, TypeError) as exc:
-        raise ResultsError(f"{folder}/result.json: its model record is incomplete ({exc!r} missing or wrong)") \
-            from None
-    except SpacetimeError as exc:
-        raise ResultsError(f"{folder}/result.json: its model cannot be rebuilt: {exc}") from None
     raise ResultsError(f"{folder}/result.json: records no model to draw the motion with; pass one "
                        "(model=... in Python)")
+
+
+@contextlib.contextmanager
+def _rebuilding(where: str):
+    """Rebuilding a model from result.json: a record with keys missing or of the wrong type, or a
+    model that no longer loads, ends in one ResultsError line starting with `where`."""
+    try:
+        yield
+    except (KeyError, TypeError) as exc:
+        raise ResultsError(f"{where}: its model record is incomplete ({exc!r} missing or wrong)") from None
+    except SpacetimeError as exc:
+        raise ResultsError(f"{where}: its model cannot be rebuilt: {exc}") from None
 
 
 def _from_record(record: dict[str, Any]):
@@ -532,15 +540,9 @@ def phase_models(results: Results) -> list:
             models.append(None)
             continue
         key = json.dumps(record, sort_keys=True)
-        try:
-            if key not in built:
+        if key not in built:
+            with _rebuilding(f"{results.folder}/result.json: phase '{phase['name']}'"):
                 built[key] = _from_record(record)
-        except (KeyError, TypeError) as exc:
-            raise ResultsError(f"{results.folder}/result.json: phase '{phase['name']}': its model record is "
-                               f"incomplete ({exc!r} missing or wrong)") from None
-        except SpacetimeError as exc:
-            raise ResultsError(f"{results.folder}/result.json: phase '{phase['name']}': its model cannot be "
-                               f"rebuilt: {exc}") from None
         models.append(built[key])
     return models
 
@@ -618,10 +620,9 @@ def multiphase_results(solution, walkers=None, *, ipopt: dict[str, Any] | None =
     for phase, walker in zip(phases, walkers):
         metadata, _ = solution_results(phase, walker, ipopt=ipopt, stability=False)
         records.append({"name": phase.problem, "rows": [first, first + phase.nodes], "start_s": start,
-                        "model": model_record(walker=walker) if walker is not None else None,
                         **{key: metadata[key] for key in (
                             "period_s", "step_length_m", "objective", "max_abs_torque", "max_constraint_violation",
-                            "violations", "dt_s", "dynamics_nodes", "discretisation_error", "slope_rad")}})
+                            "violations", "dt_s", "dynamics_nodes", "discretisation_error", "slope_rad", "model")}})
         first, start = first + phase.nodes, start + phase.period
     steps = [record["step_length_m"] for record in records]
     if stability is True:
