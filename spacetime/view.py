@@ -193,15 +193,17 @@ def _steps_of(results, walker) -> list[_Step]:
     from .walker import Walker
 
     phases = results.metadata.get("phases") or []
-    walkers = phase_models(results) if phases else [walker]
-    rows = [slice(*phase["rows"]) for phase in phases] or [slice(0, len(results.t))]
+    if not phases:
+        parts = [(None, slice(0, len(results.t)), walker)]
+    else:
+        parts = [(phase["name"], slice(*phase["rows"]), each) for phase, each in zip(phases, phase_models(results))]
     steps = []
-    for phase, each, rows_ in zip(phases or [None], walkers, rows):
+    for name, rows, each in parts:
         if not isinstance(each, Walker) or each.nq != walker.nq:
-            raise ResultsError(f"{results.folder}: phase '{phase['name']}' is not a step of a walker like the "
-                               "first phase's; a multiphase motion is drawn as a walk only when every phase is")
-        length, height = (float(x) for x in np.array(each.swing_foot_position(results.q[rows_][-1])).ravel())
-        steps.append(_Step(rows_, results.t[rows_] - results.t[rows_][0], each, length, height))
+            raise ResultsError(f"{results.folder}: phase '{name}' is not a step of a walker like the first "
+                               "phase's; a multiphase motion is drawn as a walk only when every phase is")
+        length, height = (float(x) for x in np.array(each.swing_foot_position(results.q[rows][-1])).ravel())
+        steps.append(_Step(rows, results.t[rows] - results.t[rows][0], each, length, height))
     return steps
 
 
