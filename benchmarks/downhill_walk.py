@@ -7,7 +7,7 @@ problems/downhill-walk.toml exactly: trapezoidal collocation with the duration, 
 decisions in the same order, the same constraints in the same order and with the same bounds
 (range of motion, duration, periodicity through the heel strike, the heel-strike conditions,
 swing-foot clearance), the sum of squared torques, the same initial guess (+-30 deg, 90 deg/s)
-and the same IPOPT options (spacetime.solve.DEFAULT_IPOPT: exact Hessian, MUMPS). Both therefore
+and the same IPOPT options (spacetime.solvers.solver.DEFAULT_IPOPT: exact Hessian, MUMPS). Both therefore
 take the same IPOPT iterations; the test at the end of `run` checks that they reach the same
 objective.
 
@@ -33,9 +33,9 @@ import time
 import numpy as np
 
 import spacetime as st
-from spacetime import model as _model
+from spacetime.model import model as _model
 
-_solve_module = importlib.import_module("spacetime.solve")
+_solve_module = importlib.import_module("spacetime.solvers.solver")
 
 NODES = (40, 100, 200, 400, 800)
 SLOPE = 0.0525
@@ -71,12 +71,12 @@ def baseline(n: int) -> dict:
 
 
 # --- spacetime ----------------------------------------------------------------------------------
-_WALKER: list[st.Walker] = []
+_WALKER: list[st.walking.Walker] = []
 
 
-def walker() -> st.Walker:
+def walker() -> st.walking.Walker:
     if not _WALKER:
-        _WALKER.append(st.Walker.compass(slope=SLOPE))
+        _WALKER.append(st.walking.Walker.compass(slope=SLOPE))
     return _WALKER[0]
 
 
@@ -84,7 +84,7 @@ def model_build_time() -> float:
     """The compass walker from its URDF, every function the problem needs built, nothing cached."""
     _model._BUILT.clear()
     start = time.perf_counter()
-    fresh = st.Walker.compass(slope=SLOPE)
+    fresh = st.walking.Walker.compass(slope=SLOPE)
     fresh.model.inverse_dynamics, fresh.heel_strike, fresh.swing_foot_position, fresh.trailing_foot_velocity
     return time.perf_counter() - start
 
@@ -92,12 +92,12 @@ def model_build_time() -> float:
 def problem(n: int) -> st.Problem:
     """problems/downhill-walk.toml, from Python."""
     return st.Problem(
-        walker=walker(), transcription=st.Trapezoidal(n), name="downhill-walk",
-        constraints=[st.JointRange("root_joint", -math.pi / 2, math.pi / 2),
-                     st.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                     st.SwingFootClearance()],
-        objectives=[st.TorqueSquared()])
+        walker=walker(), transcription=st.transcriptions.Trapezoidal(n), name="downhill-walk",
+        constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                     st.constraints.SwingFootClearance()],
+        objectives=[st.objectives.TorqueSquared()])
 
 
 def forget_in_process_caches() -> None:
@@ -110,7 +110,7 @@ def spacetime_run(n: int, compiled: bool, keep_caches: bool = False) -> dict:
         forget_in_process_caches()
     start = time.perf_counter()
     p = problem(n)
-    guess = st.linear_walker_guess(p, AMPLITUDE, RATE)
+    guess = st.walking.linear_walker_guess(p, AMPLITUDE, RATE)
     solution = st.solve(p, guess, progress=False, compiled=compiled)
     total = time.perf_counter() - start
     return {"build_s": total - solution.solve_time_s, "solve_s": solution.solve_time_s,

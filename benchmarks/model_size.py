@@ -1,7 +1,7 @@
 """Model size: the symbolic dynamics against Pinocchio's numeric algorithms, plain and compiled.
 
 For each model: the time to build its symbolic functions (the compiled bridge turning Pinocchio's
-algorithms into CasADi functions), the time to compile them (spacetime.codegen; zero when the
+algorithms into CasADi functions), the time to compile them (spacetime.nlp.codegen; zero when the
 disk cache has them already), and one evaluation of
 - forward dynamics (ABA) and inverse dynamics (RNEA) and
 - their derivatives (d a / d(q, v, tau) and d tau / d(q, v, a)),
@@ -24,8 +24,8 @@ import numpy as np
 import pinocchio as pin
 
 import spacetime as st
-from spacetime import codegen
-from spacetime import model as _model
+from spacetime.nlp import codegen
+from spacetime.model import model as _model
 
 ROBOTS = (("compass walker", None), ("talos_full_v2", "free-flyer"))
 # Talos's ABA and RNEA Jacobians are ~1e6 and ~1e5 operations, 39 and 4 MB of C that gcc -O2 takes
@@ -36,7 +36,7 @@ COMPILE_AT_MOST = 50_000
 def _models():
     for name, root in ROBOTS:
         if root is None:
-            yield name, st.Walker.compass().model
+            yield name, st.walking.Walker.compass().model
         else:
             yield name, st.Model.from_robot(name, root=root)
 

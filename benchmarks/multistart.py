@@ -38,7 +38,7 @@ import numpy as np
 
 import spacetime as st
 
-_solve_module = importlib.import_module("spacetime.solve")
+_solve_module = importlib.import_module("spacetime.solvers.solver")
 FOLDER = pathlib.Path(__file__).resolve().parent
 NODES = 100  # problems/downhill-walk.toml
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}

@@ -29,7 +29,7 @@ import spacetime as st  # noqa: E402
 
 SLOPE = 0.0525
 # The single cautious IPOPT start of the control-points table, as the README measured it (the
-# multistart's own monotone start now begins at mu = 100: spacetime.solve.CAREFUL_BARRIER).
+# multistart's own monotone start now begins at mu = 100: spacetime.solvers.solver.CAREFUL_BARRIER).
 MONOTONE_FROM_1 = {"mu_strategy": "monotone", "mu_init": 1.0}
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
 CONTROL_POINTS = (8, 10, 12, 16, 20, 30)
@@ -45,7 +45,7 @@ def downhill_walk(walker, transcription):
 
 
 def guess_for(problem, amplitude_deg, rate_deg_per_s):
-    return st.linear_walker_guess(problem, math.radians(amplitude_deg), math.radians(rate_deg_per_s))
+    return st.walking.linear_walker_guess(problem, math.radians(amplitude_deg), math.radians(rate_deg_per_s))
 
 
 def row(label, guess, solution, passive, seconds=None):
@@ -61,7 +61,7 @@ def row(label, guess, solution, passive, seconds=None):
 def solvers_table(walker, passive) -> list[dict]:
     rows = []
     for name, (amplitude, rate) in GUESSES.items():
-        problem = downhill_walk(walker, st.Trapezoidal(100))
+        problem = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
         guess = guess_for(problem, amplitude, rate)
         wk = lambda options: (lambda: st.solve(problem, guess, progress=False, solver="witkin-kass",  # noqa: E731
                                                options=options))
@@ -101,9 +101,9 @@ def solvers_table(walker, passive) -> list[dict]:
 def two_stage(walker, amplitude, rate):
     """The seed's Witkin-Kass iteration on the reduced B-spline parameterisation, then on the
     full trapezoidal problem from that motion; iterations and times are the sums of both."""
-    coarse = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
+    coarse = downhill_walk(walker, st.transcriptions.BSpline(nodes=100, control_points=20))
     first = st.solve(coarse, guess_for(coarse, amplitude, rate), progress=False, solver="witkin-kass", options=SEED)
-    fine = downhill_walk(walker, st.Trapezoidal(100))
+    fine = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
     second = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass",
                       options=SEED)
     return dataclasses.replace(second, iterations=first.iterations + second.iterations,
@@ -114,7 +114,7 @@ def two_stage(walker, amplitude, rate):
 def control_points_table(walker, passive) -> list[dict]:
     rows = []
     for m in CONTROL_POINTS:
-        problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=m))
+        problem = downhill_walk(walker, st.transcriptions.BSpline(nodes=100, control_points=m))
         guess = guess_for(problem, 30, 90)
         for label, run in (("witkin-kass (seed)",
                             lambda: st.solve(problem, guess, progress=False, solver="witkin-kass", options=SEED)),
@@ -135,8 +135,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", default=str(ROOT / "benchmarks" / "solvers.json"))
     args = parser.parse_args()
-    walker = st.Walker.compass(slope=SLOPE)
-    passive = st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
+    walker = st.walking.Walker.compass(slope=SLOPE)
+    passive = st.walking.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
     print(f"passive gait (simulator): period {passive.period:.6f} s, q+ {passive.q}")
     print("solvers on the seed's problem (trapezoidal, 100 nodes):")
     solvers = solvers_table(walker, passive)

@@ -1,79 +1,69 @@
 """spacetime: spacetime constraints for biomechanics, motion and joint torques found together.
 
-`import spacetime` loads only this file and the exceptions: every other public name is imported from
-its module when first used (PEP 562), so that the command line and a script that needs one function
+The data path is the layout: `model` (URDF -> Pinocchio -> symbolic functions) -> `problem`
+(constraints, objectives, contacts, phases) -> `transcriptions` -> `nlp` -> `solvers` (Solution)
+-> `io` (results, exports, problem files) -> `views`; `walking` and `studies` are applications on
+that core, `cli` the command line. The top level holds the names most scripts need; the rest is in
+the namespaces (`spacetime.walking.find_limit_cycle`, `spacetime.constraints.JointRange`, ...).
+
+`import spacetime` loads only this file and the exceptions: every other name is imported from its
+module when first used (PEP 562), so that the command line and a script that needs one function
 do not pay for the whole stack (Pinocchio, CasADi, SciPy, yourdfpy/trimesh, matplotlib, meshcat,
-Dask). `from spacetime import X` and `spacetime.X` work for every name of `__all__`.
+Dask).
 """
 
-from . import _interrupts
+from spacetime import _interrupts
 
 _interrupts.importing()  # the `spacetime` command: Ctrl-C while importing exits 130 in one line
 
 import importlib
-import importlib.util
 import sys
 import types
 
-from .errors import CompileError, ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
+from spacetime import _deprecated
+from spacetime.errors import CompileError, ModelError, ProblemError, ResultsError, SolverError, SpacetimeError
 
-# module -> the public names it defines; the one list of the public API besides the exceptions above
+# module -> the public names of the top level that it defines (besides the exceptions above)
 _PUBLIC = {
-    "bifurcation": ("attractor", "bifurcation_diagram", "period_doubling_slope", "period_one_branch"),
-    "compass_walker": ("CompassWalkerParameters", "compass_walker_urdf", "write_compass_walker"),
-    "constraints": ("CenterOfMassPosition", "Duration", "FixedState", "FrameAboveGround", "FrameOrientation",
-                    "FramePosition", "HeelStrike", "JointRange", "JointVelocityRange", "LengtheningVelocityLimit",
-                    "MirrorSymmetric", "Periodicity", "Rest", "SegmentAngleRange", "SegmentAngularVelocityRange",
-                    "SwingFootClearance", "TorqueRange", "UrdfJointLimits"),
-    "five_link_biped": ("FiveLinkBipedParameters", "five_link_biped_urdf", "write_five_link_biped"),
-    "contacts": ("Contact", "contact_axes", "contact_impulse", "impact", "impact_transition"),
-    "discretisation": ("DiscretisationError", "discretisation_error", "reintegrate"),
-    "engine": ("Engine",),
-    "guesses": ("guess_from_results", "guess_from_simulation", "guess_from_solution", "guess_from_trajectory"),
-    "lifting": ("LifterParameters", "lifter_urdf", "write_lifter"),
-    "limit_cycle": ("LimitCycle", "StrideCycle", "StrideStability", "find_limit_cycle", "find_stride_cycle",
-                    "floquet_multipliers", "poincare_map", "stride_stability"),
-    "mesh": ("MeshRefinement", "MultiphaseMeshRefinement", "refine_mesh", "refine_multiphase_mesh"),
-    "mirror": ("MirrorMap", "mirror_map", "mirror_transition", "mirrored_names"),
-    "model": ("ROOTS", "Model"),
-    "modules": ("Module", "register"),
-    "continuation": ("solve_continuation", "with_weights"),
-    "objectives": ("CenterOfMass", "FrameTracking", "MechanicalWork", "MinimumTime", "TorqueRate", "TorqueSquared",
-                   "Tracking", "piecewise_linear", "read_reference"),
-    "problem": ("Problem", "linear_configuration_guess", "linear_walker_guess"),
-    "problem_file": ("LoadedProblem", "available_problems", "load_problem", "problem_parameters"),
-    "export": ("opensim_motion", "read_opensim_motion", "write_opensim_motion"),
-    "multiphase": ("MultiphaseProblem", "MultiphaseSolution", "Phase", "solve_multiphase"),
-    "multiphase_file": ("LoadedMultiphase",),
-    "flight": ("BallisticCenterOfMass", "ConservedAngularMomentum", "centroidal_angular_momentum"),
-    "jump": ("JointAccelerationSquared", "JumperParameters", "jump_problem", "jumper_urdf", "solve_jump",
-             "write_jumper"),
-    "report": ("report_html", "write_report"),
-    "results": ("Results", "Trajectory", "load_results", "multiphase_results", "results_model",
-                "simulation_results", "solution_results", "write_results"),
-    "simulate": ("Simulation", "Step", "heel_strike_report", "seed_forward_run"),
-    "checkpoint": ("Checkpoint", "load_checkpoint"),
-    "solve": ("Solution", "solve", "solve_multistart"),
-    "search": ("GroupingTolerances", "SearchResult", "load_optima", "search_optima"),
-    "sweep": ("SweepResult", "load_sweep"),
-    "view": ("LiveView", "animation_html", "live_view"),
-    "transcription": ("BSpline", "FiniteDifferences", "Guess", "HermiteSimpson", "MultipleShooting", "Nodes",
-                      "Trapezoidal", "node_fractions"),
-    "walker": ("Walker", "slope_gravity"),
+    "spacetime.model.model": ("Model",),
+    "spacetime.problem.problem": ("Problem",),
+    "spacetime.problem.modules": ("Constraint", "Module", "Objective", "register"),
+    "spacetime.problem.contacts": ("Contact",),
+    "spacetime.problem.multiphase": ("MultiphaseProblem", "MultiphaseSolution", "Phase", "solve_multiphase"),
+    "spacetime.transcriptions.transcription": ("Guess",),
+    "spacetime.solvers.solver": ("Solution", "solve", "solve_multistart"),
+    "spacetime.io.problem_file": ("load_problem",),
+    "spacetime.io.results": ("load_results", "write_results"),
+    "spacetime.views.report": ("write_report",),
+}
+# attribute -> the module or package it names: the vocabulary of the layout
+NAMESPACES = {
+    "model": "spacetime.model", "problem": "spacetime.problem", "constraints": "spacetime.problem.constraints",
+    "objectives": "spacetime.problem.objectives", "transcriptions": "spacetime.transcriptions",
+    "nlp": "spacetime.nlp", "solvers": "spacetime.solvers", "io": "spacetime.io", "views": "spacetime.views",
+    "walking": "spacetime.walking", "studies": "spacetime.studies", "cli": "spacetime.cli",
 }
 _MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
+ERRORS = ("CompileError", "ModelError", "ProblemError", "ResultsError", "SolverError", "SpacetimeError")
 
-__all__ = ["CompileError", "ModelError", "ProblemError", "ResultsError", "SolverError", "SpacetimeError",
-           *_MODULE_OF]
+__all__ = [*ERRORS, *_MODULE_OF, *NAMESPACES]
+
+_deprecated.install()
 
 
 def __getattr__(name: str):
     module = _MODULE_OF.get(name)
-    if module is None:  # a submodule (`spacetime.walker.STANDARD_GRAVITY`), as when all were imported eagerly
-        if name.startswith("__") or importlib.util.find_spec(f"{__name__}.{name}") is None:
+    if module is not None:
+        value = getattr(importlib.import_module(module), name)
+    elif name in NAMESPACES:
+        value = importlib.import_module(NAMESPACES[name])
+    else:
+        value = _deprecated.moved_name(name)  # warns
+        if value is None:
+            if f"{__name__}.{name}" in _deprecated.MOVED_MODULES:
+                return importlib.import_module(f"{__name__}.{name}")  # warns; the import binds it
             raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-        return importlib.import_module(f".{name}", __name__)
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
+        return value  # not cached, so that each use of an old name warns
     globals()[name] = value  # later look-ups are plain attribute reads
     return value
 
@@ -83,14 +73,13 @@ def __dir__() -> list[str]:
 
 
 class _Package(types.ModuleType):
-    """Keeps a public name that is also a module's name (`solve`) bound to the public object: importing
-    the submodule `spacetime.solve` sets the package's attribute `solve` to the module, which would hide
-    the function from `spacetime.solve(...)` and `from spacetime import solve`."""
+    """Keeps a public name bound to its object when a module of the same name is imported: importing
+    0.1's module path `spacetime.solve` (kept for one release) binds the package's attribute `solve`
+    to that module, which would hide the function from `spacetime.solve(...)`."""
 
     def __setattr__(self, name: str, value) -> None:
-        if (isinstance(value, types.ModuleType) and value.__name__ == f"{__name__}.{name}"
-                and _MODULE_OF.get(name) == name):
-            value = getattr(value, name)
+        if isinstance(value, types.ModuleType) and name in _MODULE_OF:
+            return
         super().__setattr__(name, value)
 
 

@@ -5,6 +5,7 @@ SciPy and networkx behind it) until a URDF is written."""
 from __future__ import annotations
 
 import importlib
+import sys
 import types
 
 
@@ -27,3 +28,25 @@ class LazyModule:
 
 def lazy_module(name: str) -> LazyModule:
     return LazyModule(name)
+
+
+def lazy_exports(package: str, public: dict[str, tuple[str, ...]]):
+    """`__getattr__`, `__dir__` and `__all__` for a package whose public names live in its modules.
+
+    `public` maps a module (absolute, `spacetime.walking.walker`) to the names it defines. A name is
+    imported from its module when first read, so that importing the package costs nothing."""
+    module_of = {name: module for module, names in public.items() for name in names}
+    namespace = sys.modules[package]
+
+    def __getattr__(name: str):
+        module = module_of.get(name)
+        if module is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(module), name)
+        setattr(namespace, name, value)  # later look-ups are plain attribute reads
+        return value
+
+    def __dir__() -> list[str]:
+        return sorted({*vars(namespace), *module_of})
+
+    return __getattr__, __dir__, sorted(module_of)

@@ -1,5 +1,5 @@
 """The seed paper's passive forward run as plain numbers, so that the command line's parser shows them
-as defaults without importing the simulator (NumPy, SciPy, Pinocchio); `spacetime.simulate` uses them.
+as defaults without importing the simulator (NumPy, SciPy, Pinocchio); `spacetime.walking.simulate` uses them.
 
 Brogan, Granata & Sheth, section 3.1: "initialized with leg angles of +-15 deg, stance leg velocity of
 60 deg/sec and swing leg velocity of 0 deg/sec", angles measured from the slope normal. Read as a state

@@ -6,7 +6,7 @@ Loaded with root="planar-xz" its coordinates are the foot's x, z and pitch (the 
 below the ankle), then "ankle", "knee" and "toe_joint" (rotations about y; positive leans the upper link
 forward along +x). Frames: "foot" (on the sole under the ankle), "heel", "toe", "hip" (the body).
 
-The jump is one NLP of phases (`spacetime.multiphase`); by default (take_off="toe",
+The jump is one NLP of phases (`spacetime.problem.multiphase`); by default (take_off="toe",
 touch_down="toe") five:
 - stance: heel and toe in contact (unilateral forces in the friction cone), starting at rest in a
   given crouch; it ends when the heel is released (q and v continuous);
@@ -27,7 +27,7 @@ sits above the sole, so the four stopping conditions of heel and toe are indepen
 of one rigid flat sole would give four conditions for three velocities, a singular KKT system).
 
 `solve_jump` solves the jump and refines the flight's mesh until the flight is the motion its
-torques produce (`spacetime.flight` has its invariants; `spacetime.discretisation.reintegrate`
+torques produce (`spacetime.problem.flight` has its invariants; `spacetime.transcriptions.discretisation.reintegrate`
 the check).
 """
 
@@ -41,22 +41,22 @@ from dataclasses import dataclass
 import casadi
 import numpy as np
 import pinocchio as pin
-from ._lazy import lazy_module
+from spacetime._lazy import lazy_module
 yourdfpy = lazy_module("yourdfpy")  # imported when a URDF is written
 
-from . import urdf_writer as parts
-from .constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
+from spacetime.model import urdf_writer as parts
+from spacetime.problem.constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
                           SegmentAngleRange, UrdfJointLimits)
-from .contacts import Contact, impact_transition
-from .errors import ModelError, ProblemError, SolverError
-from .guesses import guess_from_trajectory
-from .mesh import MultiphaseMeshRefinement, refine_multiphase_mesh
-from .model import Model
-from .modules import register
-from .multiphase import MultiphaseProblem, Phase, solve_multiphase
-from .objectives import TorqueSquared, _Objective
-from .problem import Problem
-from .transcription import Guess, HermiteSimpson
+from spacetime.problem.contacts import Contact, impact_transition
+from spacetime.errors import ModelError, ProblemError, SolverError
+from spacetime.problem.guesses import guess_from_trajectory
+from spacetime.solvers.mesh_refinement import MultiphaseMeshRefinement, refine_multiphase_mesh
+from spacetime.model.model import Model
+from spacetime.problem.modules import register
+from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.problem.objectives import TorqueSquared, _Objective
+from spacetime.problem.problem import Problem
+from spacetime.transcriptions.transcription import Guess, HermiteSimpson
 
 JOINTS = ("ankle", "knee")
 # solve_jump builds with SX: solve_jump(leg, 0.3, 1e-3) took 26 s with SX against 51 s with MX (same

@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from .errors import ModelError, ProblemError
+from spacetime.errors import ModelError, ProblemError
 
 NO_LIMITS = "SPACETIME_NO_LIMITS"
 HOW_TO_LIFT = f"set {NO_LIMITS}=1 to go past it deliberately"

@@ -52,15 +52,15 @@ def pytest_terminal_summary(terminalreporter):
 
 
 @pytest.fixture(scope="session")
-def walker() -> st.Walker:
+def walker() -> st.walking.Walker:
     """The seed's compass walker on its 0.0525 rad slope."""
-    return st.Walker.compass(slope=0.0525)
+    return st.walking.Walker.compass(slope=0.0525)
 
 
 @pytest.fixture(scope="session")
-def passive(walker) -> st.LimitCycle:
+def passive(walker) -> st.walking.LimitCycle:
     """The simulator's passive limit cycle on that slope (T = 0.7344606 s), the reference gait."""
-    return st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
+    return st.walking.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
 
 
 @pytest.fixture(scope="session")
@@ -68,7 +68,7 @@ def small_walk(walker):
     """transcription -> the periodic downhill walk with the fewest modules that pin the gait down."""
     def build(transcription) -> st.Problem:
         return st.Problem(walker=walker, transcription=transcription, name="walk",
-                          constraints=[st.Duration(0.1, 1.0), st.Periodicity(), st.HeelStrike(),
-                                       st.SwingFootClearance()],
-                          objectives=[st.TorqueSquared()])
+                          constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity(), st.constraints.HeelStrike(),
+                                       st.constraints.SwingFootClearance()],
+                          objectives=[st.objectives.TorqueSquared()])
     return build

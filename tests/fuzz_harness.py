@@ -1,6 +1,6 @@
 """Bounded worker processes for the fuzzers of problem files and of the command line.
 
-A fuzz case (a mutated problem file to load, or a mutated argument vector for `spacetime.cli.main`)
+A fuzz case (a mutated problem file to load, or a mutated argument vector for `spacetime.cli.commands.main`)
 runs in a worker: a long-lived Python process that imports spacetime once, runs one case at a time
 with its standard streams sent to files, under an address-space limit (RLIMIT_AS) and a time limit
 (SIGALRM inside the worker, and a watchdog here that kills the worker's process group when even
@@ -122,7 +122,7 @@ def _watch_for_serving(stdout_path: str, stop: threading.Event, serve_seconds: f
 
 def _run_load(case: dict) -> tuple[str, str, str]:
     from spacetime.errors import SpacetimeError
-    from spacetime.problem_file import load_problem
+    from spacetime.io.problem_file import load_problem
 
     try:
         load_problem(case["path"])
@@ -217,7 +217,7 @@ def _keep_guess_solutions() -> None:
     """Keep the guess solutions (`[guess] name = "solution"`) between cases: the shipped
     passive-step.toml that leg-length-discrepancy.toml starts from is solved once per worker, not
     once per case (its solve takes seconds; the file cannot change during a run)."""
-    from spacetime import problem_file
+    from spacetime.io import problem_file
 
     class Kept(dict):
         def clear(self):
@@ -238,11 +238,11 @@ def serve() -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    import spacetime.cli  # noqa: F401 - imported once, before the first case's clock starts
+    import spacetime.cli.commands  # noqa: F401 - imported once, before the first case's clock starts
 
     _keep_guess_solutions()
     for name in filter(None, os.environ.get("SPACETIME_FUZZ_WARM", "").split(",")):
-        from spacetime.problem_file import load_problem
+        from spacetime.io.problem_file import load_problem
 
         load_problem(name, check=False)  # its guess solutions, solved now rather than in a case's time
     protocol.write(json.dumps({"ready": os.getpid()}) + "\n")
@@ -483,7 +483,7 @@ class Pool:
             places = {"area": area, "home": area / "home", "sentinel": area / "sentinel"}
             make_sentinel(places["sentinel"])
             self.areas.append((Worker(area, warm), places))
-        from spacetime.problem_file import data_folder
+        from spacetime.io.problem_file import data_folder
 
         # the checkout's data and the copy the package reads (the same folders in an editable install)
         self.data_roots = sorted({ROOT / "problems", ROOT / "models", data_folder() / "problems",

@@ -13,14 +13,14 @@ import math
 import numpy as np
 import pytest
 
-from spacetime.bifurcation import (attractor, bifurcation_diagram, period_doubling_slope, period_one_branch,
+from spacetime.walking.bifurcation import (attractor, bifurcation_diagram, period_doubling_slope, period_one_branch,
                                    period_order)
 from spacetime.cli import main
-from spacetime.compass_walker import CompassWalkerParameters
+from spacetime.model.generators.compass_walker import CompassWalkerParameters
 from spacetime.errors import ProblemError, SolverError
-from spacetime.limit_cycle import poincare_jacobian, poincare_map
-from spacetime.simulate import simulate
-from spacetime.walker import Walker
+from spacetime.walking.limit_cycle import poincare_jacobian, poincare_map
+from spacetime.walking.simulate import simulate
+from spacetime.walking.walker import Walker
 from test_limit_cycle import GARCIA_LONG, from_garcia, garcia_step
 
 DEG = math.pi / 180

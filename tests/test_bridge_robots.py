@@ -19,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
-from spacetime import robots
+from spacetime.model import robots
 
 ROBOTS = sorted(robots.available())
 # Robots whose files Pinocchio loads but spacetime refuses, and why (checked by the test).

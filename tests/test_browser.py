@@ -15,7 +15,7 @@ import pytest
 import spacetime as st
 from chromium import Chromium, find_chromium
 from spacetime.cli import main
-from spacetime.plots import plots_for
+from spacetime.views.plots import plots_for
 
 WIDTH, HEIGHT = 1000, 700
 REPORT_FRAME = "document.getElementById('animation').contentWindow"
@@ -144,7 +144,7 @@ def test_the_report_plays_the_walker_offline(browser, solved):
 
 
 def test_a_live_meshcat_server_plays_the_walker(browser, solved):
-    with st.live_view(solved) as live:
+    with st.views.live_view(solved) as live:
         browser.navigate(live.url)
         wait_for_scene(browser, "window")
         check_the_walker_renders_and_walks(browser, "window", "({x: 0, y: 0})", solved["period_s"])

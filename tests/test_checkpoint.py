@@ -19,20 +19,20 @@ import pytest
 
 import spacetime as st
 from conftest import subprocess_environment
-from spacetime.checkpoint import load_checkpoint
+from spacetime.nlp.checkpoint import load_checkpoint
 from spacetime.cli import main
-from spacetime.problem_file import load_problem
+from spacetime.io.problem_file import load_problem
 
-solve_module = importlib.import_module("spacetime.solve")
-checkpoint_module = importlib.import_module("spacetime.checkpoint")
+solve_module = importlib.import_module("spacetime.solvers.solver")
+checkpoint_module = importlib.import_module("spacetime.nlp.checkpoint")
 
 # The child saves every iterate and kills itself (SIGKILL: no Python cleanup runs) just after the
 # file of iteration 18 is in place, or between writing iteration 19's and renaming it over 18's.
 CHILD = textwrap.dedent("""
     import os, signal, sys
-    from spacetime import checkpoint
-    from spacetime.problem_file import load_problem
-    from spacetime.solve import solve
+    from spacetime.nlp import checkpoint
+    from spacetime.io.problem_file import load_problem
+    from spacetime.solvers.solver import solve
     path, point = sys.argv[1], sys.argv[2]
     checkpoint.SAVE_EVERY_S = 0.0
     save, replace = checkpoint.save_arrays, os.replace

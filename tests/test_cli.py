@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from spacetime.cli import main
-from spacetime.results import REQUIRED_KEYS, REQUIRED_SOLVE_KEYS, load_results
+from spacetime.io.results import REQUIRED_KEYS, REQUIRED_SOLVE_KEYS, load_results
 
 # Passive gait of the nominal compass walker at slope 0.0525 rad (README, tests/test_limit_cycle.py).
 PASSIVE_PERIOD = 0.73446  # s, to the 5 digits quoted; the simulator's fixed point is 0.734461

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from spacetime.errors import ProblemError
-from spacetime.modules import create
-from spacetime.problem_file import load_problem
-from spacetime.solve import solve
-from spacetime.transcription import Guess
+from spacetime.problem.modules import create
+from spacetime.io.problem_file import load_problem
+from spacetime.solvers.solver import solve
+from spacetime.transcriptions.transcription import Guess
 
 NODES = 40
 ACTIVE = 1e-7  # IPOPT tol 1e-10 and constraint tolerance 1e-10: an active bound is met to far better

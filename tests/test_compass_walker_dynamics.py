@@ -99,9 +99,9 @@ def test_energy_is_conserved_by_passive_motion(compass_walker):
 def test_generator_writes_the_shipped_file_and_variants(tmp_path):
     """models/compass_walker.urdf is exactly the generator's nominal output; variants load."""
     from conftest import MODELS
-    assert (MODELS / "compass_walker.urdf").read_text() == st.compass_walker_urdf()
-    params = st.CompassWalkerParameters(hip_mass=12.0, leg_mass=4.0, swing_a=0.45, swing_b=0.5)
-    path = st.write_compass_walker(tmp_path / "short_leg.urdf", params)
+    assert (MODELS / "compass_walker.urdf").read_text() == st.model.compass_walker_urdf()
+    params = st.model.CompassWalkerParameters(hip_mass=12.0, leg_mass=4.0, swing_a=0.45, swing_b=0.5)
+    path = st.model.write_compass_walker(tmp_path / "short_leg.urdf", params)
     model = st.Model.from_urdf(path, root="revolute-y")
     foot, _ = model.frame_placement("swing_foot")(np.zeros(2))
     np.testing.assert_allclose(np.array(foot).ravel(), [0, 0, 1.0 - 0.95], atol=1e-14)
@@ -113,4 +113,4 @@ def test_generator_writes_the_shipped_file_and_variants(tmp_path):
                                           ("swing_b", -0.1)])
 def test_generator_refuses_unphysical_parameters(field, value):
     with pytest.raises(st.ModelError, match=field.split("_")[-1]):
-        st.compass_walker_urdf(st.CompassWalkerParameters(**{field: value}))
+        st.model.compass_walker_urdf(st.model.CompassWalkerParameters(**{field: value}))

@@ -50,8 +50,8 @@ def test_impact_conserves_momentum_and_stops_the_contact(solo, frames):
     rng = np.random.default_rng(3)
     for _ in range(3):
         q, v = solo.random_state(rng)
-        v_plus = np.array(st.impact(solo, frames)(q, v)).ravel()
-        impulse = np.array(st.contact_impulse(solo, frames)(q, v)).reshape(len(frames), 3)
+        v_plus = np.array(st.problem.impact(solo, frames)(q, v)).ravel()
+        impulse = np.array(st.problem.contact_impulse(solo, frames)(q, v)).reshape(len(frames), 3)
         linear_before, angular_before = _momenta(solo, q, v)
         linear_after, angular_after = _momenta(solo, q, v_plus)
         points = [_frame_position(solo, q, frame) for frame in frames]
@@ -70,10 +70,10 @@ def test_planar_impact_acts_in_the_sagittal_plane(five_link):
     """On a planar-xz model the contact has two force axes (x, z); the swing foot's impact stops
     it, conserves the angular momentum about the landing point (about y: the impulse passes
     through it) and dissipates energy."""
-    assert st.contact_axes(five_link, "swing_foot") == (0, 2)
+    assert st.problem.contact_axes(five_link, "swing_foot") == (0, 2)
     rng = np.random.default_rng(4)
     q, v = five_link.random_state(rng)
-    v_plus = np.array(st.impact(five_link, "swing_foot")(q, v)).ravel()
+    v_plus = np.array(st.problem.impact(five_link, "swing_foot")(q, v)).ravel()
     point = _frame_position(five_link, q, "swing_foot")
     _, before = _momenta(five_link, q, v, about=point)
     _, after = _momenta(five_link, q, v_plus, about=point)
@@ -100,9 +100,9 @@ def test_free_flyer_trapezoidal_is_exact_for_a_spinning_toss():
     g, w, omega, duration, n = 9.81, 3.0, 2.0, 0.6, 7
     q0 = model.neutral()
     v0 = np.array([0, 0, w, 0, 0, omega])
-    problem = st.Problem(model=model, transcription=st.Trapezoidal(nodes=n), objectives=[st.TorqueSquared()],
-                         constraints=[st.FixedState("initial", q=q0.tolist(), v=v0.tolist()),
-                                      st.Duration(duration, duration)], name="toss")
+    problem = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(nodes=n), objectives=[st.objectives.TorqueSquared()],
+                         constraints=[st.constraints.FixedState("initial", q=q0.tolist(), v=v0.tolist()),
+                                      st.constraints.Duration(duration, duration)], name="toss")
     guess = st.Guess(q=np.repeat(q0[:, None], n, axis=1), dt=duration / (n - 1))
     solution = st.solve(problem, guess, progress=False, compiled=False, check_discretisation=False)
     assert solution.success
@@ -129,13 +129,13 @@ def solo_squat(solo, depth=0.08, duration=1.0, nodes=11):
     q0 = _solo_standing(solo)
     com = pin.centerOfMass(solo.pinocchio, solo.pinocchio.createData(), q0)
     problem = st.Problem(
-        model=solo, transcription=st.Trapezoidal(nodes=nodes), name="solo squat",
+        model=solo, transcription=st.transcriptions.Trapezoidal(nodes=nodes), name="solo squat",
         contacts=[st.Contact(foot, mu=0.8) for foot in SOLO_FEET],
-        constraints=[st.FixedState("initial", q=q0.tolist()), st.Rest("initial"), st.Rest("final"),
-                     st.Duration(duration, duration), st.CenterOfMassPosition(at=0.5, z=com[2] - depth),
-                     st.CenterOfMassPosition(at=1.0, x=com[0], y=com[1], z=com[2]),
-                     st.FrameOrientation("base_link"), st.UrdfJointLimits()],
-        objectives=[st.TorqueSquared(integral=True)])
+        constraints=[st.constraints.FixedState("initial", q=q0.tolist()), st.constraints.Rest("initial"), st.constraints.Rest("final"),
+                     st.constraints.Duration(duration, duration), st.constraints.CenterOfMassPosition(at=0.5, z=com[2] - depth),
+                     st.constraints.CenterOfMassPosition(at=1.0, x=com[0], y=com[1], z=com[2]),
+                     st.constraints.FrameOrientation("base_link"), st.constraints.UrdfJointLimits()],
+        objectives=[st.objectives.TorqueSquared(integral=True)])
     guess = st.Guess(q=np.repeat(q0[:, None], nodes, axis=1), dt=duration / (nodes - 1))
     return problem, guess, q0, com
 
@@ -149,7 +149,7 @@ def test_solo_squat_file_matches_the_python_problem(solo):
     for foot in SOLO_FEET:
         assert _frame_position(solo, q0, foot)[2] == pytest.approx(0.0, abs=1e-9)
     com = pin.centerOfMass(solo.pinocchio, solo.pinocchio.createData(), q0)
-    heights = [m.z for m in loaded.problem.constraints if isinstance(m, st.CenterOfMassPosition)]
+    heights = [m.z for m in loaded.problem.constraints if isinstance(m, st.constraints.CenterOfMassPosition)]
     assert heights == pytest.approx([com[2] - 0.08, com[2]], abs=1e-6)
     assert [c.frame for c in loaded.problem.contacts] == SOLO_FEET
 
@@ -214,11 +214,11 @@ def test_five_link_on_both_feet_holds_its_weight_at_rest(five_link, tmp_path):
         q0[model.configuration_index(joint)] = angle
     assert _frame_position(model, q0, "swing_foot")[[0, 2]] == pytest.approx([0.542, 0.0], abs=1e-3)
     n = 9
-    problem = st.Problem(model=model, transcription=st.Trapezoidal(nodes=n), name="five-link stand",
+    problem = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(nodes=n), name="five-link stand",
                          contacts=[st.Contact(foot, mu=0.5, friction="cone") for foot in feet],
-                         constraints=[st.FixedState("initial", q=q0.tolist()), st.Rest("initial"),
-                                      st.Duration(0.2, 0.2)],
-                         objectives=[st.TorqueSquared()])
+                         constraints=[st.constraints.FixedState("initial", q=q0.tolist()), st.constraints.Rest("initial"),
+                                      st.constraints.Duration(0.2, 0.2)],
+                         objectives=[st.objectives.TorqueSquared()])
     guess = st.Guess(q=np.repeat(q0[:, None], n, axis=1), dt=0.2 / (n - 1))
     solution = st.solve(problem, guess, progress=False, check_discretisation=False)
     assert solution.success, solution.status
@@ -238,7 +238,7 @@ def test_five_link_on_both_feet_holds_its_weight_at_rest(five_link, tmp_path):
     np.testing.assert_allclose(static[[model.velocity_index(j) for j in solution.actuated]], solution.tau[0],
                                atol=1e-6)
     # The results folder keeps the forces (result.json) and names every column of the planar base
-    st.write_results(tmp_path / "stand", *st.solution_results(solution))
+    st.write_results(tmp_path / "stand", *st.io.solution_results(solution))
     results = st.load_results(tmp_path / "stand")
     assert results["contact_forces"]["swing_foot"]["axes"] == "xz"
     np.testing.assert_allclose(results["contact_forces"]["swing_foot"]["N"], solution.forces["swing_foot"])
@@ -265,23 +265,23 @@ def test_contact_bad_friction_model_and_point():
 
 def test_unknown_contact_frame_lists_the_frames(solo):
     with pytest.raises(st.ProblemError, match="contact: .*no frame 'left_toe'; frames: universe, .*FL_FOOT"):
-        st.Problem(model=solo, contacts=[st.Contact("left_toe")], objectives=[st.TorqueSquared()])
+        st.Problem(model=solo, contacts=[st.Contact("left_toe")], objectives=[st.objectives.TorqueSquared()])
 
 
 def test_contact_frame_twice_and_multiple_shooting_refused(solo):
     with pytest.raises(st.ProblemError, match="contact frame 'FL_FOOT' is listed twice"):
         st.Problem(model=solo, contacts=[st.Contact("FL_FOOT"), st.Contact("FL_FOOT")],
-                   objectives=[st.TorqueSquared()])
+                   objectives=[st.objectives.TorqueSquared()])
     with pytest.raises(st.ProblemError, match="contacts need a transcription with inverse dynamics"):
-        st.Problem(model=solo, contacts=[st.Contact("FL_FOOT")], transcription=st.MultipleShooting(nodes=5),
-                   objectives=[st.TorqueSquared()])
+        st.Problem(model=solo, contacts=[st.Contact("FL_FOOT")], transcription=st.transcriptions.MultipleShooting(nodes=5),
+                   objectives=[st.objectives.TorqueSquared()])
 
 
 def test_center_of_mass_position_errors(solo):
     with pytest.raises(st.ProblemError, match="at must be a fraction of the duration in"):
-        st.CenterOfMassPosition(at=1.5, z=0.2)
+        st.constraints.CenterOfMassPosition(at=1.5, z=0.2)
     with pytest.raises(st.ProblemError, match="give x, y or z"):
-        st.CenterOfMassPosition(at=0.5)
+        st.constraints.CenterOfMassPosition(at=0.5)
     problem, guess, _, _ = solo_squat(solo, nodes=10)  # 10 nodes: none at half the duration
     with pytest.raises(st.ProblemError, match="no node at fraction 0.5 of the duration; the nodes are at 0, "):
         problem.build(guess)
@@ -289,7 +289,7 @@ def test_center_of_mass_position_errors(solo):
 
 def test_impact_needs_a_frame(solo):
     with pytest.raises(st.ProblemError, match="impact: give at least one contact frame"):
-        st.impact(solo, [])
+        st.problem.impact(solo, [])
 
 
 SQUAT_FILE = (pathlib.Path(__file__).resolve().parent.parent / "problems" / "solo-squat.toml").read_text()
@@ -331,12 +331,12 @@ def test_a_falling_rod_lands_through_the_impact_transition():
     model = st.Model.from_urdf(ROD, root="planar-xz")
     g, height, tilt = 9.81, 0.2, 0.1
     fall = math.sqrt(2 * height / g)
-    falling = st.Problem(model=model, transcription=st.Trapezoidal(nodes=6), objectives=[st.TorqueSquared()],
-                         constraints=[st.FixedState("initial", q=[0, height, tilt], v=[0, 0, 0]),
-                                      st.Duration(fall, fall)], name="fall")
-    pivoting = st.Problem(model=model, transcription=st.Trapezoidal(nodes=6), objectives=[st.TorqueSquared()],
-                          contacts=[st.Contact("foot", mu=1.0)], constraints=[st.Duration(0.1, 0.1)], name="pivot")
-    motion = st.MultiphaseProblem([st.Phase(falling, transition=st.impact_transition(model, "foot")),
+    falling = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(nodes=6), objectives=[st.objectives.TorqueSquared()],
+                         constraints=[st.constraints.FixedState("initial", q=[0, height, tilt], v=[0, 0, 0]),
+                                      st.constraints.Duration(fall, fall)], name="fall")
+    pivoting = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(nodes=6), objectives=[st.objectives.TorqueSquared()],
+                          contacts=[st.Contact("foot", mu=1.0)], constraints=[st.constraints.Duration(0.1, 0.1)], name="pivot")
+    motion = st.MultiphaseProblem([st.Phase(falling, transition=st.problem.impact_transition(model, "foot")),
                                    st.Phase(pivoting, transition="identity")], name="rod landing")
     guesses = [st.Guess(q=np.repeat(np.array([[0], [height / 2], [tilt]]), 6, axis=1), dt=fall / 5),
                st.Guess(q=np.repeat(np.array([[0], [0], [tilt]]), 6, axis=1), dt=0.02)]

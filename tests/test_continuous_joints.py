@@ -13,7 +13,7 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.results import load_results
+from spacetime.io.results import load_results
 
 ARM = 0.5  # m, from the wheel's axis to the arm's mass
 

@@ -21,28 +21,28 @@ SEED_GUESSES = {"+-1 deg, +-3 deg/s": (1.0, 3.0), "+-30 deg, +-90 deg/s": (30.0,
 
 @pytest.fixture(scope="module")
 def walker():
-    return st.Walker.compass(slope=SLOPE)
+    return st.walking.Walker.compass(slope=SLOPE)
 
 
 @pytest.fixture(scope="module")
 def passive(walker):
     """The passive gait from the simulator, seeded near it (the README's numbers)."""
-    return st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
+    return st.walking.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
 
 
 def downhill_walk(walker, transcription, actuated=None):
     """The seed's problem as in problems/downhill-walk.toml."""
     return st.Problem(
         walker=walker, transcription=transcription, actuated=actuated, name="downhill-walk",
-        constraints=[st.JointRange("root_joint", -math.pi / 2, math.pi / 2),
-                     st.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                     st.SwingFootClearance()],
-        objectives=[st.TorqueSquared()])
+        constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                     st.constraints.SwingFootClearance()],
+        objectives=[st.objectives.TorqueSquared()])
 
 
 def seed_guess(problem, amplitude_deg, rate_deg_per_s):
-    return st.linear_walker_guess(problem, math.radians(amplitude_deg), math.radians(rate_deg_per_s))
+    return st.walking.linear_walker_guess(problem, math.radians(amplitude_deg), math.radians(rate_deg_per_s))
 
 
 def assert_is_the_passive_gait(solution, passive, torque_bound):
@@ -63,7 +63,7 @@ def test_seed_experiment_finds_the_passive_gait(walker, passive, guess):
     """Both seed guesses, with the shipped problem's transcription (trapezoidal, 100 nodes) and
     the multistart: the exact zero-torque orbit of the discrete problem is reached to 1e-9 N m
     (IPOPT at tol 1e-10, polished without gradient scaling; measured 4e-11)."""
-    problem = downhill_walk(walker, st.Trapezoidal(100))
+    problem = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
     solution = st.solve_multistart(problem, seed_guess(problem, *SEED_GUESSES[guess]), progress=False)
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-9)
     # The sum of squared torques reached its lower bound 0: the multistart stopped at that start
@@ -75,7 +75,7 @@ def test_seed_transcription_finds_the_passive_gait_from_the_30_degree_guess(walk
     """The seed's own finite differences (dt and q only). Its torques converge to ~1e-5 N m only:
     IPOPT stops at its acceptable level there (measured 1e-5 to 2e-5), so the bound is 1e-4 N m,
     still five orders below the 10-20 N m of the local minima."""
-    problem = downhill_walk(walker, st.FiniteDifferences(100))
+    problem = downhill_walk(walker, st.transcriptions.FiniteDifferences(100))
     solution = st.solve_multistart(problem, seed_guess(problem, 30, 90), progress=False)
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-4)
 
@@ -91,7 +91,7 @@ def test_seed_transcription_finds_the_passive_gait_from_the_1_degree_guess(walke
     barrier keeps the swing foot off the slope in the first steps: 4, 1 and 4 of the ten starts
     reach the passive gait in these three cases (4 of 10 at 101 nodes, with -1e-9 rad). The same
     bound as from +-30 deg: IPOPT stops at its acceptable level (torques measured 2e-7 to 2e-6)."""
-    problem = downhill_walk(walker, st.FiniteDifferences(nodes))
+    problem = downhill_walk(walker, st.transcriptions.FiniteDifferences(nodes))
     guess = seed_guess(problem, 1, 3)
     solution = st.solve_multistart(problem, st.Guess(q=guess.q + shift, dt=guess.dt), progress=False)
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-4)
@@ -100,7 +100,7 @@ def test_seed_transcription_finds_the_passive_gait_from_the_1_degree_guess(walke
 def test_one_local_solve_is_not_enough(walker):
     """Why the multistart exists: a single IPOPT solve from the +-30 deg guess at its own duration
     ends in a local minimum with torques of newton-metres, not in the passive gait."""
-    problem = downhill_walk(walker, st.Trapezoidal(100))
+    problem = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
     solution = st.solve(problem, seed_guess(problem, 30, 90), progress=False)
     assert solution.success and solution.max_abs_torque > 1.0
 
@@ -115,7 +115,7 @@ def test_discretisation_error_shrinks_as_the_square_of_dt(walker, passive):
     iterations)."""
     errors, guess = [], None
     for intervals in (25, 50, 100, 200):
-        problem = downhill_walk(walker, st.Trapezoidal(intervals + 1))
+        problem = downhill_walk(walker, st.transcriptions.Trapezoidal(intervals + 1))
         if guess is None:
             guess = seed_guess(problem, 30, 90)
             solution = st.solve_multistart(problem, guess, progress=False)
@@ -136,7 +136,7 @@ def test_discretisation_error_shrinks_as_the_square_of_dt(walker, passive):
 def test_hip_motor_only_still_finds_the_passive_gait(walker, passive):
     """The variant with only a hip motor: the stance ankle's torque is constrained to zero at
     every node ("unactuated"), which the passive gait satisfies, so it is still the optimum."""
-    problem = downhill_walk(walker, st.Trapezoidal(100), actuated=["hip_joint"])
+    problem = downhill_walk(walker, st.transcriptions.Trapezoidal(100), actuated=["hip_joint"])
     solution = st.solve_multistart(problem, seed_guess(problem, 30, 90), progress=False)
     assert solution.actuated == ["hip_joint"] and solution.tau.shape == (100, 1)
     assert_is_the_passive_gait(solution, passive, torque_bound=1e-9)
@@ -146,10 +146,10 @@ def test_an_infeasible_problem_names_its_violated_constraints(walker):
     """A step of at least 0.5 m with the hip limited to +-10 deg (legs of 1 m reach 2 sin 5 deg =
     0.17 m at most): IPOPT fails and the solution lists the violated blocks by module and node."""
     problem = st.Problem(
-        walker=walker, transcription=st.Trapezoidal(20), name="cramped",
-        constraints=[st.JointRange("hip_joint", math.radians(-10), math.radians(10)), st.Periodicity(),
-                     st.HeelStrike(min_step_length=0.5)],
-        objectives=[st.TorqueSquared()])
+        walker=walker, transcription=st.transcriptions.Trapezoidal(20), name="cramped",
+        constraints=[st.constraints.JointRange("hip_joint", math.radians(-10), math.radians(10)), st.constraints.Periodicity(),
+                     st.constraints.HeelStrike(min_step_length=0.5)],
+        objectives=[st.objectives.TorqueSquared()])
     solution = st.solve(problem, seed_guess(problem, 5, 15), progress=False)
     assert not solution.success
     assert solution.violations, solution.status

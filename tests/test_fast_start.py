@@ -51,34 +51,44 @@ def test_help_builds_the_parser_without_the_heavy_stack():
 def test_the_solve_stack_imports_only_numpy_casadi_and_pinocchio():
     # yourdfpy/trimesh (URDF writing), SciPy (simulation, splines), matplotlib, meshcat and Dask are
     # imported by the functions that use them
-    assert loaded_after("import spacetime.problem_file, spacetime.solve, spacetime.results, spacetime.cli") \
+    assert loaded_after("import spacetime.io.problem_file, spacetime.solvers.solver, spacetime.io.results, spacetime.cli.commands") \
         == sorted(SOLVE_NEEDS)
 
 
 def test_writing_a_urdf_still_imports_yourdfpy_when_used():
     # the lazy module is the real one once used: a generated URDF is what yourdfpy writes
-    code = "import spacetime as st\ntext = st.compass_walker_urdf()\nassert '<robot' in text"
+    code = "import spacetime as st\ntext = st.model.compass_walker_urdf()\nassert '<robot' in text"
     assert "yourdfpy" in loaded_after(code)
 
 
 def test_every_public_name_resolves_to_the_object_its_module_defines():
+    # the top level and every namespace (spacetime.walking, ...): each name of its __all__ is the
+    # object of the module that defines it, and `from ... import name` gives the same object
     code = ("import importlib, spacetime as st\n"
-            "for name in st.__all__:\n"
-            "    module = importlib.import_module('spacetime.' + st._MODULE_OF.get(name, 'errors'))\n"
-            "    assert getattr(st, name) is getattr(module, name), name\n"
-            "    exec(f'from spacetime import {name}')\n"
-            "assert set(st.__all__) <= set(dir(st))\n")
+            "spaces = [st] + [importlib.import_module(m) for m in set(st.NAMESPACES.values())]\n"
+            "for space in spaces:\n"
+            "    table = getattr(space, '_PUBLIC', None)\n"
+            "    if table is None:\n"
+            "        continue\n"
+            "    for module, names in table.items():\n"
+            "        for name in names:\n"
+            "            assert getattr(space, name) is getattr(importlib.import_module(module), name), name\n"
+            "            exec(f'from {space.__name__} import {name}')\n"
+            "    assert set(space.__all__) <= set(dir(space)), space\n"
+            "for name in st.ERRORS:\n"
+            "    assert getattr(st, name) is getattr(importlib.import_module('spacetime.errors'), name)\n")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                          env=subprocess_environment())
     assert run.returncode == 0, run.stderr
     assert len(st.__all__) == len(set(st.__all__))
 
 
-def test_solve_stays_the_function_after_its_module_is_imported():
-    # `spacetime.solve` is both a module and the public function; importing the module (as the CLI and
-    # the other modules do) must not replace the function with the module on the package
-    code = ("import spacetime.solve\nfrom spacetime.cli import build_parser\nimport spacetime as st\n"
-            "import sys\nassert st.solve is sys.modules['spacetime.solve'].solve, st.solve\n"
+def test_solve_stays_the_function_after_a_module_of_that_name_is_imported():
+    # 0.1's module path `spacetime.solve` (kept for one release) binds the package's attribute `solve`
+    # when imported: the public function must stay what `spacetime.solve` is
+    code = ("import warnings\nwarnings.simplefilter('ignore', DeprecationWarning)\n"
+            "import spacetime.solve\nimport spacetime.solvers.solver\nimport spacetime as st\n"
+            "import sys\nassert st.solve is sys.modules['spacetime.solvers.solver'].solve, st.solve\n"
             "from spacetime import solve\nassert callable(solve)\n")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                          env=subprocess_environment())
@@ -86,8 +96,8 @@ def test_solve_stays_the_function_after_its_module_is_imported():
 
 
 def test_submodules_are_attributes_and_unknown_names_are_attribute_errors():
-    # `st.walker.STANDARD_GRAVITY` worked when every module was imported eagerly; it still does
-    assert st.walker.STANDARD_GRAVITY == importlib.import_module("spacetime.walker").STANDARD_GRAVITY
+    # `st.walking.walker.STANDARD_GRAVITY` worked when every module was imported eagerly; it still does
+    assert st.walking.walker.STANDARD_GRAVITY == importlib.import_module("spacetime.walking.walker").STANDARD_GRAVITY
     with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
         st.no_such_name  # noqa: B018
     assert not hasattr(st, "__no_such_dunder__")
@@ -96,8 +106,8 @@ def test_submodules_are_attributes_and_unknown_names_are_attribute_errors():
 def test_the_parsers_seed_defaults_are_the_simulators_seed_state():
     # the parser reads the seed paper's state as plain degrees (spacetime._seed); the simulator's
     # seed_initial_state is the same state in rad, rad/s in its own coordinates (stance, hip = swing - stance)
-    from spacetime.cli import build_parser
-    from spacetime.simulate import SEED_STEPS, seed_initial_state
+    from spacetime.cli.commands import build_parser
+    from spacetime.walking.simulate import SEED_STEPS, seed_initial_state
 
     args = build_parser().parse_args(["simulate", "passive-walker"])
     q, v = seed_initial_state()

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.transcription import node_fractions
-from spacetime.five_link_biped import FiveLinkBipedParameters
+from spacetime.transcriptions.transcription import node_fractions
+from spacetime.model.generators.five_link_biped import FiveLinkBipedParameters
 
 P = FiveLinkBipedParameters()
 G = 9.81
@@ -85,7 +85,7 @@ def reference_heel_strike():
 
 @pytest.fixture(scope="module")
 def biped():
-    return st.Walker.five_link_biped()
+    return st.walking.Walker.five_link_biped()
 
 
 def random_states(count=5, seed=3):
@@ -136,9 +136,9 @@ def test_swing_foot_is_where_the_geometry_puts_it(biped):
 
 def test_bad_parameters_are_named():
     with pytest.raises(st.ModelError, match="thigh's centre of mass must lie on it"):
-        st.five_link_biped_urdf(FiveLinkBipedParameters(thigh_com=0.5))
+        st.model.five_link_biped_urdf(FiveLinkBipedParameters(thigh_com=0.5))
     with pytest.raises(st.ModelError, match="the torso needs a positive mass"):
-        st.five_link_biped_urdf(FiveLinkBipedParameters(torso_mass=0.0))
+        st.model.five_link_biped_urdf(FiveLinkBipedParameters(torso_mass=0.0))
 
 
 # --- One step of walking: Kelly's five-link demo (OptimTraj) written by hand, against spacetime ----
@@ -210,18 +210,18 @@ def trapezoidal_weights(nodes: int) -> np.ndarray:
 
 def spacetime_step(nodes: int, transcription=None):
     """The same step through spacetime's modules (relative joint angles, inverse dynamics)."""
-    walker = st.Walker.five_link_biped()
+    walker = st.walking.Walker.five_link_biped()
     joints = ["stance_knee", "stance_hip", "swing_hip", "swing_knee"]
     links = ["stance_shank", "stance_thigh", "torso", "swing_thigh", "swing_shank"]
-    constraints = [st.Duration(STEP_TIME, STEP_TIME), st.Periodicity("heel_strike"),
-                   st.HeelStrike(step_length=STEP_LENGTH),
-                   st.JointRange("stance_knee", upper=0.0), st.JointRange("swing_knee", lower=0.0)]
-    constraints += [st.SegmentAngleRange(link, -np.pi / 2, np.pi / 2) for link in links]
-    constraints += [st.SegmentAngularVelocityRange(link, -RATE_LIMIT, RATE_LIMIT) for link in links]
-    constraints += [st.TorqueRange(joint, -TORQUE_LIMIT, TORQUE_LIMIT) for joint in joints]
-    problem = st.Problem(walker=walker, transcription=transcription or st.Trapezoidal(nodes), actuated=joints,
+    constraints = [st.constraints.Duration(STEP_TIME, STEP_TIME), st.constraints.Periodicity("heel_strike"),
+                   st.constraints.HeelStrike(step_length=STEP_LENGTH),
+                   st.constraints.JointRange("stance_knee", upper=0.0), st.constraints.JointRange("swing_knee", lower=0.0)]
+    constraints += [st.constraints.SegmentAngleRange(link, -np.pi / 2, np.pi / 2) for link in links]
+    constraints += [st.constraints.SegmentAngularVelocityRange(link, -RATE_LIMIT, RATE_LIMIT) for link in links]
+    constraints += [st.constraints.TorqueRange(joint, -TORQUE_LIMIT, TORQUE_LIMIT) for joint in joints]
+    problem = st.Problem(walker=walker, transcription=transcription or st.transcriptions.Trapezoidal(nodes), actuated=joints,
                          name="five-link step", constraints=constraints,
-                         objectives=[st.TorqueSquared(integral=True)])
+                         objectives=[st.objectives.TorqueSquared(integral=True)])
     start, end = np.linalg.solve(S, GUESS_START), np.linalg.solve(S, GUESS_START[::-1])
     fractions = node_fractions(problem.transcription)
     guess = st.Guess(q=(start[:, None] + np.outer(end - start, fractions)), dt=STEP_TIME / (nodes - 1))
@@ -253,7 +253,7 @@ def test_the_cost_converges_with_the_nodes():
     assert costs[25] > costs[50] > costs[100]
     assert 3.5 < (costs[25] - costs[50]) / (costs[50] - costs[100]) < 4.5
     extrapolated = costs[100] - (costs[50] - costs[100]) / 3
-    hermite_simpson = spacetime_step(25, st.HermiteSimpson(25))
+    hermite_simpson = spacetime_step(25, st.transcriptions.HermiteSimpson(25))
     assert hermite_simpson.success
     assert hermite_simpson.objective == pytest.approx(extrapolated, rel=1e-4)
 
@@ -263,7 +263,7 @@ def test_the_problem_file_solves_to_the_converged_cost():
     469.65 (N m)^2 s to 4 significant digits (the convergence study above), and the file's model
     is the generator's nominal output."""
     from conftest import MODELS
-    assert (MODELS / "five_link_biped.urdf").read_text() == st.five_link_biped_urdf()
+    assert (MODELS / "five_link_biped.urdf").read_text() == st.model.five_link_biped_urdf()
     solution = st.load_problem("five-link-walk").solve(progress=False)
     assert solution.success, solution.status
     assert solution.objective == pytest.approx(469.65, rel=1e-4)

@@ -1,4 +1,4 @@
-"""The flight invariants (spacetime.flight) against Pinocchio's numerics and a rigid body's free
+"""The flight invariants (spacetime.problem.flight) against Pinocchio's numerics and a rigid body's free
 flight written here in closed form."""
 
 import pathlib
@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
-from spacetime import flight
-from spacetime.modules import create
-from spacetime.nlp import NLP
-from spacetime.transcription import Nodes
+from spacetime.problem import flight
+from spacetime.problem.modules import create
+from spacetime.nlp.nlp import NLP
+from spacetime.transcriptions.transcription import Nodes
 
 MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
 G = 9.81
@@ -104,8 +104,8 @@ def test_modules_are_registered_and_refuse_contact_phases(leg):
     """Both modules are named in problem files; in a phase with contacts they say why not."""
     assert isinstance(create({"module": "ballistic_center_of_mass"}, "constraint"), flight.BallisticCenterOfMass)
     assert isinstance(create({"module": "conserved_angular_momentum"}, "constraint"), flight.ConservedAngularMomentum)
-    problem = st.Problem(model=leg, transcription=st.HermiteSimpson(nodes=4), contacts=[st.Contact("heel")],
-                         constraints=[flight.ConservedAngularMomentum()], objectives=[st.TorqueSquared()],
+    problem = st.Problem(model=leg, transcription=st.transcriptions.HermiteSimpson(nodes=4), contacts=[st.Contact("heel")],
+                         constraints=[flight.ConservedAngularMomentum()], objectives=[st.objectives.TorqueSquared()],
                          name="stance")
     guess = st.Guess(q=np.repeat(st.jump.crouch(leg)[:, None], 7, axis=1), dt=0.05)
     with pytest.raises(st.ProblemError, match="conserved_angular_momentum holds only in flight, and this phase has "
@@ -119,7 +119,7 @@ def test_reintegrate_reproduces_a_spinning_rigid_flight(leg):
     steady in the body), lands where the closed form says, and agrees with the nodes all along
     (DOP853 at 1e-12: 1e-8). With the torques 10 % off, the joints move and it does not."""
     mesh_points, duration = 5, 0.4
-    transcription = st.HermiteSimpson(nodes=mesh_points)
+    transcription = st.transcriptions.HermiteSimpson(nodes=mesh_points)
     t = duration * transcription.fractions()
     q, v = _rigid_flight(leg, t, np.array([0.1, 0.0, 0.6]), np.array([1.2, 0.0, 2.0]), 0.3, -1.5)
     model, data = leg.pinocchio, leg.pinocchio.createData()
@@ -129,9 +129,9 @@ def test_reintegrate_reproduces_a_spinning_rigid_flight(leg):
     joints = [j for j in leg.joint_names if j != "root_joint"]
     problem = SimpleNamespace(model=leg, contacts=[], name="flight", transcription=transcription)
     solution = SimpleNamespace(t=t, q=q.T, v=v.T, tau=np.repeat(tau[None], t.size, axis=0), actuated=joints)
-    q_again, v_again = st.reintegrate(problem, solution)
+    q_again, v_again = st.transcriptions.reintegrate(problem, solution)
     np.testing.assert_allclose(q_again, q.T, atol=1e-8)
     np.testing.assert_allclose(v_again, v.T, atol=1e-8)
     solution.tau = 1.1 * solution.tau
-    q_off, _ = st.reintegrate(problem, solution)
+    q_off, _ = st.transcriptions.reintegrate(problem, solution)
     assert np.abs(q_off[-1, 3:] - q[3:, -1]).max() > 1e-3

@@ -1,13 +1,13 @@
 """Fuzzing the command line: every mutated argument vector ends in exit code 0, 1 or 2, the last
 with one `spacetime: error:` line, and changes nothing but the output it asked for.
 
-For each subcommand of `spacetime` (read from `spacetime.cli.build_parser`, so that new options
+For each subcommand of `spacetime` (read from `spacetime.cli.commands.build_parser`, so that new options
 are fuzzed as they come), a cheap valid argument vector is mutated by hypothesis: an option's value
 replaced by a bad one of its type (text for numbers, NaN, infinities, 10**9, 2**70, negative and
 out-of-range ports, empty strings), odd paths (under a file, too long, /proc/..., /dev/null, a
 user's existing file or folder, a folder that is no results folder), values left out, options
 dropped, repeated, borrowed from another subcommand or made up. Each vector runs through
-`spacetime.cli.main` in a worker process bounded in memory and time (tests/fuzz_harness.py).
+`spacetime.cli.commands.main` in a worker process bounded in memory and time (tests/fuzz_harness.py).
 
 What must hold: exit code 0 or 1 (success, a solve that did not converge), or 2 with exactly one
 stderr line `spacetime: error: ...`; no traceback, no signal, no hang; no file created, changed or
@@ -32,7 +32,7 @@ from hypothesis import HealthCheck, given, settings, strategies as hs
 
 import fuzz_harness as fh
 from conftest import FUZZ_REPORTS
-from spacetime.cli import build_parser, main
+from spacetime.cli.commands import build_parser, main
 
 CLI_SECONDS = 60.0  # time limit of one command (the slowest valid ones, report and bifurcation, take 5-20 s)
 SERVE_SECONDS = 1.0  # how long `view` serves before the worker presses Ctrl+C

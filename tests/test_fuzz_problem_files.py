@@ -137,10 +137,10 @@ MODULE_NAMES = [
     "joint_velocity_range", "segment_angular_velocity_range",
     "torque_squared", "mechanical_work", "torque_rate", "minimum_time", "center_of_mass", "tracking", "frame_tracking",
     "no_such_module", "", " ", "Duration", "joint_range ", "joint-range",
-    "spacetime.objectives:TorqueSquared", "spacetime.constraints:Duration", "spacetime.modules:Module",
-    "spacetime.problem:Problem", "spacetime.modules:REGISTRY", "spacetime.modules:", ":Duration", "spacetime:",
+    "spacetime.problem.objectives:TorqueSquared", "spacetime.problem.constraints:Duration", "spacetime.problem.modules:Module",
+    "spacetime.problem.problem:Problem", "spacetime.problem.modules:REGISTRY", "spacetime.problem.modules:", ":Duration", "spacetime:",
     "json:loads", "os.path:join", "no_such_package.module:Class", ".constraints:Duration", "..x:Y", "spacetime..x:Y",
-    "spacetime.constraints:Duration:extra", "spacetime/constraints:Duration", "a" * 300 + ":B",
+    "spacetime.problem.constraints:Duration:extra", "spacetime/constraints:Duration", "a" * 300 + ":B",
 ]
 KEY_RENAMES = ["x", "", " ", "Name", "module", "lower_deg", "upper_deg", "lower", "upper", "nodes", "name", "a.b",
                "joint", "value_deg", "_deg", "slope_deg_per_s", "urdf", "robot", "ümlaut", "k" * 300]

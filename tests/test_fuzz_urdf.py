@@ -175,7 +175,7 @@ def check_loaded(model: st.Model) -> None:
 def test_mutated_urdf_ends_in_model_error_or_sound_model(data):
     base = data.draw(hs.sampled_from(sorted(BASES)), label="base")
     text = mutate(BASES[base], data)
-    root = data.draw(hs.sampled_from(st.ROOTS), label="root")
+    root = data.draw(hs.sampled_from(st.model.ROOTS), label="root")
     mimic = data.draw(hs.sampled_from([None, True, False]), label="mimic")
     FUZZ_COUNTS["tried"] += 1
     try:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.simulate import seed_initial_state, simulate, simulate_step
+from spacetime.walking.simulate import seed_initial_state, simulate, simulate_step
 
 PROBLEM = textwrap.dedent("""\
     name = "walk"
@@ -54,9 +54,9 @@ def test_a_simulated_step_is_resampled_at_the_nodes(walker, passive, small_walk)
     simulator asked for those instants directly: cubic Hermite interpolation between samples 7 ms
     apart is good to h^4 |q''''| / 384 ~ 1e-9 rad (tolerance 1e-8); the velocities, a cubic spline
     without accelerations, to ~1e-7 rad/s (tolerance 1e-6)."""
-    problem = small_walk(st.HermiteSimpson(11))
+    problem = small_walk(st.transcriptions.HermiteSimpson(11))
     run = simulate(walker, passive.q, passive.v, 1)
-    guess = st.guess_from_simulation(run, problem)
+    guess = st.problem.guess_from_simulation(run, problem)
     direct = simulate_step(walker, passive.q, passive.v, samples=21)
     assert guess.q.shape == (2, 21) and guess.v.shape == (2, 21)
     assert guess.dt == pytest.approx(run.steps[-1].period / 20, rel=1e-14)
@@ -68,12 +68,12 @@ def test_a_solution_seeds_another_transcription(walker, passive, small_walk):
     """A trapezoidal solution (31 nodes) resampled onto Hermite-Simpson's 41 instants: it keeps the
     duration and the end states, and the Hermite-Simpson solve from it reaches the passive gait
     within Hermite-Simpson's own error (2e-6 s at 20 intervals) in a few dozen iterations."""
-    coarse = small_walk(st.Trapezoidal(31))
-    first = st.solve(coarse, st.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), coarse),
+    coarse = small_walk(st.transcriptions.Trapezoidal(31))
+    first = st.solve(coarse, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), coarse),
                      progress=False)
     assert first.success
-    fine = small_walk(st.HermiteSimpson(21))
-    guess = st.guess_from_solution(first, fine)
+    fine = small_walk(st.transcriptions.HermiteSimpson(21))
+    guess = st.problem.guess_from_solution(first, fine)
     assert guess.q.shape == (2, 41) and guess.dt * 40 == pytest.approx(first.period, rel=1e-14)
     np.testing.assert_allclose(guess.q[:, [0, -1]], first.q[[0, -1]].T, atol=1e-14)
     np.testing.assert_allclose(guess.v[:, [0, -1]], first.v[[0, -1]].T, atol=1e-14)
@@ -93,16 +93,16 @@ def test_problem_file_guesses_from_a_simulation_and_from_results(tmp_path, walke
         steps = 3
     """))
     q0, v0 = seed_initial_state()
-    expected = st.guess_from_simulation(simulate(walker, q0, v0, 3), loaded.problem)
+    expected = st.problem.guess_from_simulation(simulate(walker, q0, v0, 3), loaded.problem)
     np.testing.assert_allclose(loaded.guess.q, expected.q, atol=1e-13)
     assert loaded.metadata["guess"] == {"name": "simulation", "q_rad": q0.tolist(), "v_rad_s": v0.tolist(), "steps": 3}
     default = st.load_problem(write(tmp_path, 'name = "simulation"\n'))
     assert default.metadata["guess"]["steps"] == 1
 
     solution = st.solve(loaded.problem, loaded.guess, progress=False)
-    folder = st.write_results(tmp_path / "earlier", *st.solution_results(solution, walker, stability=False))
+    folder = st.write_results(tmp_path / "earlier", *st.io.solution_results(solution, walker, stability=False))
     from_results = st.load_problem(write(tmp_path, 'name = "results"\npath = "earlier"\n'))
-    np.testing.assert_array_equal(from_results.guess.q, st.guess_from_solution(solution, loaded.problem).q)
+    np.testing.assert_array_equal(from_results.guess.q, st.problem.guess_from_solution(solution, loaded.problem).q)
     assert from_results.metadata["guess"] == {"name": "results", "path": str(folder.resolve())}
 
 
@@ -132,9 +132,9 @@ def test_bad_guesses_in_problem_files_are_refused(tmp_path, guess, message):
 def test_a_results_folder_of_another_model_is_refused(tmp_path):
     """A results folder whose joints are not the problem's: named, with both joint lists."""
     folder = tmp_path / "other"
-    trajectory = st.Trajectory(t=np.linspace(0, 1, 5), q=np.zeros((5, 3)), v=np.zeros((5, 3)), a=np.zeros((5, 3)),
+    trajectory = st.io.Trajectory(t=np.linspace(0, 1, 5), q=np.zeros((5, 3)), v=np.zeros((5, 3)), a=np.zeros((5, 3)),
                                tau=np.zeros((5, 0)), joint_names=["a", "b", "c"], actuated=[])
-    metadata = {key: None for key in st.results.REQUIRED_KEYS}
+    metadata = {key: None for key in st.io.results.REQUIRED_KEYS}
     metadata["kind"] = "simulate"
     st.write_results(folder, metadata, trajectory)
     path = write(tmp_path, 'name = "results"\npath = "other"\n')
@@ -144,20 +144,20 @@ def test_a_results_folder_of_another_model_is_refused(tmp_path):
 
 
 def test_bad_trajectories_are_refused_in_python(walker, small_walk):
-    problem = small_walk(st.Trapezoidal(5))
+    problem = small_walk(st.transcriptions.Trapezoidal(5))
     t = np.linspace(0, 1, 4)
     with pytest.raises(st.ProblemError, match=r"guess from trajectory: q has shape \(4, 3\), expected \(4, 2\)"):
-        st.guess_from_trajectory(problem, t, np.zeros((4, 3)))
+        st.problem.guess_from_trajectory(problem, t, np.zeros((4, 3)))
     with pytest.raises(st.ProblemError, match=r"its instants t must increase strictly"):
-        st.guess_from_trajectory(problem, t[::-1], np.zeros((4, 2)))
+        st.problem.guess_from_trajectory(problem, t[::-1], np.zeros((4, 2)))
     with pytest.raises(st.ProblemError, match=r"needs at least 2 instants"):
-        st.guess_from_trajectory(problem, t[:1], np.zeros((1, 2)))
+        st.problem.guess_from_trajectory(problem, t[:1], np.zeros((1, 2)))
     with pytest.raises(st.ProblemError, match=r"v has non-finite values"):
-        st.guess_from_trajectory(problem, t, np.zeros((4, 2)), np.full((4, 2), np.nan))
+        st.problem.guess_from_trajectory(problem, t, np.zeros((4, 2)), np.full((4, 2), np.nan))
     fell = simulate(walker, [-1.0, 2.0], [0.0, 0.0], 1)
     with pytest.raises(st.ProblemError, match=r"guess from a simulation: it completed no step \(step 1 of 1: "):
-        st.guess_from_simulation(fell, problem)
+        st.problem.guess_from_simulation(fell, problem)
     with pytest.raises(st.ProblemError, match=r"expected a spacetime Simulation or Step, got str"):
-        st.guess_from_simulation("run", problem)
+        st.problem.guess_from_simulation("run", problem)
     with pytest.raises(st.ProblemError, match=r"initial guess v has shape \(2, 4\), expected \(2, 5\)"):
         problem.build(st.Guess(q=np.zeros((2, 5)), dt=0.1, v=np.zeros((2, 4))))

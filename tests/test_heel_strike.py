@@ -27,9 +27,9 @@ import math
 import numpy as np
 import pytest
 
-from spacetime.compass_walker import CompassWalkerParameters, compass_walker_urdf
+from spacetime.model.generators.compass_walker import CompassWalkerParameters, compass_walker_urdf
 from spacetime.errors import ModelError
-from spacetime.walker import Walker
+from spacetime.walking.walker import Walker
 
 # (theta_ns, theta_s) = T @ (stance angle, hip angle): the swing leg's absolute angle is q0 + q1.
 T = np.array([[1.0, 1.0], [1.0, 0.0]])

@@ -26,7 +26,7 @@ from conftest import subprocess_environment
 CHILD = textwrap.dedent("""
     import os, pathlib, signal, sys
     import numpy as np
-    from spacetime import results
+    from spacetime.io import results
     folder, point, target = pathlib.Path(sys.argv[1]), sys.argv[2], sys.argv[3]
 
     def trajectory(n):
@@ -159,7 +159,7 @@ CONSOLE_SCRIPT = textwrap.dedent("""
     from spacetime.cli import main
     if os.environ.get("SLOW_SEARCH"):  # a limit-cycle search of 30 s, to be interrupted
         import time
-        import spacetime.limit_cycle as limit_cycle
+        import spacetime.walking.limit_cycle as limit_cycle
         search = limit_cycle.find_limit_cycle
         def slow_search(*a, **k):
             print("slow search: started", flush=True)
@@ -244,7 +244,7 @@ def main_with_problems_as(monkeypatch, command) -> int:
     handler main installs); SIGINT's handler is restored afterwards."""
     import signal
 
-    from spacetime import cli
+    from spacetime.cli import commands as cli
 
     previous = signal.getsignal(signal.SIGINT)
     try:

@@ -60,7 +60,7 @@ def test_flat_landing_impact_is_regular_and_stops_heel_and_toe(leg):
                    for f in jump.FEET])
     assert np.linalg.matrix_rank(J) == 4
     v = np.random.default_rng(5).normal(size=leg.nv)
-    q_plus, v_plus = (np.array(x).ravel() for x in st.impact_transition(leg, list(jump.FEET))(q, v))
+    q_plus, v_plus = (np.array(x).ravel() for x in st.problem.impact_transition(leg, list(jump.FEET))(q, v))
     assert q_plus == pytest.approx(q, abs=0)
     np.testing.assert_allclose(J @ v_plus, 0, atol=1e-10)
     M = pin.crba(leg.pinocchio, data, q)
@@ -142,13 +142,13 @@ def _check_flight(leg, refinement):
     for q, v, a in zip(flight.q, flight.v, flight.a):
         pin.centerOfMass(model, data, q, v, a)
         np.testing.assert_allclose(data.acom[0], [0, 0, -G], atol=1e-8)
-    com, velocity, momentum = st.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
+    com, velocity, momentum = st.problem.flight.pinocchio_flight_invariants(leg, flight.q, flight.v)
     t = flight.t - flight.t[0]
     gravity = np.array([0, 0, -G])
     np.testing.assert_allclose(com, com[0] + np.outer(t, velocity[0]) + np.outer(t ** 2 / 2, gravity), atol=2e-3)
     np.testing.assert_allclose(velocity, velocity[0] + np.outer(t, gravity), atol=2e-2)
     np.testing.assert_allclose(momentum[:, 1], momentum[0, 1], atol=5e-3)
-    q, v = st.reintegrate(refinement.problem.phase("flight").problem, flight)
+    q, v = st.transcriptions.reintegrate(refinement.problem.phase("flight").problem, flight)
     np.testing.assert_allclose(q[-1], flight.q[-1], atol=1e-2)
     np.testing.assert_allclose(v[-1], flight.v[-1], atol=0.1)
 
@@ -165,7 +165,7 @@ def test_three_phase_jump_flight_is_ballistic_and_really_produced_by_its_torques
       5e-3 kg m^2/s, measured 1.3e-3 / 1.5e-3, under 2 % of it; on the coarse grid it went
       from 0.51 to -0.32);
     - re-integrating the whole flight from take-off with the solved torques (DOP853 over
-      Pinocchio's ABA, `st.reintegrate`) lands in the solved state: the motion is the one
+      Pinocchio's ABA, `st.transcriptions.reintegrate`) lands in the solved state: the motion is the one
       those torques produce (1e-2 rad and 0.1 rad/s: the intervals' errors, each below
       FLIGHT_TOLERANCE, accumulated over the flight; measured 2.3e-3 / 0.8e-3 rad and
       0.041 / 0.017 rad/s)."""
@@ -214,11 +214,11 @@ def test_errors_before_solving(leg):
         jump.JointAccelerationSquared(weight=-1.0)
     motion, _ = jump.jump_problem(leg, 0.2, **FLAT)
     with pytest.raises(st.ProblemError, match="mesh refinement: tolerance must be a positive number \\(rad\\), got 0"):
-        st.refine_multiphase_mesh(motion, None, tolerance=0)
+        st.solvers.refine_multiphase_mesh(motion, None, tolerance=0)
     unchecked = SimpleNamespace(phase_names=("stance",), phases=(SimpleNamespace(discretisation_error=None),))
     with pytest.raises(st.ProblemError, match="jump 0.2 m: mesh refinement needs the discretisation error of at "
                                               "least one phase"):
-        st.refine_multiphase_mesh(motion, unchecked)
+        st.solvers.refine_multiphase_mesh(motion, unchecked)
     with pytest.raises(st.ProblemError, match="jump: take_off must be one of flat, toe, got 'heel'"):
         jump.jump_problem(leg, 0.2, take_off="heel")
     with pytest.raises(st.ProblemError, match="jump: touch_down must be one of flat, toe, got 'knee'"):
@@ -227,7 +227,7 @@ def test_errors_before_solving(leg):
                                               "stance, flight, landing"):
         jump.jump_problem(leg, 0.2, phase_constraints={"push_off": []}, **FLAT)
     with pytest.raises(st.ProblemError, match="segment_angle_range: node must be 'initial' or 'final', got 'middle'"):
-        st.SegmentAngleRange("thigh", -1, 1, node="middle")
+        st.constraints.SegmentAngleRange("thigh", -1, 1, node="middle")
     other = SimpleNamespace(solution=SimpleNamespace(phase_names=("left", "right")))
     with pytest.raises(st.ProblemError, match="jump 0.2 m: start has phases left, right, not stance, flight, landing"):
         jump.solve_jump(leg, 0.2, start=other, **FLAT)
@@ -237,12 +237,12 @@ def test_jump_results_folder_names_its_phases_and_its_model(tmp_path, leg, jump_
     """A jump's results folder (`multiphase_results` with the model) holds the three phases' rows
     one after the other, records the model for the views (`spacetime report DIR` animates it),
     and the report's summary names each phase's span."""
-    from spacetime.report import summary_rows
-    from spacetime.results import results_model
+    from spacetime.views.report import summary_rows
+    from spacetime.io.results import results_model
 
     _, refinement = jump_solution
     solution = refinement.solution
-    metadata, trajectory = st.multiphase_results(solution, model=leg)
+    metadata, trajectory = st.io.multiphase_results(solution, model=leg)
     loaded = st.load_results(st.write_results(tmp_path / "jump", metadata, trajectory))
     assert [p["name"] for p in loaded["phases"]] == ["stance", "flight", "landing"]
     np.testing.assert_array_equal(loaded.phase("landing").q, solution.phase("landing").q)
@@ -356,7 +356,7 @@ def test_a_touchdown_posture_window_constrains_the_flight_s_last_node_only(leg):
     """`SegmentAngleRange(link, lower, upper, node="final")` through `phase_constraints`: one
     row, at the flight's last node, whose value at the guess is the thigh's pitch there as
     Pinocchio's placement gives it (atan2 of the rotation's x-z entries; round-off)."""
-    window = st.SegmentAngleRange("thigh", -0.3, 0.3, node="final")
+    window = st.constraints.SegmentAngleRange("thigh", -0.3, 0.3, node="final")
     motion, guesses = jump.jump_problem(leg, 0.3, phase_constraints={"flight": [window]})
     nlp, _, nodes = motion.build(guesses, jump.SYMBOLS)
     k = [p.name for p in motion.phases].index("flight")

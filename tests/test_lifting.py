@@ -15,9 +15,9 @@ import pytest
 
 import spacetime as st
 from spacetime.errors import ModelError, ProblemError
-from spacetime.lifting import ANKLE_HEIGHT, GRIP, SEGMENTS, LifterParameters, lifter_urdf
-from spacetime.modules import create
-from spacetime.problem_file import load_problem
+from spacetime.model.generators.lifter import ANKLE_HEIGHT, GRIP, SEGMENTS, LifterParameters, lifter_urdf
+from spacetime.problem.modules import create
+from spacetime.io.problem_file import load_problem
 
 G = 9.81
 
@@ -90,4 +90,4 @@ def test_the_lift_solves_with_static_torques_at_both_ends():
 
 def test_the_shipped_model_is_the_generators_nominal_output():
     shipped = (pathlib.Path(__file__).resolve().parent.parent / "models" / "lifter.urdf").read_text()
-    assert shipped == lifter_urdf()  # regenerate with st.write_lifter("models/lifter.urdf")
+    assert shipped == lifter_urdf()  # regenerate with st.model.write_lifter("models/lifter.urdf")

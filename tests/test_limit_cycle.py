@@ -29,12 +29,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import spacetime.simulate as sim
-from spacetime.compass_walker import CompassWalkerParameters
+import spacetime.walking.simulate as sim
+from spacetime.model.generators.compass_walker import CompassWalkerParameters
 from spacetime.errors import ProblemError, SolverError
-from spacetime.limit_cycle import (LimitCycle, find_limit_cycle, floquet_multipliers, poincare_jacobian,
+from spacetime.walking.limit_cycle import (LimitCycle, find_limit_cycle, floquet_multipliers, poincare_jacobian,
                                    poincare_map)
-from spacetime.walker import STANDARD_GRAVITY, Walker
+from spacetime.walking.walker import STANDARD_GRAVITY, Walker
 
 G = STANDARD_GRAVITY
 GARCIA_SLOPE = 0.009

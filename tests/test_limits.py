@@ -13,12 +13,13 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime import limits, sweep
+from spacetime import limits
+from spacetime.studies import sweep
 from spacetime.cli import main
-from spacetime.problem_file import find_problem
-from spacetime.problem import linear_configuration_guess, linear_walker_guess
-from spacetime.simulate import simulate
-from spacetime.transcription import Guess, difference_matrices
+from spacetime.io.problem_file import find_problem
+from spacetime.problem.problem import linear_configuration_guess, linear_walker_guess
+from spacetime.walking.simulate import simulate
+from spacetime.transcriptions.transcription import Guess, difference_matrices
 
 LIFT = "set SPACETIME_NO_LIMITS=1 to go past it deliberately"
 
@@ -28,12 +29,12 @@ def bound_message(where: str, key: str, value: str, bound: str) -> str:
 
 
 @pytest.mark.parametrize("make, where, key", [
-    (lambda n: st.FiniteDifferences(nodes=n), "finite-differences", "nodes"),
-    (lambda n: st.Trapezoidal(nodes=n), "trapezoidal", "nodes"),
-    (lambda n: st.HermiteSimpson(nodes=n), "hermite-simpson", "nodes"),
-    (lambda n: st.MultipleShooting(nodes=n), "multiple-shooting", "nodes"),
-    (lambda n: st.BSpline(nodes=n), "b-spline", "nodes"),
-    (lambda n: st.MultipleShooting(substeps=n), "multiple-shooting", "substeps"),
+    (lambda n: st.transcriptions.FiniteDifferences(nodes=n), "finite-differences", "nodes"),
+    (lambda n: st.transcriptions.Trapezoidal(nodes=n), "trapezoidal", "nodes"),
+    (lambda n: st.transcriptions.HermiteSimpson(nodes=n), "hermite-simpson", "nodes"),
+    (lambda n: st.transcriptions.MultipleShooting(nodes=n), "multiple-shooting", "nodes"),
+    (lambda n: st.transcriptions.BSpline(nodes=n), "b-spline", "nodes"),
+    (lambda n: st.transcriptions.MultipleShooting(substeps=n), "multiple-shooting", "substeps"),
 ])
 def test_transcription_sizes_are_bounded(make, where, key, monkeypatch):
     bound = limits.MAX_SUBSTEPS if key == "substeps" else limits.MAX_NODES
@@ -58,7 +59,7 @@ def test_nlp_beyond_the_machines_memory_is_refused_before_building(solo12):
     estimate = limits.BYTES_PER_NONZERO * nodes * (solo12.nq + 2 * solo12.nv) ** 2
     if (limits.available_memory() or np.inf) > estimate:
         pytest.skip("this machine has more memory than the estimate")
-    problem = st.Problem(model=solo12, transcription=st.Trapezoidal(nodes=nodes), objectives=[st.TorqueSquared()])
+    problem = st.Problem(model=solo12, transcription=st.transcriptions.Trapezoidal(nodes=nodes), objectives=[st.objectives.TorqueSquared()])
     guess = Guess(q=np.tile(solo12.neutral()[:, None], (1, nodes)), dt=0.01)
     with pytest.raises(st.ProblemError, match=r"^trapezoidal: an NLP of 100000 nodes for a model with nq = 19, "
                                               r"nv = 18 needs about [\d.]+ GB of memory and the machine has [\d.]+ GB "
@@ -73,7 +74,7 @@ def solo12():
 
 @pytest.fixture(scope="module")
 def walker():
-    return st.Walker.compass()
+    return st.walking.Walker.compass()
 
 
 def test_simulation_steps_and_states_are_bounded(walker):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.mesh import _refined_transcription, refined_mesh
-from spacetime.simulate import simulate
+from spacetime.solvers.mesh_refinement import _refined_transcription, refined_mesh
+from spacetime.walking.simulate import simulate
 
 
 def test_splitting_follows_the_error():
@@ -18,12 +18,12 @@ def test_splitting_follows_the_error():
     refined = refined_mesh(knots, np.array([0.5, 20.0, 2000.0]), 1.0, order=4, max_split=4)
     np.testing.assert_allclose(refined, [0, 0.2, 0.3, 0.4, 0.5, 0.625, 0.75, 0.875, 1.0])
     # Hermite-Simpson refines its mesh points; finite differences have no mesh: their intervals double
-    assert _refined_transcription(st.HermiteSimpson(4, mesh=tuple(knots)), np.array([0.5, 20, 2000]), 1.0,
+    assert _refined_transcription(st.transcriptions.HermiteSimpson(4, mesh=tuple(knots)), np.array([0.5, 20, 2000]), 1.0,
                                   4).mesh == tuple(refined)
-    assert _refined_transcription(st.FiniteDifferences(11), np.ones(10), 0.1, 4) == st.FiniteDifferences(21)
+    assert _refined_transcription(st.transcriptions.FiniteDifferences(11), np.ones(10), 0.1, 4) == st.transcriptions.FiniteDifferences(21)
 
 
-@pytest.mark.parametrize("transcription", [st.HermiteSimpson(6), st.Trapezoidal(11)],
+@pytest.mark.parametrize("transcription", [st.transcriptions.HermiteSimpson(6), st.transcriptions.Trapezoidal(11)],
                          ids=["hermite-simpson", "trapezoidal"])
 def test_refinement_meets_the_tolerance(walker, passive, transcription, small_walk):
     """From a coarse mesh (5 and 10 intervals: errors 3e-4 and 2e-3 rad) to every interval within
@@ -31,9 +31,9 @@ def test_refinement_meets_the_tolerance(walker, passive, transcription, small_wa
     predicts: Hermite-Simpson's period to 2e-6 s (measured 5e-7), trapezoidal's to 1e-4 s (its
     global error is the local one times about 1/h: measured 4e-5 s at 146 nodes)."""
     problem = small_walk(transcription)
-    first = st.solve(problem, st.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    first = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                      progress=False)
-    refinement = st.refine_mesh(problem, first, tolerance=1e-6)
+    refinement = st.solvers.refine_mesh(problem, first, tolerance=1e-6)
     solution = refinement.solution
     assert refinement.converged and solution.success
     assert solution.discretisation_error.max_q <= 1e-6
@@ -47,10 +47,10 @@ def test_refinement_meets_the_tolerance(walker, passive, transcription, small_wa
 
 
 def test_refinement_stops_at_the_node_limit(walker, passive, small_walk):
-    problem = small_walk(st.HermiteSimpson(4))
-    first = st.solve(problem, st.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    problem = small_walk(st.transcriptions.HermiteSimpson(4))
+    first = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                      progress=False)
-    refinement = st.refine_mesh(problem, first, tolerance=1e-12, max_nodes=10)
+    refinement = st.solvers.refine_mesh(problem, first, tolerance=1e-12, max_nodes=10)
     assert not refinement.converged and refinement.problem.transcription.nodes <= 10
     assert refinement.solution.discretisation_error.max_q > 1e-12
 
@@ -60,16 +60,16 @@ def test_refinement_stops_at_the_node_limit(walker, passive, small_walk):
     ({"tolerance": 1e-6, "max_split": 1}, r"max_split must be an integer >= 2, got 1"),
 ])
 def test_bad_refinement_settings_are_refused(settings, message, small_walk):
-    problem = small_walk(st.HermiteSimpson(4))
+    problem = small_walk(st.transcriptions.HermiteSimpson(4))
     with pytest.raises(st.ProblemError, match=message):
-        st.refine_mesh(problem, None, **settings)
+        st.solvers.refine_mesh(problem, None, **settings)
 
 
 def test_the_results_folder_records_the_discretisation_error(tmp_path, walker, passive, small_walk):
-    problem = small_walk(st.HermiteSimpson(6))
-    solution = st.solve(problem, st.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    problem = small_walk(st.transcriptions.HermiteSimpson(6))
+    solution = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                         progress=False)
-    folder = st.write_results(tmp_path / "walk", *st.solution_results(solution, walker, stability=False))
+    folder = st.write_results(tmp_path / "walk", *st.io.solution_results(solution, walker, stability=False))
     recorded = json.loads((folder / "result.json").read_text())["discretisation_error"]
     error = solution.discretisation_error
     assert recorded["max_q_rad"] == error.max_q and recorded["q_rad"] == error.q.tolist()

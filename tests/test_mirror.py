@@ -52,7 +52,7 @@ def _placements(model: st.Model, q: np.ndarray) -> list[pin.SE3]:
     return [pin.SE3(p) for p in data.oMf]
 
 
-def _check_equivariance(model: st.Model, mirror: st.MirrorMap, tolerance: float, states: int = 3):
+def _check_equivariance(model: st.Model, mirror: st.model.MirrorMap, tolerance: float, states: int = 3):
     """Mirroring twice is the identity; every paired frame (and every frame mapped to itself)
     lands at the reflection of its partner; the mass matrix and RNEA are equivariant. The
     tolerance is the model's own asymmetry (its URDF decimals, or its base's center of mass)."""
@@ -99,7 +99,7 @@ def _check_equivariance(model: st.Model, mirror: st.MirrorMap, tolerance: float,
 def test_mirrored_names(name, expected):
     """The name rules: a side token swapped (case kept) where it stands alone between separators,
     as the side letter of a leg code (FL, RL = rear left, LF, RH) or as a camel-case/prefix word."""
-    assert st.mirrored_names(name) == expected
+    assert st.model.mirrored_names(name) == expected
 
 
 # --- real robots ----------------------------------------------------------------------------
@@ -107,7 +107,7 @@ def test_solo12_mirror_map():
     """Solo-12 (FL/FR/HL/HR): the legs swap, the abduction joints (HAA, about x) change sign, the
     flexion joints (about y) keep it; the base's y, and its quaternion's x and z, change sign."""
     solo = st.Model.from_robot("solo12")
-    mirror = st.mirror_map(solo)
+    mirror = st.model.mirror_map(solo)
     assert ("FL_HAA", "FR_HAA") in mirror.joint_pairs and ("HL_KFE", "HR_KFE") in mirror.joint_pairs
     assert ("FL_FOOT", "FR_FOOT") in mirror.frame_pairs and mirror.unmirrored_frames == ()
     assert mirror.asymmetric_bodies == () and mirror.refused_frame_pairs == ()  # its thighs: 2.7e-5 m (decimals)
@@ -130,7 +130,7 @@ def test_solo12_mirror_map():
 def test_robots_mirror_maps(robot, tolerance, pairs):
     """Humanoids and quadrupeds of example-robot-data, each to its own asymmetry."""
     model = st.Model.from_robot(robot)
-    mirror = st.mirror_map(model, tolerance=tolerance)
+    mirror = st.model.mirror_map(model, tolerance=tolerance)
     assert len(mirror.joint_pairs) == pairs
     _check_equivariance(model, mirror, 10 * tolerance)
     # Every pair's bodies at each other's reflection, but Talos's: its right arm's links 3-6 and
@@ -150,8 +150,8 @@ def test_talos_fingertips_paired_by_name_are_reported_with_their_distance(caplog
     centers of mass from Pinocchio's forward kinematics at the neutral configuration (its own
     mirror image), reflected here: 2 x 0.032 m apart (the fingertips' x offsets in the URDF)."""
     talos = st.Model.from_robot("talos_full_v2")
-    with caplog.at_level("WARNING", logger="spacetime.mirror"):
-        mirror = st.mirror_map(talos, tolerance=2e-3)
+    with caplog.at_level("WARNING", logger="spacetime.model.mirror"):
+        mirror = st.model.mirror_map(talos, tolerance=2e-3)
     apart = {(a, b): d for a, b, d in mirror.asymmetric_bodies}
     pair = ("gripper_left_fingertip_1_joint", "gripper_right_fingertip_1_joint")
     data = talos.pinocchio.createData()
@@ -179,8 +179,8 @@ def test_talos_signs_and_its_asymmetric_base():
     talos = st.Model.from_robot("talos_reduced")
     with pytest.raises(st.ModelError, match=r"the body of joint 'root_joint' \(no partner by name or pairs: "
                                             r"mapped to itself\) is not its own mirror image.*relative mismatch 0.001, expected below 1e-05"):
-        st.mirror_map(talos)
-    mirror = st.mirror_map(talos, tolerance=2e-3)
+        st.model.mirror_map(talos)
+    mirror = st.model.mirror_map(talos, tolerance=2e-3)
     q = np.zeros(talos.nq)
     for joint, angle in (("leg_left_1_joint", 0.1), ("leg_left_2_joint", 0.2), ("leg_left_3_joint", 0.3)):
         q[talos.configuration_index(joint)] = angle
@@ -198,7 +198,7 @@ def test_planar_biped_mirror_map_and_transition():
     knees about y), the base's (x, z, pitch) is its own mirror image; the transition moves the
     mirror image back by the forward step along x, on numbers and on casadi symbols alike."""
     biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
-    mirror = st.mirror_map(biped)
+    mirror = st.model.mirror_map(biped)
     assert mirror.joint_pairs == (("left_hip", "right_hip"), ("left_knee", "right_knee"))
     assert ("left_foot", "right_foot") in mirror.frame_pairs
     assert mirror.q_sign == (1.0,) * biped.nq
@@ -206,7 +206,7 @@ def test_planar_biped_mirror_map_and_transition():
     np.testing.assert_array_equal(mirror.configuration(q), [0.3, 0.9, 0.1, -0.2, 0.7, 0.4, -0.5])
     _check_equivariance(biped, mirror, 1e-12)
     v = np.arange(7.0)
-    q_plus, v_plus = st.mirror_transition(biped, forward=0.25)(q, v)
+    q_plus, v_plus = st.model.mirror_transition(biped, forward=0.25)(q, v)
     np.testing.assert_allclose(np.array(q_plus).ravel(), mirror.configuration(q) - [0.25, 0, 0, 0, 0, 0, 0])
     np.testing.assert_allclose(np.array(v_plus).ravel(), mirror.velocity(v))
     nodes = casadi.SX.sym("q", biped.nq, 3)
@@ -217,7 +217,7 @@ def test_planar_biped_mirror_map_and_transition():
 def test_fixed_root_forward_step_is_refused():
     fixed = st.Model.from_urdf(biped_urdf(), root="fixed")
     with pytest.raises(st.ModelError, match="a forward step needs a base that translates along x"):
-        st.mirror_transition(fixed, forward=0.1)
+        st.model.mirror_transition(fixed, forward=0.1)
 
 
 @pytest.mark.parametrize("urdf, message", [
@@ -230,7 +230,7 @@ def test_asymmetric_biped_is_refused(urdf, message):
     """A leg 5 cm longer, or a thigh 20% heavier, on the right: the names pair the legs, the
     geometry does not."""
     with pytest.raises(st.ModelError, match=message):
-        st.mirror_map(st.Model.from_urdf(urdf, root="planar-xz"))
+        st.model.mirror_map(st.Model.from_urdf(urdf, root="planar-xz"))
 
 
 def test_names_that_do_not_tell_are_paired_by_hand():
@@ -240,14 +240,14 @@ def test_names_that_do_not_tell_are_paired_by_hand():
     biped = st.Model.from_urdf(biped_urdf(sides=("a_", "b_")), root="planar-xz")
     with pytest.raises(st.ModelError, match=r"the body of joint 'a_hip' \(no partner by name or pairs: mapped to "
                                             r"itself\) is not its own mirror image: mass 1 kg against 1 kg, center"):
-        st.mirror_map(biped)
-    mirror = st.mirror_map(biped, pairs={"a_hip": "b_hip", "a_knee": "b_knee"})
-    reference = st.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
+        st.model.mirror_map(biped)
+    mirror = st.model.mirror_map(biped, pairs={"a_hip": "b_hip", "a_knee": "b_knee"})
+    reference = st.model.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
     assert (mirror.q_index, mirror.q_sign) == (reference.q_index, reference.q_sign)
     assert mirror.partner("a_foot") == "b_foot"
     _check_equivariance(biped, mirror, 1e-12)
     with pytest.raises(st.ModelError, match=r"joint 'b_knee' is not the mirror image of 'a_hip'"):
-        st.mirror_map(biped, pairs={"a_hip": "b_knee", "a_knee": "b_hip"})
+        st.model.mirror_map(biped, pairs={"a_hip": "b_knee", "a_knee": "b_hip"})
 
 
 @pytest.mark.parametrize("pairs, message", [
@@ -259,7 +259,7 @@ def test_names_that_do_not_tell_are_paired_by_hand():
 def test_bad_pairs(pairs, message):
     biped = st.Model.from_urdf(biped_urdf(sides=("a_", "b_")), root="planar-xz")
     with pytest.raises(st.ModelError, match=message):
-        st.mirror_map(biped, pairs=pairs)
+        st.model.mirror_map(biped, pairs=pairs)
 
 
 def test_ambiguous_names_gravity_and_plane_are_refused():
@@ -268,19 +268,19 @@ def test_ambiguous_names_gravity_and_plane_are_refused():
     ambiguous = biped_urdf(sides=("l_x_l_", "r_x_l_")).replace('name="torso"', 'name="torso"', 1)
     ambiguous = ambiguous.replace("</robot>", _leg("l_x_r_", 0.3) + "\n</robot>")
     with pytest.raises(st.ModelError, match=r"joint 'l_x_l_hip' could pair by name with any of l_x_r_hip, r_x_l_hip"):
-        st.mirror_map(st.Model.from_urdf(ambiguous, root="planar-xz"))
+        st.model.mirror_map(st.Model.from_urdf(ambiguous, root="planar-xz"))
     biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
     biped.gravity = [0, 1, -9.81]
     with pytest.raises(st.ModelError, match=r"gravity \(0, 1, -9.81\) m/s\^2 is not symmetric about the xz plane"):
-        st.mirror_map(biped)
+        st.model.mirror_map(biped)
     with pytest.raises(st.ModelError, match=r"mirror plane 'yz' is not one of xz"):
-        st.mirror_map(biped, plane="yz")
+        st.model.mirror_map(biped, plane="yz")
     with pytest.raises(st.ModelError, match=r"mirror tolerance must be a number between 0 and 1, got 0"):
-        st.mirror_map(biped, tolerance=0)
+        st.model.mirror_map(biped, tolerance=0)
 
 
 def test_mirror_map_checks_array_sizes():
-    mirror = st.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
+    mirror = st.model.mirror_map(st.Model.from_urdf(biped_urdf(), root="planar-xz"))
     with pytest.raises(st.ModelError, match=r"mirror: q has shape \(3,\), the model needs 7 rows"):
         mirror.configuration(np.zeros(3))
     with pytest.raises(st.ModelError, match=r"mirror: v has 2 rows, the model 7"):
@@ -291,22 +291,22 @@ def test_mirror_map_checks_array_sizes():
 def test_mirror_is_a_multiphase_transition():
     """"mirror" is one of the transitions a phase (and a problem file) can name; the map built
     for it is the model's mirror map."""
-    from spacetime.multiphase import TRANSITIONS
+    from spacetime.problem.multiphase import TRANSITIONS
 
     assert "mirror" in TRANSITIONS
     biped = st.Model.from_urdf(biped_urdf(), root="planar-xz")
-    problem = st.Problem(model=biped, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()])
+    problem = st.Problem(model=biped, transcription=st.transcriptions.Trapezoidal(nodes=3), objectives=[st.objectives.TorqueSquared()])
     motion = st.MultiphaseProblem([st.Phase(problem, transition="mirror")], periodic=True)
     q, v = np.linspace(-1, 1, 7), np.arange(7.0)
     q_plus, v_plus = motion._maps[0](q, v)
-    mirror = st.mirror_map(biped)
+    mirror = st.model.mirror_map(biped)
     np.testing.assert_array_equal(np.array(q_plus).ravel(), mirror.configuration(q))
     np.testing.assert_array_equal(np.array(v_plus).ravel(), mirror.velocity(v))
 
 
 def test_mirror_transition_of_an_asymmetric_model_names_the_phase():
     lopsided = st.Model.from_urdf(biped_urdf(right_thigh_mass=1.2), root="planar-xz")
-    problem = st.Problem(model=lopsided, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()],
+    problem = st.Problem(model=lopsided, transcription=st.transcriptions.Trapezoidal(nodes=3), objectives=[st.objectives.TorqueSquared()],
                          name="step")
     with pytest.raises(st.ProblemError, match=r"transition 'step' -> 'step' \(mirror\): .*the body of joint 'right_hip'"):
         st.MultiphaseProblem([st.Phase(problem, transition="mirror")], periodic=True)
@@ -314,9 +314,9 @@ def test_mirror_transition_of_an_asymmetric_model_names_the_phase():
 
 def test_periodicity_forward_needs_the_mirror():
     with pytest.raises(st.ProblemError, match="periodicity: a forward step goes with transition 'mirror', not 'identity'"):
-        st.Periodicity("identity", forward=0.3)
+        st.constraints.Periodicity("identity", forward=0.3)
     with pytest.raises(st.ProblemError, match="periodicity: transition must be one of heel_strike, identity, mirror"):
-        st.Periodicity("mirrored")
+        st.constraints.Periodicity("mirrored")
 
 
 SOLO_FEET = ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
@@ -333,12 +333,12 @@ def solo_sway(solo: st.Model, nodes: int = 7, shift: float = 0.02, duration: flo
     pin.framesForwardKinematics(solo.pinocchio, data, q0)
     com = pin.centerOfMass(solo.pinocchio, data, q0)
     problem = st.Problem(
-        model=solo, transcription=st.Trapezoidal(nodes=nodes), name="solo sway",
+        model=solo, transcription=st.transcriptions.Trapezoidal(nodes=nodes), name="solo sway",
         contacts=[st.Contact(f, mu=0.8, point=tuple(data.oMf[solo.frame_id(f)].translation)) for f in SOLO_FEET],
-        constraints=[st.Duration(duration, duration), st.Rest("initial"), st.Periodicity("mirror"),
-                     st.CenterOfMassPosition(at=0.0, y=shift, z=com[2]), st.FrameOrientation("base_link"),
-                     st.UrdfJointLimits()],
-        objectives=[st.TorqueSquared(integral=True)])
+        constraints=[st.constraints.Duration(duration, duration), st.constraints.Rest("initial"), st.constraints.Periodicity("mirror"),
+                     st.constraints.CenterOfMassPosition(at=0.0, y=shift, z=com[2]), st.constraints.FrameOrientation("base_link"),
+                     st.constraints.UrdfJointLimits()],
+        objectives=[st.objectives.TorqueSquared(integral=True)])
     return problem, st.Guess(q=np.repeat(q0[:, None], nodes, axis=1), dt=duration / (nodes - 1))
 
 
@@ -364,7 +364,7 @@ def test_solo_sway_is_periodic_modulo_the_mirror():
             i, j = (solo.configuration_index(f"{leg}_{joint}") for leg in (left, right))
             assert last[i] == pytest.approx(sign * first[j], abs=1e-9)
             assert last[j] == pytest.approx(sign * first[i], abs=1e-9)
-    mirror = st.mirror_map(solo)
+    mirror = st.model.mirror_map(solo)
     S = mirror.v_matrix
     actuated = [solo.velocity_index(j) for j in solution.actuated]
     tau = np.zeros((solution.nodes, solo.nv))
@@ -391,25 +391,25 @@ def _biped_swing(model: st.Model, transcription, constraints=()):
     together from one posture to another in 1 s, at rest at both ends, least squared torques."""
     start, end = [0.0, 0.3, -0.5, 0.3, -0.5], [0.2, -0.4, -0.2, -0.4, -0.2]
     problem = st.Problem(model=model, transcription=transcription, name="swing",
-                         constraints=[st.FixedState("initial", q=start, v=[0] * 5),
-                                      st.FixedState("final", q=end, v=[0] * 5), st.Duration(1, 1), *constraints],
-                         objectives=[st.TorqueSquared(integral=True)])
-    n = len(st.node_fractions(transcription))
+                         constraints=[st.constraints.FixedState("initial", q=start, v=[0] * 5),
+                                      st.constraints.FixedState("final", q=end, v=[0] * 5), st.constraints.Duration(1, 1), *constraints],
+                         objectives=[st.objectives.TorqueSquared(integral=True)])
+    n = len(st.transcriptions.node_fractions(transcription))
     q = np.linspace(start, end, n).T
     q[1] += 0.3 * np.sin(np.linspace(0, np.pi, n))  # the left hip off the symmetric path
     return problem, st.Guess(q=q, dt=1 / (n - 1))
 
 
-@pytest.mark.parametrize("transcription", [st.FiniteDifferences(nodes=15), st.HermiteSimpson(nodes=15)])
+@pytest.mark.parametrize("transcription", [st.transcriptions.FiniteDifferences(nodes=15), st.transcriptions.HermiteSimpson(nodes=15)])
 def test_mirror_symmetric_changes_nothing_when_the_optimum_is_symmetric(transcription):
     """The swing is a symmetric problem: from a guess with the left hip off the symmetric path,
     its optimum is symmetric anyway (q, v and a, to 1e-9), and `mirror_symmetric` (q at every
     node; v and a at the first node for Hermite-Simpson, whose v and a are decisions) finds the
     same cost (to 1e-9 relative: IPOPT's tol 1e-10)."""
     biped = st.Model.from_urdf(biped_urdf(), root="revolute-y")
-    mirror = st.mirror_map(biped)
+    mirror = st.model.mirror_map(biped)
     free, guess = _biped_swing(biped, transcription)
-    symmetric, _ = _biped_swing(biped, transcription, [st.MirrorSymmetric()])
+    symmetric, _ = _biped_swing(biped, transcription, [st.constraints.MirrorSymmetric()])
     solutions = [st.solve(p, guess, {"tol": 1e-10}, progress=False, compiled=False, check_discretisation=False)
                  for p in (free, symmetric)]
     assert all(s.success for s in solutions)
@@ -421,7 +421,7 @@ def test_mirror_symmetric_changes_nothing_when_the_optimum_is_symmetric(transcri
 
 def test_mirror_symmetric_on_an_asymmetric_model_is_refused():
     lopsided = st.Model.from_urdf(biped_urdf(right_thigh_mass=1.2), root="revolute-y")
-    problem, guess = _biped_swing(lopsided, st.FiniteDifferences(nodes=5), [st.MirrorSymmetric()])
+    problem, guess = _biped_swing(lopsided, st.transcriptions.FiniteDifferences(nodes=5), [st.constraints.MirrorSymmetric()])
     with pytest.raises(st.ProblemError, match=r"mirror_symmetric: .*the body of joint 'right_hip' does not mirror"):
         st.solve(problem, guess, progress=False)
 
@@ -436,12 +436,12 @@ def test_solo_squat_with_a_symmetric_base_is_the_squat():
     free = st.solve(loaded.problem, loaded.guess, loaded.ipopt, progress=False, compiled=False,
                     check_discretisation=False)
     problem = dataclasses.replace(loaded.problem, constraints=[*loaded.problem.constraints,
-                                                               st.MirrorSymmetric(base_only=True)])
+                                                               st.constraints.MirrorSymmetric(base_only=True)])
     symmetric = st.solve(problem, loaded.guess, loaded.ipopt, progress=False, compiled=False,
                          check_discretisation=False)
     assert free.success and symmetric.success
     assert symmetric.objective == pytest.approx(free.objective, rel=1e-8)
-    mirror = st.mirror_map(problem.model)
+    mirror = st.model.mirror_map(problem.model)
     for solution in (free, symmetric):
         assert np.abs(mirror.configuration_asymmetry(solution.q.T)).max() < 1e-8
         assert np.abs(mirror.velocity_asymmetry(solution.v.T)).max() < 1e-8
@@ -449,27 +449,27 @@ def test_solo_squat_with_a_symmetric_base_is_the_squat():
 
 def test_mirror_symmetric_base_only_needs_a_floating_base():
     biped = st.Model.from_urdf(biped_urdf(), root="revolute-y")
-    problem, guess = _biped_swing(biped, st.FiniteDifferences(nodes=5), [st.MirrorSymmetric(base_only=True)])
+    problem, guess = _biped_swing(biped, st.transcriptions.FiniteDifferences(nodes=5), [st.constraints.MirrorSymmetric(base_only=True)])
     with pytest.raises(st.ProblemError, match=r"mirror_symmetric: base_only needs a floating base"):
         st.solve(problem, guess, progress=False)
     with pytest.raises(st.ProblemError, match=r"mirror_symmetric: base_only must be true or false, got 'yes'"):
-        st.MirrorSymmetric(base_only="yes")
+        st.constraints.MirrorSymmetric(base_only="yes")
 
 
 def test_mirror_modules_from_a_problem_file_table_and_their_tolerance():
     """Problem files name the modules by table: periodicity with transition "mirror" and a
     forward step, mirror_symmetric; both take the tolerance that an asymmetric robot needs
     (Talos's base, whose center of mass is 8.4 mm off the sagittal plane)."""
-    from spacetime.modules import create
+    from spacetime.problem.modules import create
 
     periodicity = create({"module": "periodicity", "transition": "mirror", "forward": 0.3}, "constraint")
     assert (periodicity.transition, periodicity.forward) == ("mirror", 0.3)
-    assert isinstance(create({"module": "mirror_symmetric", "base_only": True}, "constraint"), st.MirrorSymmetric)
+    assert isinstance(create({"module": "mirror_symmetric", "base_only": True}, "constraint"), st.constraints.MirrorSymmetric)
     talos = st.Model.from_robot("talos_reduced")
     q0 = talos.neutral()
     for tolerance, outcome in ((1e-5, "refused"), (2e-3, "built")):
-        problem = st.Problem(model=talos, transcription=st.Trapezoidal(nodes=3), objectives=[st.TorqueSquared()],
-                             constraints=[st.Periodicity("mirror", mirror_tolerance=tolerance)], name="talos")
+        problem = st.Problem(model=talos, transcription=st.transcriptions.Trapezoidal(nodes=3), objectives=[st.objectives.TorqueSquared()],
+                             constraints=[st.constraints.Periodicity("mirror", mirror_tolerance=tolerance)], name="talos")
         guess = st.Guess(q=np.repeat(q0[:, None], 3, axis=1), dt=0.1)
         if outcome == "refused":
             with pytest.raises(st.ProblemError, match=r"periodicity: .*the body of joint 'root_joint'"):
@@ -483,8 +483,8 @@ def test_free_flyer_forward_step():
     """Solo-12: the transition's forward step moves the mirrored base back along x only."""
     solo = st.Model.from_robot("solo12")
     q, v = solo.random_state(np.random.default_rng(3))
-    q_plus, v_plus = st.mirror_transition(solo, forward=0.3)(q, v)
-    mirror = st.mirror_map(solo)
+    q_plus, v_plus = st.model.mirror_transition(solo, forward=0.3)(q, v)
+    mirror = st.model.mirror_map(solo)
     expected = mirror.configuration(q)
     expected[0] -= 0.3
     np.testing.assert_allclose(np.array(q_plus).ravel(), expected, atol=1e-15)

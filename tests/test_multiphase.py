@@ -21,7 +21,7 @@ import pytest
 
 import spacetime as st
 from spacetime.errors import ProblemError, ResultsError
-from spacetime.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
 
 NODES = 15  # Hermite-Simpson mesh points per step: 29 nodes, fourth order
 SHORT = 0.97  # the left leg's length (m) in the discrepancy tests; the right leg is 1 m
@@ -29,12 +29,12 @@ SHORT = 0.97  # the left leg's length (m) in the discrepancy tests; the right le
 
 def walk_phase(walker, name, retraction=0.0, nodes=NODES, periodic=False):
     """One step of the seed's walk (Hermite-Simpson, integral of squared torques)."""
-    constraints = [st.JointRange("root_joint", -1.5, 1.5), st.JointRange("hip_joint", -1.5, 1.5),
-                   st.Duration(0.1, 1.0), st.HeelStrike(0.05), st.SwingFootClearance(retraction)]
+    constraints = [st.constraints.JointRange("root_joint", -1.5, 1.5), st.constraints.JointRange("hip_joint", -1.5, 1.5),
+                   st.constraints.Duration(0.1, 1.0), st.constraints.HeelStrike(0.05), st.constraints.SwingFootClearance(retraction)]
     if periodic:
-        constraints.append(st.Periodicity())
-    return st.Problem(constraints=constraints, objectives=[st.TorqueSquared(integral=True)],
-                      transcription=st.HermiteSimpson(nodes), walker=walker, name=name)
+        constraints.append(st.constraints.Periodicity())
+    return st.Problem(constraints=constraints, objectives=[st.objectives.TorqueSquared(integral=True)],
+                      transcription=st.transcriptions.HermiteSimpson(nodes), walker=walker, name=name)
 
 
 def stride(walkers, retraction=0.0, nodes=NODES):
@@ -46,7 +46,7 @@ def stride(walkers, retraction=0.0, nodes=NODES):
 
 def discrepancy(short=SHORT):
     """Left leg `short` m (point mass at its middle), right leg 1 m: `compass_pair` stands on the left first."""
-    return st.CompassWalkerParameters(stance_a=short / 2, stance_b=short / 2)
+    return st.model.CompassWalkerParameters(stance_a=short / 2, stance_b=short / 2)
 
 
 def stretched(solution, factor):
@@ -87,7 +87,7 @@ def angular_momentum(masses, point):
 
 def energy(parameters, slope, q, v, stance_first=True):
     """Kinetic plus potential energy (J); gravity g (sin slope, -cos slope) in the slope frame."""
-    g = st.walker.STANDARD_GRAVITY * np.array([math.sin(slope), -math.cos(slope)])
+    g = st.walking.walker.STANDARD_GRAVITY * np.array([math.sin(slope), -math.cos(slope)])
     return sum(0.5 * m * u @ u - m * g @ r for m, r, u in point_masses(parameters, q, v, stance_first))
 
 
@@ -115,7 +115,7 @@ def independent_heel_strike(parameters, q, v, stance_first=True):
 def test_point_mass_geometry_is_the_urdf():
     """The test's geometry (stance foot at the origin, angles leaning forward) is the walker's."""
     parameters = discrepancy()
-    for walker, first in zip(st.Walker.compass_pair(parameters), (True, False)):
+    for walker, first in zip(st.walking.Walker.compass_pair(parameters), (True, False)):
         q = np.array([0.3, -0.7])
         position, _ = walker.model.frame_placement("swing_foot")(q)
         np.testing.assert_allclose(np.array(position).ravel()[[0, 2]], swing_foot(parameters, q, first), atol=1e-14)
@@ -129,7 +129,7 @@ def test_unequal_leg_heel_strike_conserves_angular_momentum(stance_first):
     order one, so 1e-12 is rounding; a wrong landing model (its masses at the wrong distances)
     is off by percent."""
     parameters = discrepancy(0.95)
-    walker = st.Walker.compass_pair(parameters)[0 if stance_first else 1]
+    walker = st.walking.Walker.compass_pair(parameters)[0 if stance_first else 1]
     (sa, sb), (wa, wb) = legs(parameters, stance_first)
     rng = np.random.default_rng(3)
     for _ in range(6):
@@ -145,7 +145,7 @@ def test_unequal_leg_heel_strike_conserves_angular_momentum(stance_first):
 
 def test_equal_legs_pair_is_the_interchangeable_walker():
     """With equal legs both walkers of the pair give the one-walker heel strike (to rounding)."""
-    pair, single = st.Walker.compass_pair(), st.Walker.compass()
+    pair, single = st.walking.Walker.compass_pair(), st.walking.Walker.compass()
     q, v = np.array([0.25, -0.5]), np.array([-1.1, 0.4])
     for walker in pair:
         np.testing.assert_allclose(np.array(walker.heel_strike(q, v)[1]), np.array(single.heel_strike(q, v)[1]),
@@ -155,8 +155,8 @@ def test_equal_legs_pair_is_the_interchangeable_walker():
 # --- solves ------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def one_step():
-    problem = walk_phase(st.Walker.compass(), "one-step", periodic=True)
-    solution = st.solve_multistart(problem, st.linear_walker_guess(problem, math.radians(30), math.radians(90)),
+    problem = walk_phase(st.walking.Walker.compass(), "one-step", periodic=True)
+    solution = st.solve_multistart(problem, st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90)),
                                    progress=False)
     assert solution.success and solution.max_abs_torque < 1e-8
     return solution
@@ -166,7 +166,7 @@ def one_step():
 def equal_stride(one_step):
     """From the passive step stretched to 0.9 and 1.1 times its duration: the optimizer must
     make the two steps equal again."""
-    return solve_multiphase(stride(st.Walker.compass_pair()), [stretched(one_step, 0.9), stretched(one_step, 1.1)],
+    return solve_multiphase(stride(st.walking.Walker.compass_pair()), [stretched(one_step, 0.9), stretched(one_step, 1.1)],
                             progress=False)
 
 
@@ -187,7 +187,7 @@ def unequal_stride(equal_stride):
     """A 3% shorter left leg, continued from the equal-leg stride. The long right leg, swinging
     while the left one stands, may pass up to the discrepancy below the slope (`retraction`)."""
     parameters = discrepancy()
-    walkers = st.Walker.compass_pair(parameters, slope=st.Walker.compass().slope)
+    walkers = st.walking.Walker.compass_pair(parameters, slope=st.walking.Walker.compass().slope)
     problem = stride(walkers, retraction=1.0 - SHORT)
     guesses = [st.Guess(q=p.q.T, dt=p.dt, v=p.v.T) for p in equal_stride.phases]
     return parameters, walkers, solve_multiphase(problem, guesses, progress=False)
@@ -229,14 +229,14 @@ def test_leg_length_discrepancy_gives_an_asymmetric_stride_and_its_energy_balanc
         losses.append(kinetic(before.q[-1], before.v[-1], first) - kinetic(after.q[0], after.v[0], not first))
     assert min(losses) > 0  # an inelastic impact loses energy
     total_mass = parameters.hip_mass + 2 * parameters.leg_mass
-    gravity_work = total_mass * st.walker.STANDARD_GRAVITY * math.sin(slope) * sum(steps)
+    gravity_work = total_mass * st.walking.walker.STANDARD_GRAVITY * math.sin(slope) * sum(steps)
     assert abs(sum(works) + gravity_work - sum(losses)) < 5e-4, (sum(works), gravity_work, losses)
 
 
 def test_results_folder_round_trips(tmp_path, equal_stride):
     """One folder: the phases' rows concatenated in time, with each phase's rows in `phases`."""
-    metadata, trajectory = st.multiphase_results(equal_stride, [p.problem.walker for p in
-                                                                stride(st.Walker.compass_pair()).phases])
+    metadata, trajectory = st.io.multiphase_results(equal_stride, [p.problem.walker for p in
+                                                                stride(st.walking.Walker.compass_pair()).phases])
     folder = st.write_results(tmp_path / "stride", metadata, trajectory)
     loaded = st.load_results(folder)
     assert loaded["kind"] == "multiphase" and [p["name"] for p in loaded["phases"]] == ["left", "right"]
@@ -256,12 +256,12 @@ def test_the_unequal_stride_is_drawn_as_a_walk_on_its_own_legs(tmp_path, unequal
     lengths along the slope, and the other foot sits at the length of ITS leg from the hip
     (0.97 m on the left, 1 m on the right), checked with the closed-form geometry of the floating
     compass walker to rounding (1e-12 m). Each phase is rebuilt from its own record."""
-    import spacetime.view as view
+    import spacetime.views.view as view
 
     parameters, walkers, solution = unequal_stride
-    metadata, trajectory = st.multiphase_results(solution, walkers)
+    metadata, trajectory = st.io.multiphase_results(solution, walkers)
     results = st.load_results(st.write_results(tmp_path / "stride", metadata, trajectory))
-    assert [w.model.urdf for w in st.results.phase_models(results)] == [w.model.urdf for w in walkers]
+    assert [w.model.urdf for w in st.io.results.phase_models(results)] == [w.model.urdf for w in walkers]
     played = view.motion(results, steps=4)
     assert played.steps == 4 and played.note == ""
     steps = [float(w.swing_foot_position(p.q[-1])[0]) for w, p in zip(walkers, solution.phases)]
@@ -286,18 +286,18 @@ def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
     against the simulator measured at 20 / 30 / 40 intervals per step is 1.4e-6 / 2.7e-7 / 8.9e-8 s
     (15 times smaller for half the step: fourth order), so 1e-6 s at 30. (From this guess at 10 or
     15 intervals IPOPT ends on the period-one gait, also a zero-torque two-step solution.)"""
-    from spacetime.bifurcation import attractor, period_one_branch
-    from spacetime.simulate import simulate_step
+    from spacetime.walking.bifurcation import attractor, period_one_branch
+    from spacetime.walking.simulate import simulate_step
 
     slope = math.radians(4.6)
     period_one = period_one_branch(np.radians([3.0, 4.0, 4.6]))[-1]
     found = attractor(slope, period_one.q + 1e-4, period_one.v, transient=300, recorded=4)
     assert found.order == 2
-    walker = st.Walker.compass(slope=slope)
+    walker = st.walking.Walker.compass(slope=slope)
     problem = MultiphaseProblem([Phase(walk_phase(walker, "first", nodes=31)),
                                  Phase(walk_phase(walker, "second", nodes=31))], periodic=True, name="period-two")
     step = simulate_step(walker, period_one.q, period_one.v, samples=61)
-    guesses = [st.guess_from_trajectory(problem.phases[0].problem, (step.t - step.t[0]) * s, step.q, step.v * 1 / s)
+    guesses = [st.problem.guess_from_trajectory(problem.phases[0].problem, (step.t - step.t[0]) * s, step.q, step.v * 1 / s)
                for s in (0.95, 1.05)]
     solution = solve_multiphase(problem, guesses, progress=False)
     assert solution.success and solution.max_abs_torque < 1e-6
@@ -308,33 +308,33 @@ def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
 
 # --- bad input -------------------------------------------------------------------------------------------
 def test_errors_before_solving():
-    compass = walk_phase(st.Walker.compass(), "compass")
-    five_link = st.Problem(objectives=[st.TorqueSquared()], walker=st.Walker.five_link_biped(), name="five-link")
+    compass = walk_phase(st.walking.Walker.compass(), "compass")
+    five_link = st.Problem(objectives=[st.objectives.TorqueSquared()], walker=st.walking.Walker.five_link_biped(), name="five-link")
     with pytest.raises(ProblemError, match=r"transition 'compass' -> 'five-link'.*sizes \(\(2, 1\), \(2, 1\)\).*"
                                            r"'five-link' starts with q \(5, 1\)"):
         MultiphaseProblem([Phase(compass, "identity"), Phase(five_link)])
     q, v = casadi.SX.sym("q", 3), casadi.SX.sym("v", 2)
     with pytest.raises(ProblemError, match=r"inputs of sizes \(\(3, 1\), \(2, 1\)\), the phase's state is q \(2, 1\)"):
         MultiphaseProblem([Phase(compass, casadi.Function("bad", [q, v], [q[:2], v])),
-                           Phase(walk_phase(st.Walker.compass(), "next"))])
+                           Phase(walk_phase(st.walking.Walker.compass(), "next"))])
     with pytest.raises(ProblemError, match="transition must be one of heel_strike, identity, mirror or a casadi.Function"):
         Phase(compass, "teleport")
-    slow = st.Problem(constraints=[st.Duration(0.8, 1.0), st.Duration(0.1, 0.5)], objectives=[st.TorqueSquared()],
-                      walker=st.Walker.compass(), name="slow")
+    slow = st.Problem(constraints=[st.constraints.Duration(0.8, 1.0), st.constraints.Duration(0.1, 0.5)], objectives=[st.objectives.TorqueSquared()],
+                      walker=st.walking.Walker.compass(), name="slow")
     with pytest.raises(ProblemError, match="phase 'slow': its duration bounds conflict, lower 0.8 s is above upper 0.5 s"):
         MultiphaseProblem([Phase(slow), Phase(compass)])
     with pytest.raises(ProblemError, match="phase names must be unique, 'compass'"):
         MultiphaseProblem([Phase(compass), Phase(compass)])
-    left, right = st.Walker.compass_pair(discrepancy())
+    left, right = st.walking.Walker.compass_pair(discrepancy())
     with pytest.raises(ProblemError, match="'a' lands on its walker's landing model, but phase 'b' stands on another"):
         MultiphaseProblem([Phase(walk_phase(left, "a")), Phase(walk_phase(left, "b"))])
     problem = stride((left, right))
     with pytest.raises(ProblemError, match="no phase 'middle'; phases: left, right"):
         problem.phase("middle")
     with pytest.raises(ProblemError, match="1 guesses for 2 phases"):
-        problem.build([st.linear_walker_guess(problem.phases[0].problem, 0.3, 1.0)])
+        problem.build([st.walking.linear_walker_guess(problem.phases[0].problem, 0.3, 1.0)])
     with pytest.raises(ProblemError, match=r"phase 'right': initial guess q has shape \(2, 5\)"):
-        problem.build([st.linear_walker_guess(problem.phases[0].problem, 0.3, 1.0),
+        problem.build([st.walking.linear_walker_guess(problem.phases[0].problem, 0.3, 1.0),
                        st.Guess(q=np.zeros((2, 5)), dt=0.1)])
     with pytest.raises(ProblemError, match="swing_foot_clearance: retraction must be a non-negative length"):
-        st.SwingFootClearance(-0.01)
+        st.constraints.SwingFootClearance(-0.01)

@@ -21,9 +21,9 @@ import pytest
 import spacetime as st
 from spacetime.cli import main
 from spacetime.errors import ProblemError
-from spacetime.limit_cycle import REPLAY_TOLERANCE, poincare_jacobian, stride_stability, torque_replay
-from spacetime.multiphase import MultiphaseProblem, Phase, solve_multiphase
-from spacetime.problem_file import load_problem, problem_parameters, problems_folder
+from spacetime.walking.limit_cycle import REPLAY_TOLERANCE, poincare_jacobian, stride_stability, torque_replay
+from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.io.problem_file import load_problem, problem_parameters, problems_folder
 from test_multiphase import discrepancy, energy, point_masses, walk_phase, work
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -34,14 +34,14 @@ def python_stride():
     """The README's stride in Python: the passive one-step gait (Hermite-Simpson, 15 points), then
     the left leg 3% short, the short stance's swing foot allowed 0.03 m below the slope."""
     def step(walker, name, retraction=0.0):
-        return st.Problem(walker=walker, name=name, transcription=st.HermiteSimpson(15),
-                          constraints=[st.Duration(0.1, 1.0), st.HeelStrike(0.05), st.SwingFootClearance(retraction)],
-                          objectives=[st.TorqueSquared(integral=True)])
+        return st.Problem(walker=walker, name=name, transcription=st.transcriptions.HermiteSimpson(15),
+                          constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.HeelStrike(0.05), st.constraints.SwingFootClearance(retraction)],
+                          objectives=[st.objectives.TorqueSquared(integral=True)])
 
-    one = step(st.Walker.compass(), "one-step")
-    one.constraints.append(st.Periodicity())
-    passive = st.solve_multistart(one, st.linear_walker_guess(one, math.radians(30), math.radians(90)), progress=False)
-    walkers = st.Walker.compass_pair(discrepancy())
+    one = step(st.walking.Walker.compass(), "one-step")
+    one.constraints.append(st.constraints.Periodicity())
+    passive = st.solve_multistart(one, st.walking.linear_walker_guess(one, math.radians(30), math.radians(90)), progress=False)
+    walkers = st.walking.Walker.compass_pair(discrepancy())
     stride = MultiphaseProblem([Phase(step(walkers[0], "left", retraction=0.03)), Phase(step(walkers[1], "right"))],
                                periodic=True, name="leg-length-discrepancy")
     guess = st.Guess(q=passive.q.T, dt=passive.dt, v=passive.v.T)
@@ -62,7 +62,7 @@ def test_leg_length_discrepancy_file_solves_to_the_python_stride(from_file):
     IPOPT's tolerance (1e-10 on the KKT conditions; 1e-7 on the nodes leaves room for a slightly
     different path from a guess equal only to rounding)."""
     loaded, solution = from_file
-    assert isinstance(loaded, st.LoadedMultiphase)
+    assert isinstance(loaded, st.io.LoadedMultiphase)
     assert [p.name for p in loaded.problem.phases] == ["left", "right"] and loaded.problem.periodic
     # the guess: problems/passive-step.toml's solution, the passive gait (its objective IPOPT's zero)
     assert all(p["guess"]["name"] == "solution" and p["guess"]["objective"] < 1e-12 for p in loaded.metadata["phases"])
@@ -103,7 +103,7 @@ def test_leg_length_discrepancy_file_stride_is_asymmetric_and_balances_energy(fr
     losses = [kinetic(before.q[-1], before.v[-1], first) - kinetic(after.q[0], after.v[0], not first)
               for before, after, first in ((left, right, True), (right, left, False))]
     assert min(losses) > 0
-    gravity = (parameters.hip_mass + 2 * parameters.leg_mass) * st.walker.STANDARD_GRAVITY * math.sin(slope) * sum(steps)
+    gravity = (parameters.hip_mass + 2 * parameters.leg_mass) * st.walking.walker.STANDARD_GRAVITY * math.sin(slope) * sum(steps)
     assert abs(sum(works) + gravity - sum(losses)) < 5e-4, (works, gravity, losses)
 
 
@@ -146,8 +146,8 @@ def matched(found, expected, tolerance):
 
 @pytest.fixture(scope="module")
 def one_step():
-    problem = walk_phase(st.Walker.compass(), "one-step", periodic=True)
-    return st.solve_multistart(problem, st.linear_walker_guess(problem, math.radians(30), math.radians(90)),
+    problem = walk_phase(st.walking.Walker.compass(), "one-step", periodic=True)
+    return st.solve_multistart(problem, st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90)),
                                progress=False)
 
 
@@ -156,7 +156,7 @@ def test_equal_leg_passive_stride_multipliers_are_the_squares_of_one_steps(one_s
     its multipliers are the squares of the one-step passive gait's (found by `find_limit_cycle`
     on the single walker, separately). Tolerance: both Jacobians are central differences (error
     ~1e-8 per entry) and the eigenvalues are simple: 1e-6 (measured 2e-7)."""
-    pair = st.Walker.compass_pair()
+    pair = st.walking.Walker.compass_pair()
     problem = MultiphaseProblem([Phase(walk_phase(pair[0], "left")), Phase(walk_phase(pair[1], "right"))],
                                 periodic=True)
     guess = st.Guess(q=one_step.q.T, dt=one_step.dt, v=one_step.v.T)
@@ -165,7 +165,7 @@ def test_equal_leg_passive_stride_multipliers_are_the_squares_of_one_steps(one_s
     assert stability.kind == "passive" and stability.stable
     # the simulator's passive orbit and the collocated one differ by Hermite-Simpson's error at 14 intervals
     assert stability.distance_from_solution < 1e-4
-    one = st.find_limit_cycle(st.Walker.compass(), one_step.q[0], one_step.v[0])
+    one = st.walking.find_limit_cycle(st.walking.Walker.compass(), one_step.q[0], one_step.v[0])
     matched(stability.floquet_multipliers, one.floquet_multipliers ** 2, 1e-6)
     assert stability.cycle.periods == pytest.approx([one.period, one.period], abs=1e-9)
 
@@ -182,12 +182,12 @@ def test_equal_leg_actuated_stride_replay_multipliers_are_the_squares_of_one_ste
     nodes = 8
     def step(walker, name, periodic=False):
         problem = walk_phase(walker, name, periodic=periodic, nodes=nodes)
-        problem.constraints.append(st.Duration(0.6, 0.6))
+        problem.constraints.append(st.constraints.Duration(0.6, 0.6))
         return problem
 
-    walker, pair = st.Walker.compass(), st.Walker.compass_pair()
+    walker, pair = st.walking.Walker.compass(), st.walking.Walker.compass_pair()
     one_problem = step(walker, "one-step", periodic=True)
-    one = st.solve_multistart(one_problem, st.linear_walker_guess(one_problem, math.radians(30), math.radians(90)),
+    one = st.solve_multistart(one_problem, st.walking.linear_walker_guess(one_problem, math.radians(30), math.radians(90)),
                               progress=False)
     assert one.success and one.max_abs_torque > 0.1
     problem = MultiphaseProblem([Phase(step(pair[0], "left")), Phase(step(pair[1], "right"))], periodic=True)
@@ -196,7 +196,7 @@ def test_equal_leg_actuated_stride_replay_multipliers_are_the_squares_of_one_ste
     assert solution.success
     stability = stride_stability(solution, pair)
     assert stability.kind == "open-loop torque replay" and stability.stable is False
-    replay = st.find_limit_cycle(walker, one.q[0], one.v[0], torque_replay(walker, one.t, one.tau, list(one.actuated)),
+    replay = st.walking.find_limit_cycle(walker, one.q[0], one.v[0], torque_replay(walker, one.t, one.tau, list(one.actuated)),
                                  tolerance=REPLAY_TOLERANCE, max_step_time=2 * one.period)
     expected = replay.floquet_multipliers ** 2
     matched(stability.floquet_multipliers, expected, 1e-3 * np.abs(expected).max())
@@ -214,19 +214,19 @@ def test_period_two_stride_is_the_simulators_stable_attractor():
     one-step Jacobians at the orbit's two states from `poincare_jacobian`. Tolerance: each side is
     central differences (~1e-8 per entry, on entries up to ~10 here), multiplied or composed
     differently: measured 1.5e-6, so 1e-5."""
-    from spacetime.bifurcation import attractor, period_one_branch
-    from spacetime.simulate import simulate_step
+    from spacetime.walking.bifurcation import attractor, period_one_branch
+    from spacetime.walking.simulate import simulate_step
 
     slope = math.radians(4.6)
     period_one = period_one_branch(np.radians([3.0, 4.0, 4.6]))[-1]
     found = attractor(slope, period_one.q + 1e-4, period_one.v, transient=300, recorded=4)
     assert found.order == 2
-    walker = st.Walker.compass(slope=slope)
-    assert max(abs(st.find_limit_cycle(walker, period_one.q, period_one.v).floquet_multipliers)) > 1
+    walker = st.walking.Walker.compass(slope=slope)
+    assert max(abs(st.walking.find_limit_cycle(walker, period_one.q, period_one.v).floquet_multipliers)) > 1
     problem = MultiphaseProblem([Phase(walk_phase(walker, "first", nodes=31)),
                                  Phase(walk_phase(walker, "second", nodes=31))], periodic=True, name="period-two")
     step = simulate_step(walker, period_one.q, period_one.v, samples=61)
-    guesses = [st.guess_from_trajectory(problem.phases[0].problem, (step.t - step.t[0]) * s, step.q, step.v / s)
+    guesses = [st.problem.guess_from_trajectory(problem.phases[0].problem, (step.t - step.t[0]) * s, step.q, step.v / s)
                for s in (0.95, 1.05)]
     solution = solve_multiphase(problem, guesses, progress=False)
     assert solution.success and solution.max_abs_torque < 1e-6
@@ -265,7 +265,7 @@ def test_unequal_leg_replay_multipliers_are_those_of_the_two_steps_jacobians():
 
 def test_stride_stability_says_why_there_are_no_multipliers(one_step):
     """A motion that is not periodic, or whose phases have no walker, has no stride map."""
-    walker = st.Walker.compass()
+    walker = st.walking.Walker.compass()
     problem = MultiphaseProblem([Phase(walk_phase(walker, "a")), Phase(walk_phase(walker, "b"))])
     guess = st.Guess(q=one_step.q.T, dt=one_step.dt, v=one_step.v.T)
     solution = solve_multiphase(problem, [guess, guess], progress=False, ipopt={"max_iter": 0})
@@ -273,7 +273,7 @@ def test_stride_stability_says_why_there_are_no_multipliers(one_step):
     with pytest.raises(ProblemError, match="1 walkers for 2 phases"):
         stride_stability(solution, [walker])
     with pytest.raises(ProblemError, match="find_stride_cycle: 2 walkers, 1 torque laws"):
-        st.find_stride_cycle([walker, walker], one_step.q[0], one_step.v[0], [None])
+        st.walking.find_stride_cycle([walker, walker], one_step.q[0], one_step.v[0], [None])
 
 
 def test_solution_guess_is_another_files_solution_on_this_mesh(tmp_path):
@@ -483,7 +483,7 @@ def test_parameters_and_resume_are_single_phase(tmp_path, capsys):
 def test_shipped_stance_models_are_the_generators_pair():
     """models/leg_length_discrepancy_*_stance.urdf are `Walker.compass_pair`'s two models for a
     left leg of 0.97 m (regenerate rather than edit)."""
-    left, right = st.Walker.compass_pair(discrepancy())
+    left, right = st.walking.Walker.compass_pair(discrepancy())
     assert (ROOT / "models" / "leg_length_discrepancy_left_stance.urdf").read_text() == left.urdf
     assert (ROOT / "models" / "leg_length_discrepancy_right_stance.urdf").read_text() == right.urdf
     assert left.landing_urdf == right.urdf

@@ -21,10 +21,10 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.problem_file import load_problem
+from spacetime.io.problem_file import load_problem
 from spacetime.progress import Progress
 
-solve_module = importlib.import_module("spacetime.solve")
+solve_module = importlib.import_module("spacetime.solvers.solver")
 progress_module = importlib.import_module("spacetime.progress")
 
 
@@ -34,7 +34,7 @@ def walk():
 
 
 @dataclasses.dataclass(frozen=True)
-class UnboundedEffort(st.TorqueSquared):
+class UnboundedEffort(st.objectives.TorqueSquared):
     """The seed's effort, declaring no lower bound: a user module that says nothing about one."""
 
     lower_bound = None
@@ -42,7 +42,7 @@ class UnboundedEffort(st.TorqueSquared):
 
 
 @dataclasses.dataclass(frozen=True)
-class OffsetEffort(st.TorqueSquared):
+class OffsetEffort(st.objectives.TorqueSquared):
     """Effort plus 3, with a valid but loose bound as a method: 3 + sum tau^2 >= 2."""
 
     name = "offset_effort"
@@ -66,15 +66,15 @@ def test_objectives_declare_their_lower_bounds_and_the_problem_sums_them(walk):
     module) leaves the problem without one."""
     problem = walk.problem
     assert problem.lower_bound() == 0.0
-    assert with_objectives(problem, [st.TorqueSquared(weight=3.0), st.MinimumTime(weight=2.0)]).lower_bound() == (
+    assert with_objectives(problem, [st.objectives.TorqueSquared(weight=3.0), st.objectives.MinimumTime(weight=2.0)]).lower_bound() == (
         pytest.approx(2.0 * 0.1, abs=1e-15))
-    assert with_objectives(problem, [OffsetEffort(weight=0.5), st.TorqueRate()]).lower_bound() == 1.0
-    assert with_objectives(problem, [st.TorqueSquared(), st.MechanicalWork(work="absolute")]).lower_bound() == 0.0
-    assert with_objectives(problem, [st.TorqueSquared(), st.MechanicalWork(work="positive")]).lower_bound() is None
+    assert with_objectives(problem, [OffsetEffort(weight=0.5), st.objectives.TorqueRate()]).lower_bound() == 1.0
+    assert with_objectives(problem, [st.objectives.TorqueSquared(), st.objectives.MechanicalWork(work="absolute")]).lower_bound() == 0.0
+    assert with_objectives(problem, [st.objectives.TorqueSquared(), st.objectives.MechanicalWork(work="positive")]).lower_bound() is None
     assert with_objectives(problem, [UnboundedEffort()]).lower_bound() is None
 
     @dataclasses.dataclass(frozen=True)
-    class Broken(st.TorqueSquared):
+    class Broken(st.objectives.TorqueSquared):
         lower_bound = "zero"
         name = "broken"
 
@@ -228,7 +228,7 @@ def test_a_sweep_item_warm_started_into_a_local_minimum_falls_back_to_the_certif
     barrier): the warm solve converges there again. That is no longer the item's answer: it
     misses the bound 0, so the item is solved by the multistart, which certifies the passive gait,
     and its row says why."""
-    from spacetime.sweep import run_item
+    from spacetime.studies.sweep import run_item
 
     local = st.solve(walk.problem, st.Guess(q=walk.guess.q, dt=0.8333 / 19), solve_module.CAREFUL_BARRIER,
                      progress=False, check_discretisation=False)
@@ -250,9 +250,9 @@ def test_a_continuation_ending_in_a_local_minimum_falls_back_to_the_certified_mu
     20-node problem's local minimum (objective 6.7e-4, tests/test_checkpoint.py's cold solve).
     The continuation's answer is the certified multistart's instead, and says why; without the
     certificate it stays where the stage ended."""
-    kept = st.solve_continuation(walk.problem, walk.guess, [{"torque_squared": 1.0}], certify=False, progress=False)
+    kept = st.solvers.solve_continuation(walk.problem, walk.guess, [{"torque_squared": 1.0}], certify=False, progress=False)
     assert kept[-1].success and 1e-4 < kept[-1].objective < 1e-3 and not kept[-1].multistart
-    solutions = st.solve_continuation(walk.problem, walk.guess, [{"torque_squared": 1.0}], progress=False)
+    solutions = st.solvers.solve_continuation(walk.problem, walk.guess, [{"torque_squared": 1.0}], progress=False)
     last = solutions[-1]
     assert last.success and last.objective < 1e-12 and last.multistart["certified_start"] is not None
     assert last.multistart["fallback"].startswith("the continuation's last stage ended at objective 0.000667, above "

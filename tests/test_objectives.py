@@ -1,4 +1,4 @@
-"""Objective modules (spacetime.objectives) against closed forms, small solves, continuation and
+"""Objective modules (spacetime.problem.objectives) against closed forms, small solves, continuation and
 bad input.
 
 Values at a known motion are computed by handing a module numeric node quantities (a `Nodes`
@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.nlp import NLP
-from spacetime.transcription import Nodes
+from spacetime.nlp.nlp import NLP
+from spacetime.transcriptions.transcription import Nodes
 
 SLOPE = 0.0525
 # Compass walker (Goswami et al.): hip 10 kg at 1 m, two 5 kg legs with their masses at 0.5 m.
@@ -24,12 +24,12 @@ HIP_MASS, LEG_MASS, LEG_LENGTH, LEG_MASS_AT = 10.0, 5.0, 1.0, 0.5
 
 @pytest.fixture(scope="module")
 def walker():
-    return st.Walker.compass(slope=SLOPE)
+    return st.walking.Walker.compass(slope=SLOPE)
 
 
 @pytest.fixture(scope="module")
 def problem(walker):
-    return st.Problem(walker=walker, objectives=[st.TorqueSquared()])
+    return st.Problem(walker=walker, objectives=[st.objectives.TorqueSquared()])
 
 
 def numeric_nodes(q, v, a, tau, duration, dt_symbol=None):
@@ -71,8 +71,8 @@ def test_work_equals_the_change_of_mechanical_energy(walker, problem):
     ~1e-4 J of the integral (O(h^2) with |P''| ~ 1e3 W/s^2; measured 2e-5 J), 1e-3 J allowed."""
     t, q, v, a, tau = swinging_motion(walker)
     nodes = numeric_nodes(q, v, a, tau, t[-1])
-    positive = term(st.MechanicalWork(work="positive"), problem, nodes)
-    absolute = term(st.MechanicalWork(work="absolute"), problem, nodes)
+    positive = term(st.objectives.MechanicalWork(work="positive"), problem, nodes)
+    absolute = term(st.objectives.MechanicalWork(work="absolute"), problem, nodes)
     change = energy(walker, q[:, -1], v[:, -1]) - energy(walker, q[:, 0], v[:, 0])
     assert abs(change) > 1.0  # the motion does work: the check is not 0 = 0
     assert 2 * positive - absolute == pytest.approx(change, abs=1e-3)
@@ -88,9 +88,9 @@ def test_positive_and_absolute_work_within_the_smoothing_of_the_exact_ones(walke
     exact_positive = np.trapezoid(np.maximum(power, 0), t, axis=1).sum()
     exact_absolute = np.trapezoid(np.abs(power), t, axis=1).sum()
     bound = epsilon * t[-1] * 2
-    assert abs(term(st.MechanicalWork(work="positive", epsilon=epsilon), problem, nodes) - exact_positive) <= bound
-    assert abs(term(st.MechanicalWork(work="absolute", epsilon=epsilon), problem, nodes) - exact_absolute) <= bound
-    hip = term(st.MechanicalWork(work="absolute", joints=["hip_joint"], epsilon=1e-6), problem, nodes)
+    assert abs(term(st.objectives.MechanicalWork(work="positive", epsilon=epsilon), problem, nodes) - exact_positive) <= bound
+    assert abs(term(st.objectives.MechanicalWork(work="absolute", epsilon=epsilon), problem, nodes) - exact_absolute) <= bound
+    hip = term(st.objectives.MechanicalWork(work="absolute", joints=["hip_joint"], epsilon=1e-6), problem, nodes)
     assert hip == pytest.approx(np.trapezoid(np.abs(power[1]), t), abs=1e-5)
 
 
@@ -101,10 +101,10 @@ def test_cost_of_transport_is_positive_work_over_weight_times_step_length(walker
     alpha = 0.2
     q[:, -1] = [alpha, -2 * alpha]
     nodes = numeric_nodes(q, v, a, tau, t[-1])
-    positive = term(st.MechanicalWork(work="positive"), problem, nodes)
+    positive = term(st.objectives.MechanicalWork(work="positive"), problem, nodes)
     weight = (HIP_MASS + 2 * LEG_MASS) * 9.81
     expected = positive / (weight * 2 * LEG_LENGTH * math.sin(alpha))
-    assert term(st.MechanicalWork(work="cost_of_transport"), problem, nodes) == pytest.approx(expected, rel=1e-3)
+    assert term(st.objectives.MechanicalWork(work="cost_of_transport"), problem, nodes) == pytest.approx(expected, rel=1e-3)
 
 
 def test_torque_rate_of_linearly_varying_torques_is_slope_squared_times_duration(walker, problem):
@@ -113,14 +113,14 @@ def test_torque_rate_of_linearly_varying_torques_is_slope_squared_times_duration
     t = np.linspace(0, duration, n)
     zeros = np.zeros((2, n))
     nodes = numeric_nodes(zeros, zeros, zeros, slopes * t, duration)
-    assert term(st.TorqueRate(), problem, nodes) == pytest.approx((9 + 25) * duration, rel=1e-12)
-    assert term(st.TorqueRate(joints=["hip_joint"], weight=2), problem, nodes) == pytest.approx(2 * 25 * duration)
+    assert term(st.objectives.TorqueRate(), problem, nodes) == pytest.approx((9 + 25) * duration, rel=1e-12)
+    assert term(st.objectives.TorqueRate(joints=["hip_joint"], weight=2), problem, nodes) == pytest.approx(2 * 25 * duration)
 
 
 def test_minimum_time_is_the_weighted_duration(problem):
     zeros = np.zeros((2, 11))
     nodes = numeric_nodes(zeros, zeros, zeros, zeros, 0.63)
-    assert term(st.MinimumTime(weight=3.0), problem, nodes) == pytest.approx(3 * 0.63, rel=1e-12)
+    assert term(st.objectives.MinimumTime(weight=3.0), problem, nodes) == pytest.approx(3 * 0.63, rel=1e-12)
 
 
 def test_center_of_mass_terms_of_a_rigid_rotation(walker, problem):
@@ -134,9 +134,9 @@ def test_center_of_mass_terms_of_a_rigid_rotation(walker, problem):
     v = np.vstack([np.full(n, w), np.zeros(n)])
     zeros = np.zeros((2, n))
     nodes = numeric_nodes(q, v, zeros, zeros, duration)
-    assert term(st.CenterOfMass("velocity"), problem, nodes) == pytest.approx((r * w) ** 2 * duration, rel=1e-9)
+    assert term(st.objectives.CenterOfMass("velocity"), problem, nodes) == pytest.approx((r * w) ** 2 * duration, rel=1e-9)
     upright = numeric_nodes(zeros, zeros, zeros, zeros, duration)
-    assert term(st.CenterOfMass("height", height=0.7), problem, upright) == pytest.approx(
+    assert term(st.objectives.CenterOfMass("height", height=0.7), problem, upright) == pytest.approx(
         (r - 0.7) ** 2 * duration, rel=1e-9)
 
 
@@ -146,9 +146,9 @@ def test_tracking_the_reference_itself_is_zero_and_a_shift_costs_its_square(walk
     t, q, v, a, tau = swinging_motion(walker, n=41)
     nodes = numeric_nodes(q, v, a, tau, t[-1])
     joints = ["root_joint", "hip_joint"]
-    assert term(st.Tracking(joints=joints, times=t, values=q.T), problem, nodes) == pytest.approx(0, abs=1e-14)
+    assert term(st.objectives.Tracking(joints=joints, times=t, values=q.T), problem, nodes) == pytest.approx(0, abs=1e-14)
     c = 0.05
-    shifted = st.Tracking(joints=joints, times=t + 2.0, values=q.T + c)  # the reference's own clock
+    shifted = st.objectives.Tracking(joints=joints, times=t + 2.0, values=q.T + c)  # the reference's own clock
     assert term(shifted, problem, nodes) == pytest.approx(2 * c**2 * t[-1], rel=1e-9)
 
 
@@ -164,7 +164,7 @@ def test_tracking_interpolates_at_symbolic_node_times(walker, problem):
     zeros = np.zeros((2, n))
     nodes = numeric_nodes(q, zeros, zeros, zeros, None, dt_symbol=dt)
     nlp = NLP()
-    st.Tracking(joints=["root_joint"], times=reference_t, values=reference_q).add(problem, nodes, nlp)
+    st.objectives.Tracking(joints=["root_joint"], times=reference_t, values=reference_q).add(problem, nodes, nlp)
     value = casadi.Function("f", [dt], [nlp.objective_terms[0][1]])
     for duration in (0.45, 0.8, 1.3):
         t = np.linspace(0, duration, n)
@@ -183,9 +183,9 @@ def test_frame_tracking_of_the_hip_path(walker, problem):
     nodes = numeric_nodes(q, zeros, zeros, zeros, duration)
     frame = [f for f in walker.model.frame_names if "hip" in f][0]
     path = np.column_stack([LEG_LENGTH * np.sin(stance), LEG_LENGTH * np.cos(stance)])
-    module = st.FrameTracking(frame=frame, axes="xz", times=t, values=path)
+    module = st.objectives.FrameTracking(frame=frame, axes="xz", times=t, values=path)
     assert term(module, problem, nodes) == pytest.approx(0, abs=1e-14)
-    lifted = st.FrameTracking(frame=frame, axes="z", times=t, values=path[:, 1] + 0.1)
+    lifted = st.objectives.FrameTracking(frame=frame, axes="z", times=t, values=path[:, 1] + 0.1)
     assert term(lifted, problem, nodes) == pytest.approx(0.01 * duration, rel=1e-9)
 
 
@@ -195,7 +195,7 @@ def test_tracking_reads_csv_and_mot_files(tmp_path, walker, problem):
     t, q, v, a, tau = swinging_motion(walker, n=41)
     nodes = numeric_nodes(q, v, a, tau, t[-1])
     joints = ["root_joint", "hip_joint"]
-    expected = term(st.Tracking(joints=joints, times=t, values=q.T + 0.02), problem, nodes)
+    expected = term(st.objectives.Tracking(joints=joints, times=t, values=q.T + 0.02), problem, nodes)
     csv = tmp_path / "reference.csv"
     csv.write_text("time,hip_joint,root_joint\n" + "\n".join(
         f"{t[k]:.17g},{q[1, k] + 0.02:.17g},{q[0, k] + 0.02:.17g}" for k in range(t.size)))
@@ -204,28 +204,28 @@ def test_tracking_reads_csv_and_mot_files(tmp_path, walker, problem):
                    + "\n".join(f"{t[k]:.17g}\t{math.degrees(q[0, k] + 0.02):.17g}\t{math.degrees(q[1, k] + 0.02):.17g}"
                                for k in range(t.size)))
     for path in (csv, mot):
-        assert term(st.Tracking(joints=joints, file=str(path)), problem, nodes) == pytest.approx(expected, rel=1e-9)
+        assert term(st.objectives.Tracking(joints=joints, file=str(path)), problem, nodes) == pytest.approx(expected, rel=1e-9)
 
 
 # --- solves -------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def passive(walker):
     """The passive gait from the hybrid simulator (tests/test_limit_cycle.py checks it)."""
-    return st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
+    return st.walking.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
 
 
 def downhill_walk(walker, objectives, transcription):
     """problems/downhill-walk.toml's constraints with the given objectives."""
     return st.Problem(
         walker=walker, transcription=transcription, name="downhill-walk", objectives=objectives,
-        constraints=[st.JointRange("root_joint", -math.pi / 2, math.pi / 2),
-                     st.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                     st.SwingFootClearance()])
+        constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                     st.constraints.SwingFootClearance()])
 
 
 def passive_tracking(passive):
-    return st.Tracking(joints=["root_joint", "hip_joint"], times=passive.step.t - passive.step.t[0],
+    return st.objectives.Tracking(joints=["root_joint", "hip_joint"], times=passive.step.t - passive.step.t[0],
                        values=passive.step.q)
 
 
@@ -241,8 +241,8 @@ def test_tracking_the_simulated_passive_gait_reproduces_it(walker, passive):
     continuous gait exactly) from the seed's 1-degree guess, trapezoidal at 40 nodes: the step is
     the passive one to 1e-3 rad (measured 5e-4: the O(dt^2) discretisation error at 40 nodes) and
     1e-3 s in period (measured 4e-4 s), with torques under 0.02 N m (measured 5e-3)."""
-    problem = downhill_walk(walker, [passive_tracking(passive), st.TorqueSquared(weight=1e-4)], st.Trapezoidal(40))
-    solution = st.solve(problem, st.linear_walker_guess(problem, math.radians(1), math.radians(3)), progress=False)
+    problem = downhill_walk(walker, [passive_tracking(passive), st.objectives.TorqueSquared(weight=1e-4)], st.transcriptions.Trapezoidal(40))
+    solution = st.solve(problem, st.walking.linear_walker_guess(problem, math.radians(1), math.radians(3)), progress=False)
     assert solution.success, solution.status
     assert deviation_from(passive, solution) < 1e-3
     assert solution.period == pytest.approx(passive.period, abs=1e-3)
@@ -256,8 +256,8 @@ def test_minimum_positive_work_downhill_is_zero(walker):
     the passive gait: braking (negative work) is free in this measure, and the smoothed term is
     even slightly below zero for it (-epsilon/2 per joint and second), so IPOPT found a 1 s step
     that brakes with torques of hundreds of N m; add effort to choose among such gaits."""
-    problem = downhill_walk(walker, [st.MechanicalWork("positive")], st.Trapezoidal(40))
-    solution = st.solve(problem, st.linear_walker_guess(problem, math.radians(1), math.radians(3)), progress=False)
+    problem = downhill_walk(walker, [st.objectives.MechanicalWork("positive")], st.transcriptions.Trapezoidal(40))
+    solution = st.solve(problem, st.walking.linear_walker_guess(problem, math.radians(1), math.radians(3)), progress=False)
     assert solution.success, solution.status
     power = solution.tau * solution.v
     assert np.trapezoid(np.maximum(power, 0), solution.t, axis=0).sum() < 1e-3
@@ -272,11 +272,11 @@ def test_continuation_from_tracking_to_effort_finds_the_passive_gait(walker, pas
     8e-5) with torques under 1e-6 N m (measured 4e-11). IPOPT reports Error_In_Step_Computation
     at that exact zero-cost point (objective 1e-19), so the last stage is checked by its
     constraints (violation under 1e-10, measured 1e-14) and the simulator, not by its status."""
-    problem = downhill_walk(walker, [passive_tracking(passive), st.TorqueSquared()], st.FiniteDifferences(100))
-    guess = st.linear_walker_guess(problem, math.radians(30), math.radians(90))
-    direct = st.solve(st.with_weights(problem, {"tracking": 0.0}), guess, progress=False)
+    problem = downhill_walk(walker, [passive_tracking(passive), st.objectives.TorqueSquared()], st.transcriptions.FiniteDifferences(100))
+    guess = st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90))
+    direct = st.solve(st.solvers.with_weights(problem, {"tracking": 0.0}), guess, progress=False)
     assert direct.max_abs_torque > 0.1  # the local minimum: the continuation has something to improve on
-    first, last = st.solve_continuation(problem, guess, [{"tracking": 1.0, "torque_squared": 1e-4},
+    first, last = st.solvers.solve_continuation(problem, guess, [{"tracking": 1.0, "torque_squared": 1e-4},
                                                          {"tracking": 0.0, "torque_squared": 1.0}], progress=False)
     assert first.success, first.status
     assert last.max_constraint_violation < 1e-10
@@ -287,23 +287,23 @@ def test_continuation_from_tracking_to_effort_finds_the_passive_gait(walker, pas
 
 # --- bad input ----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("make, message", [
-    (lambda: st.MechanicalWork("total"), "mechanical_work: unknown work 'total'; choose one of absolute, positive, "
+    (lambda: st.objectives.MechanicalWork("total"), "mechanical_work: unknown work 'total'; choose one of absolute, positive, "
                                          "cost_of_transport"),
-    (lambda: st.MechanicalWork(epsilon=0), "mechanical_work: epsilon must be a positive power (W), got 0"),
-    (lambda: st.TorqueRate(weight=-1), "torque_rate: weight must be a non-negative number, got -1"),
-    (lambda: st.MinimumTime(weight=-0.5), "minimum_time: weight must be a non-negative number, got -0.5"),
-    (lambda: st.CenterOfMass("speed"), "center_of_mass: unknown term 'speed'; choose one of velocity, height"),
-    (lambda: st.Tracking(joints=["hip_joint"]), "tracking: give the reference either as times and values or as a file"),
-    (lambda: st.Tracking(joints=["hip_joint"], times=[0, 1]), "tracking: give both times (s) and values"),
-    (lambda: st.Tracking(joints=["hip_joint", "root_joint"], times=[0, 1, 2], values=[[0, 0], [1, 1]]),
+    (lambda: st.objectives.MechanicalWork(epsilon=0), "mechanical_work: epsilon must be a positive power (W), got 0"),
+    (lambda: st.objectives.TorqueRate(weight=-1), "torque_rate: weight must be a non-negative number, got -1"),
+    (lambda: st.objectives.MinimumTime(weight=-0.5), "minimum_time: weight must be a non-negative number, got -0.5"),
+    (lambda: st.objectives.CenterOfMass("speed"), "center_of_mass: unknown term 'speed'; choose one of velocity, height"),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"]), "tracking: give the reference either as times and values or as a file"),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"], times=[0, 1]), "tracking: give both times (s) and values"),
+    (lambda: st.objectives.Tracking(joints=["hip_joint", "root_joint"], times=[0, 1, 2], values=[[0, 0], [1, 1]]),
      "tracking: values must have one row per time and one column per tracked coordinate, shape (3, 2); got (2, 2)"),
-    (lambda: st.Tracking(joints=["hip_joint"], times=[[0, 1]], values=[0, 1]),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"], times=[[0, 1]], values=[0, 1]),
      "tracking: times must be a list of at least two instants (s), got shape (1, 2)"),
-    (lambda: st.Tracking(joints=["hip_joint"], times=[0, 1, 1], values=[0, 1, 2]), "tracking: times must increase strictly"),
-    (lambda: st.Tracking(joints=["hip_joint"], times=[0, 1], values=[0, 1], weight=-2),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"], times=[0, 1, 1], values=[0, 1, 2]), "tracking: times must increase strictly"),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"], times=[0, 1], values=[0, 1], weight=-2),
      "tracking: weight must be a non-negative number, got -2"),
-    (lambda: st.Tracking(joints=["hip_joint"], file="missing.csv"), "tracking: no reference file missing.csv"),
-    (lambda: st.FrameTracking(frame="hip", axes="xw", times=[0, 1], values=[0, 1]),
+    (lambda: st.objectives.Tracking(joints=["hip_joint"], file="missing.csv"), "tracking: no reference file missing.csv"),
+    (lambda: st.objectives.FrameTracking(frame="hip", axes="xw", times=[0, 1], values=[0, 1]),
      "frame_tracking(hip): axes must be distinct letters among x, y, z, got 'xw'"),
 ])
 def test_bad_settings_are_refused_in_one_line(make, message):
@@ -317,12 +317,12 @@ def test_unknown_joints_and_walkerless_cost_of_transport_are_refused(walker, pro
     nodes = numeric_nodes(zeros, zeros, zeros, zeros, 0.5)
     with pytest.raises(st.ProblemError, match=r"^torque_rate: \['knee'\] are not actuated joints; choose among "
                                               r"root_joint, hip_joint$"):
-        term(st.TorqueRate(joints=["knee"]), problem, nodes)
+        term(st.objectives.TorqueRate(joints=["knee"]), problem, nodes)
     with pytest.raises(st.ProblemError, match=r"^tracking: \['knee'\] are not one-DoF joints of the model"):
-        term(st.Tracking(joints=["knee"], times=[0, 1], values=[0, 1]), problem, nodes)
-    no_walker = st.Problem(model=walker.model, objectives=[st.TorqueSquared()], name="pendulum")
+        term(st.objectives.Tracking(joints=["knee"], times=[0, 1], values=[0, 1]), problem, nodes)
+    no_walker = st.Problem(model=walker.model, objectives=[st.objectives.TorqueSquared()], name="pendulum")
     with pytest.raises(st.ProblemError, match="^pendulum: mechanical_work work 'cost_of_transport' needs a walker"):
-        term(st.MechanicalWork("cost_of_transport"), no_walker, nodes)
+        term(st.objectives.MechanicalWork("cost_of_transport"), no_walker, nodes)
 
 
 def test_bad_reference_files_and_continuation_weights(tmp_path, problem):
@@ -330,23 +330,23 @@ def test_bad_reference_files_and_continuation_weights(tmp_path, problem):
     csv.write_text("time,knee\n0,1\n1,2\n")
     with pytest.raises(st.ProblemError, match=r"^tracking: .*reference.csv has no column \['hip_joint'\]; its "
                                               r"columns: time, knee$"):
-        st.Tracking(joints=["hip_joint"], file=str(csv))
+        st.objectives.Tracking(joints=["hip_joint"], file=str(csv))
     with pytest.raises(st.ProblemError, match=r"^problem: continuation weights for objectives \['tracking'\] the "
                                               r"problem does not have; its objectives: torque_squared$"):
-        st.with_weights(problem, {"tracking": 1.0})
+        st.solvers.with_weights(problem, {"tracking": 1.0})
     with pytest.raises(st.ProblemError, match="^torque_squared: weight must be a non-negative number, got -1"):
-        st.with_weights(problem, {"torque_squared": -1})
+        st.solvers.with_weights(problem, {"torque_squared": -1})
 
 
 def test_sx_and_mx_builds_give_the_same_objective(walker, passive):
     """Every new module is marked mx_ready: the problem built with casadi.MX symbols has the same
     objective at the guess as with SX (to rounding), so the MX path is no other formula."""
-    objectives = [st.MechanicalWork("absolute"), st.MechanicalWork("cost_of_transport"), st.TorqueRate(),
-                  st.MinimumTime(), st.CenterOfMass("velocity"), passive_tracking(passive),
-                  st.FrameTracking(frame="hip", axes="z", times=[0, 1], values=[0.9, 1.0])]
-    problem = downhill_walk(walker, objectives, st.Trapezoidal(11))
+    objectives = [st.objectives.MechanicalWork("absolute"), st.objectives.MechanicalWork("cost_of_transport"), st.objectives.TorqueRate(),
+                  st.objectives.MinimumTime(), st.objectives.CenterOfMass("velocity"), passive_tracking(passive),
+                  st.objectives.FrameTracking(frame="hip", axes="z", times=[0, 1], values=[0.9, 1.0])]
+    problem = downhill_walk(walker, objectives, st.transcriptions.Trapezoidal(11))
     assert problem.symbols() is casadi.MX
-    guess = st.linear_walker_guess(problem, 0.3, 1.0)
+    guess = st.walking.linear_walker_guess(problem, 0.3, 1.0)
     values = []
     for symbols in (casadi.SX, casadi.MX):
         nlp, _ = problem.build(guess, symbols)

@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime import codegen
-from spacetime import model as model_module
-from spacetime.nlp import NLP
+from spacetime.nlp import codegen
+from spacetime.model import model as model_module
+from spacetime.nlp.nlp import NLP
 
 from conftest import subprocess_environment
 
-solve_module = importlib.import_module("spacetime.solve")
+solve_module = importlib.import_module("spacetime.solvers.solver")
 
 
 @pytest.fixture
@@ -46,16 +46,16 @@ def fresh_solvers(monkeypatch):
 def downhill_walk(transcription):
     """problems/downhill-walk.toml's problem."""
     return st.Problem(
-        walker=st.Walker.compass(slope=0.0525), transcription=transcription, name="downhill-walk",
-        constraints=[st.JointRange("root_joint", -math.pi / 2, math.pi / 2),
-                     st.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                     st.SwingFootClearance()],
-        objectives=[st.TorqueSquared()])
+        walker=st.walking.Walker.compass(slope=0.0525), transcription=transcription, name="downhill-walk",
+        constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                     st.constraints.SwingFootClearance()],
+        objectives=[st.objectives.TorqueSquared()])
 
 
 def guess(problem):
-    return st.linear_walker_guess(problem, math.radians(30), math.radians(90))
+    return st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90))
 
 
 def lagrangian_derivatives(nlp: NLP):
@@ -66,7 +66,7 @@ def lagrangian_derivatives(nlp: NLP):
     return casadi.Function("derivatives", [x, lam], [f, g, casadi.jacobian(g, x), hessian])
 
 
-@pytest.mark.parametrize("transcription", [st.Trapezoidal(12), st.FiniteDifferences(12), st.HermiteSimpson(7)],
+@pytest.mark.parametrize("transcription", [st.transcriptions.Trapezoidal(12), st.transcriptions.FiniteDifferences(12), st.transcriptions.HermiteSimpson(7)],
                          ids=lambda t: t.name)
 def test_mx_assembly_is_the_sx_nlp(transcription):
     """The built-in transcription and modules are MX-ready, so problems build with MX by default;
@@ -91,14 +91,14 @@ def test_mx_assembly_is_the_sx_nlp(transcription):
 def test_a_module_that_is_not_mx_ready_gets_sx(fresh_solvers):
     """Old modules (written for SX, `mx_ready` not set) keep working: the problem is built with SX."""
 
-    class OldTorqueSquared(st.TorqueSquared):
+    class OldTorqueSquared(st.objectives.TorqueSquared):
         mx_ready = False
 
         def add(self, problem, nodes, nlp):
             nlp.minimize(self.name, casadi.SX(0) + casadi.sumsqr(nodes.tau))  # SX only
 
-    problem = st.Problem(walker=st.Walker.compass(), transcription=st.Trapezoidal(10),
-                         constraints=[st.Duration(0.5, 0.5)], objectives=[OldTorqueSquared()])
+    problem = st.Problem(walker=st.walking.Walker.compass(), transcription=st.transcriptions.Trapezoidal(10),
+                         constraints=[st.constraints.Duration(0.5, 0.5)], objectives=[OldTorqueSquared()])
     assert problem.symbols() is casadi.SX
     nlp, _ = problem.build(guess(problem))
     assert isinstance(nlp.x, casadi.SX)
@@ -114,7 +114,7 @@ def test_a_repeated_structure_reuses_its_derivatives(fresh_solvers):
     """A second solve of the same problem and another IPOPT option set share the derivative
     functions of the first (one entry), with one solver per option set; and they give the numbers a
     solver built from nothing gives (the same IPOPT run: equal iterations, x to 1e-12)."""
-    problem = downhill_walk(st.Trapezoidal(20))
+    problem = downhill_walk(st.transcriptions.Trapezoidal(20))
     first = st.solve(problem, guess(problem), progress=False, compiled=False)
     again = st.solve(problem, guess(problem), progress=False, compiled=False)
     monotone = st.solve(problem, guess(problem), {"mu_strategy": "monotone"}, progress=False, compiled=False)
@@ -135,7 +135,7 @@ def test_model_functions_are_shared_by_models_of_the_same_content():
     new model content and gets its own function (so the Model's promise still holds): at rest,
     the torques scale with gravity (to 1e-12, rounding)."""
     model_module._BUILT.clear()
-    urdf = st.compass_walker_urdf(st.CompassWalkerParameters())
+    urdf = st.model.compass_walker_urdf(st.model.CompassWalkerParameters())
     first, second = (st.Model.from_urdf(urdf, root="revolute-y") for _ in range(2))
     assert first is not second
     first.inverse_dynamics, second.inverse_dynamics
@@ -152,7 +152,7 @@ def test_model_functions_are_shared_by_models_of_the_same_content():
 def test_compiled_function_equals_the_plain_one(cache):
     """The compass walker's inverse dynamics compiled: the same torques as CasADi's virtual machine
     to 1e-13 N m at random states, and the second request loads the library instead of compiling."""
-    walker = st.Walker.compass()
+    walker = st.walking.Walker.compass()
     plain = walker.model.inverse_dynamics
     compiled = codegen.compile_function(plain)
     rng = np.random.default_rng(0)
@@ -222,7 +222,7 @@ def test_a_missing_compiler_is_a_clear_error(cache, monkeypatch, fresh_solvers, 
     monkeypatch.setenv("CC", "/nonexistent/cc")
     with pytest.raises(st.CompileError, match="compiling spacetime_test_function failed"):
         codegen.compile_function(small_function())
-    problem = downhill_walk(st.Trapezoidal(10))
+    problem = downhill_walk(st.transcriptions.Trapezoidal(10))
     with pytest.raises(st.SolverError, match="downhill-walk: compiled functions unavailable: compiling nlp failed"):
         st.solve(problem, guess(problem), progress=False, compiled=True)
     solution = st.solve(problem, guess(problem), progress=False, compiled=None)
@@ -235,7 +235,7 @@ def test_compiled_solve_gives_the_plain_solution(cache, fresh_solvers, monkeypat
     CasADi (equal iterations, objective to 1e-12 relative, x to 1e-9: IPOPT's 1e-10 tolerance
     amplifies rounding differences by at most ~10 over 20 iterations). Then, with every
     in-process cache emptied, a new solve loads the library from disk instead of compiling."""
-    problem = downhill_walk(st.Trapezoidal(30))
+    problem = downhill_walk(st.transcriptions.Trapezoidal(30))
     plain = st.solve(problem, guess(problem), progress=False, compiled=False)
     compiled = st.solve(problem, guess(problem), progress=False, compiled=True)
     assert compiled.iterations == plain.iterations
@@ -255,7 +255,7 @@ def test_two_processes_compiling_the_same_function(cache):
     both get the right numbers, and the cache holds one library and no temporary files."""
     script = textwrap.dedent("""
         import casadi, numpy as np
-        from spacetime import codegen
+        from spacetime.nlp import codegen
         x = casadi.SX.sym("x", 3)
         f = codegen.compile_function(casadi.Function("shared", [x], [casadi.cos(x) * 3]))
         print(float(np.abs(np.array(f([0.1, 0.2, 0.3])).ravel() - 3 * np.cos([0.1, 0.2, 0.3])).max()))

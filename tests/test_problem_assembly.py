@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime import modules
-from spacetime.constraints import Duration, FixedState, JointRange, Periodicity
-from spacetime.objectives import TorqueSquared
-from spacetime.problem import Problem, linear_walker_guess
-from spacetime.solve import solve
-from spacetime.transcription import FiniteDifferences, Guess, difference_matrices
-from spacetime.walker import Walker
+from spacetime.problem import modules
+from spacetime.problem.constraints import Duration, FixedState, JointRange, Periodicity
+from spacetime.problem.objectives import TorqueSquared
+from spacetime.problem.problem import Problem, linear_walker_guess
+from spacetime.solvers.solver import solve
+from spacetime.transcriptions.transcription import FiniteDifferences, Guess, difference_matrices
+from spacetime.walking.walker import Walker
 
 
 def test_difference_matrices_are_exact_on_quadratics():

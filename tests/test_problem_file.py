@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.problem_file import available_problems, find_problem, load_problem, problems_folder
+from spacetime.io.problem_file import available_problems, find_problem, load_problem, problems_folder
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 URDF = ROOT / "models" / "compass_walker.urdf"
@@ -21,15 +21,15 @@ def python_downhill_walk(nodes: int, slope: float = 0.0525) -> tuple[st.Problem,
     """The seed's downhill-walking problem written in Python, as the issue states it: the same
     modules as problems/downhill-walk.toml, which must be changed together with this."""
     degrees = math.radians
-    walker = st.Walker.compass(slope=slope)
+    walker = st.walking.Walker.compass(slope=slope)
     problem = st.Problem(
-        walker=walker, transcription=st.Trapezoidal(nodes), name="downhill-walk",
-        constraints=[st.JointRange("root_joint", -degrees(90), degrees(90)),
-                     st.JointRange("hip_joint", -degrees(90), degrees(90)),
-                     st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                     st.SwingFootClearance()],
-        objectives=[st.TorqueSquared()])
-    return problem, st.linear_walker_guess(problem, degrees(30), degrees(90))
+        walker=walker, transcription=st.transcriptions.Trapezoidal(nodes), name="downhill-walk",
+        constraints=[st.constraints.JointRange("root_joint", -degrees(90), degrees(90)),
+                     st.constraints.JointRange("hip_joint", -degrees(90), degrees(90)),
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                     st.constraints.SwingFootClearance()],
+        objectives=[st.objectives.TorqueSquared()])
+    return problem, st.walking.linear_walker_guess(problem, degrees(30), degrees(90))
 
 
 def nlp_at_guess(problem: st.Problem, guess: st.Guess) -> dict[str, np.ndarray]:
@@ -84,7 +84,7 @@ def test_a_user_module_named_package_module_class(tmp_path, monkeypatch):
     (tests/test_problem_file_safety.py: refused otherwise, and by entry points)."""
     (tmp_path / "my_effort.py").write_text(textwrap.dedent("""
         from dataclasses import dataclass
-        from spacetime.objectives import TorqueSquared
+        from spacetime.problem.objectives import TorqueSquared
 
         @dataclass(frozen=True)
         class HipEffort(TorqueSquared):

@@ -9,9 +9,9 @@ import textwrap
 import pytest
 
 import spacetime as st
-from spacetime import modules
+from spacetime.problem import modules
 from spacetime.cli import main
-from spacetime.problem_file import load_problem, problem_parameters
+from spacetime.io.problem_file import load_problem, problem_parameters
 
 from test_problem_file import BASE, write
 
@@ -19,7 +19,7 @@ from test_problem_file import BASE, write
 SIDE_EFFECT = textwrap.dedent("""
     import pathlib
     from dataclasses import dataclass
-    from spacetime.objectives import TorqueSquared
+    from spacetime.problem.objectives import TorqueSquared
 
     pathlib.Path(__file__).with_name("{marker}").write_text("imported")
 
@@ -100,7 +100,7 @@ def test_cli_solve_allow_module(tmp_path, monkeypatch, capsys):
 
 def installed_distribution(tmp_path, monkeypatch, module: str, entry: str) -> "pathlib.Path":
     """An installed distribution, as importlib.metadata sees one: a .dist-info folder with a
-    `spacetime.modules` entry point `entry` = module:Effort, on sys.path beside the module."""
+    `spacetime.problem.modules` entry point `entry` = module:Effort, on sys.path beside the module."""
     marker = user_module(tmp_path, monkeypatch, module, name=entry)
     info = tmp_path / f"{module}_dist-1.0.dist-info"
     info.mkdir()
@@ -110,7 +110,7 @@ def installed_distribution(tmp_path, monkeypatch, module: str, entry: str) -> "p
 
 
 def test_entry_point_modules_are_named_in_files(tmp_path, monkeypatch):
-    """An installed package's `spacetime.modules` entry point: usable by its name (and by its
+    """An installed package's `spacetime.problem.modules` entry point: usable by its name (and by its
     'module:Class' value) without an opt-in, listed among the known modules, and loaded only when
     a file names it."""
     marker = installed_distribution(tmp_path, monkeypatch, "side_effect_d", "installed_effort")
@@ -145,10 +145,10 @@ def test_a_broken_entry_point_is_one_line(tmp_path, monkeypatch):
     ("[1]", (), r"a module name must be a non-empty string, got an array of 1"),
     ('".relative:Effort"', ["relative"], r"module '.relative:Effort': expected 'package.module:Class', an absolute"),
     ('"pkg:"', ["pkg"], r"module 'pkg:': expected 'package.module:Class'"),
-    ('"spacetime.modules:Module"', (), r"would import 'spacetime.modules'"),
-    ('"spacetime.modules:Module"', ["spacetime"], r"'spacetime.modules:Module' is not a usable module: a module is a "
+    ('"spacetime.problem.modules:Module"', (), r"would import 'spacetime.problem.modules'"),
+    ('"spacetime.problem.modules:Module"', ["spacetime"], r"'spacetime.problem.modules:Module' is not a usable module: a module is a "
                                                   r"dataclass subclass of spacetime.Module with a name and kind"),
-    ('"spacetime.constraints:_JointQuantityRange"', ["spacetime"], r"is not a usable module"),
+    ('"spacetime.problem.constraints:_JointQuantityRange"', ["spacetime"], r"is not a usable module"),
     ('"os:path"', ["os"], r"'os:path' is not a spacetime Module subclass"),
     ('"no_such_module_xyz:Effort"', ["no_such_module_xyz"], r"cannot be imported: ModuleNotFoundError"),
     ('"broken_syntax_xyz:Effort"', ["broken_syntax_xyz"], r"cannot be imported: SyntaxError: "),
@@ -234,8 +234,8 @@ def test_every_registered_parameter_has_a_checked_type():
     """Generic, not per module: every init field of every registered module (and transcription,
     and Contact) resolves to a declared type that a strict validator checks; a field whose hint
     did not resolve would be silently unchecked."""
-    from spacetime.contacts import Contact
-    from spacetime.transcription import TRANSCRIPTIONS
+    from spacetime.problem.contacts import Contact
+    from spacetime.transcriptions.registry import TRANSCRIPTIONS
 
     classes = [*modules.REGISTRY.values(), *TRANSCRIPTIONS.values(), Contact]
     for cls in classes:
@@ -281,7 +281,7 @@ def test_an_unresolvable_annotation_leaves_the_other_fields_checked(tmp_path, mo
     (tmp_path / "side_effect_f.py").write_text(textwrap.dedent("""
         from __future__ import annotations
         from dataclasses import dataclass
-        from spacetime.objectives import TorqueSquared
+        from spacetime.problem.objectives import TorqueSquared
 
         @dataclass(frozen=True)
         class Odd(TorqueSquared):

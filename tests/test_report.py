@@ -11,7 +11,7 @@ from PIL import Image
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.plots import PLOTS, plots_for
+from spacetime.views.plots import PLOTS, plots_for
 
 XML_NAMESPACES = {"http://www.w3.org/1999/xhtml", "http://www.w3.org/2000/svg"}  # names, never fetched
 
@@ -31,7 +31,7 @@ def test_simulate_writes_the_report_its_plots_and_the_motion_file(passive):
     for name in names:
         with Image.open(folder / "plots" / f"{name}.png") as image:
             assert image.format == "PNG" and image.size[0] >= 700  # 150 dpi figures
-    header, labels, table = st.read_opensim_motion(folder / "trajectory.mot")
+    header, labels, table = st.io.read_opensim_motion(folder / "trajectory.mot")
     assert labels == ["time", "root_joint", "hip_joint"] and int(header["nRows"]) == passive["nodes"]
     np.testing.assert_allclose(table[:, 1:], np.degrees(passive.q), rtol=1e-11)
     page = (folder / "report.html").read_text()

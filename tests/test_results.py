@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime import results
-from spacetime.problem_file import load_problem
-from spacetime.results import (Trajectory, limit_cycle_summary, load_results, solution_results,
+from spacetime.io import results
+from spacetime.io.problem_file import load_problem
+from spacetime.io.results import (Trajectory, limit_cycle_summary, load_results, solution_results,
                                write_results)
-from spacetime.solve import solve
+from spacetime.solvers.solver import solve
 
 
 def synthetic(n: int = 7) -> tuple[dict, Trajectory]:
@@ -119,7 +119,9 @@ def test_overwrite_replaces_only_what_spacetime_wrote(tmp_path, kind):
 def test_overwrite_replaces_a_results_folder_with_its_report_plots_and_motion(tmp_path):
     """What spacetime itself writes into a results folder (the three files, trajectory.mot,
     report.html, plots/NAME.png, a partial file of an interrupted write) does not stop a replacement."""
-    from spacetime import export, plots, report
+    from spacetime.io import export
+    from spacetime.views import plots
+    from spacetime.views import report
 
     assert results.PRODUCTS == (export.MOTION_FILE, report.REPORT)
     metadata, trajectory = synthetic()
@@ -292,7 +294,7 @@ def test_solved_gait_fields_have_the_right_types(tmp_path):
 
 def test_a_failed_limit_cycle_search_is_recorded_not_raised():
     """A walker thrown backwards never takes a step: no cycle, and the reason, instead of an error."""
-    summary = limit_cycle_summary(st.Walker.compass(), [0.1, -0.2], [-3.0, 0.0])
+    summary = limit_cycle_summary(st.walking.Walker.compass(), [0.1, -0.2], [-3.0, 0.0])
     assert summary["found"] is False
     assert "does not take a step" in summary["reason"] and "fell" in summary["reason"]
 

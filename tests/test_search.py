@@ -18,16 +18,16 @@ import numpy as np
 import pytest
 
 from spacetime.cli import main
-from spacetime.engine import Engine
+from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError
-from spacetime.limit_cycle import find_limit_cycle
-from spacetime.results import load_results
-from spacetime.problem_file import load_problem
-from spacetime.search import (GroupingTolerances, draw_starts, load_optima, perturbation_generator, search_optima,
+from spacetime.walking.limit_cycle import find_limit_cycle
+from spacetime.io.results import load_results
+from spacetime.io.problem_file import load_problem
+from spacetime.studies.search import (GroupingTolerances, draw_starts, load_optima, perturbation_generator, search_optima,
                               start_guess)
-from spacetime.simulate import seed_initial_state, simulate_step
-from spacetime.transcription import Guess
-from spacetime.walker import Walker
+from spacetime.walking.simulate import seed_initial_state, simulate_step
+from spacetime.transcriptions.transcription import Guess
+from spacetime.walking.walker import Walker
 
 NODES = 30
 SERIAL = Engine(serial=True)
@@ -106,8 +106,8 @@ def test_torque_replay_reproduces_the_solved_gait(searched):
     -(J - I)^-1 d (to 20% where |d| < 1e-2, the order beyond: the map is nonlinear over that
     distance). For the smooth grazing gait
     d and x* - x are below 1e-3 rad(/s), the 30-node trapezoidal error of the passive gait."""
-    from spacetime.limit_cycle import poincare_jacobian, poincare_map
-    from spacetime.search import torque_replay
+    from spacetime.walking.limit_cycle import poincare_jacobian, poincare_map
+    from spacetime.studies.search import torque_replay
 
     walker = Walker.compass(slope=0.0525)
     replayed = [o for o in searched.optima[1:] if o["fixed_point_distance"] is not None]
@@ -268,7 +268,7 @@ def test_perturbed_starts_find_a_second_lifting_optimum_that_scaling_misses(lift
     a local minimum, not where IPOPT happened to stop: re-solved from its own solution moved by
     0.5 deg at every node and joint, it comes back to itself (objective to 1e-6 relative,
     angles to the 1e-3 rad tolerance)."""
-    from spacetime.solve import solve
+    from spacetime.solvers.solver import solve
 
     scaled, perturbed = lifts
     assert scaled.successful == 3 and len(scaled.optima) == 1

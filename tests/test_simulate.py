@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-import spacetime.simulate as sim
+import spacetime.walking.simulate as sim
 from spacetime.errors import ModelError, ProblemError, SolverError
-from spacetime.walker import Walker
+from spacetime.walking.walker import Walker
 
 NOMINAL_SLOPE = 0.0525  # rad, about 3 deg: the Walker default, and the slope of the seed run
 

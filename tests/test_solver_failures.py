@@ -17,21 +17,21 @@ import spacetime as st
 
 @pytest.fixture(scope="module")
 def walker():
-    return st.Walker.compass(slope=0.0525)
+    return st.walking.Walker.compass(slope=0.0525)
 
 
 def small_walk(walker, objectives=None):
-    return st.Problem(walker=walker, transcription=st.Trapezoidal(20), name="small-walk",
-                      constraints=[st.Duration(0.1, 1.0), st.Periodicity("heel_strike"), st.HeelStrike(0.05),
-                                   st.SwingFootClearance()],
-                      objectives=objectives or [st.TorqueSquared()])
+    return st.Problem(walker=walker, transcription=st.transcriptions.Trapezoidal(20), name="small-walk",
+                      constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
+                                   st.constraints.SwingFootClearance()],
+                      objectives=objectives or [st.objectives.TorqueSquared()])
 
 
 def test_the_iteration_limit_is_reported_with_the_violated_constraints(walker):
     """Three iterations from the seed's +-30 deg guess cannot close the periodicity gap (the guess's
     velocities after the impact map differ from its first ones by about 1 rad/s)."""
     problem = small_walk(walker)
-    guess = st.linear_walker_guess(problem, math.radians(30), math.radians(90))
+    guess = st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90))
     solution = st.solve(problem, guess, {"max_iter": 3}, progress=False)
     assert solution.status == "Maximum_Iterations_Exceeded" and not solution.success
     assert solution.iterations == 3
@@ -57,7 +57,7 @@ class SquareRootOfNegative(st.Module):
 
 def test_a_nan_objective_is_reported_not_raised(walker):
     problem = small_walk(walker, [SquareRootOfNegative()])
-    guess = st.linear_walker_guess(problem, math.radians(30), math.radians(90))
+    guess = st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90))
     solution = st.solve(problem, guess, progress=False)
     assert not solution.success
     assert solution.status == "Invalid_Number_Detected"

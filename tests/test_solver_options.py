@@ -16,9 +16,9 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.problem_file import load_problem
-from spacetime.solve import reported_iterations
-from spacetime.solver_options import (FILE_OPTIONS, OTHER_IPOPT, PROBLEM_FILE_IPOPT, PROBLEM_FILE_SQPMETHOD,
+from spacetime.io.problem_file import load_problem
+from spacetime.solvers.solver import reported_iterations
+from spacetime.solvers.options import (FILE_OPTIONS, OTHER_IPOPT, PROBLEM_FILE_IPOPT, PROBLEM_FILE_SQPMETHOD,
                                       RUNTIME_LINEAR_SOLVERS, SQPMETHOD_CHOICES, _ipopt_registry, _probe,
                                       available_linear_solvers)
 
@@ -227,7 +227,7 @@ def test_file_options_are_refused_in_problem_files_and_no_file_is_touched(tmp_pa
     _, stderr = capsys.readouterr()
     assert code == 2
     assert stderr.startswith(f"spacetime: error: {path}: ") and stderr.count("\n") == 1, stderr
-    assert f"{section}.{key}: " in stderr and "spacetime.solver_options.PROBLEM_FILE_IPOPT" in stderr
+    assert f"{section}.{key}: " in stderr and "spacetime.solvers.options.PROBLEM_FILE_IPOPT" in stderr
     assert target.read_text() == "max_iter 1\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == before
 

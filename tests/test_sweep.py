@@ -22,11 +22,11 @@ import pytest
 
 import spacetime
 from spacetime.cli import main
-from spacetime.engine import Engine
+from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError, ResultsError, SolverError
-from spacetime.problem_file import load_problem, problem_parameters
-from spacetime.results import load_results
-from spacetime.sweep import chains_of, grid, load_sweep, parse_parameter, parse_values, sweep
+from spacetime.io.problem_file import load_problem, problem_parameters
+from spacetime.io.results import load_results
+from spacetime.studies.sweep import chains_of, grid, load_sweep, parse_parameter, parse_values, sweep
 
 NODES = 30
 # The trapezoidal period error at 29 intervals is ~1e-3 s (README: 1.2e-3 s at 25 intervals, second

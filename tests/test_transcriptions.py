@@ -16,7 +16,7 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
-from spacetime.simulate import simulate, simulate_step
+from spacetime.walking.simulate import simulate, simulate_step
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +32,7 @@ def downhill_walk(transcription, nodes, **parameters):
         import dataclasses
         problem = dataclasses.replace(loaded.problem, transcription=dataclasses.replace(
             loaded.problem.transcription, **parameters))
-        return loaded._replace(problem=problem, guess=st.linear_walker_guess(problem, math.radians(30),
+        return loaded._replace(problem=problem, guess=st.walking.linear_walker_guess(problem, math.radians(30),
                                                                              math.radians(90)))
     return loaded
 
@@ -74,7 +74,7 @@ def test_hermite_simpson_is_fourth_order(passive, passive_step):
     errors = []
     for intervals in (10, 20, 40):
         problem = downhill_walk("hermite-simpson", intervals + 1).problem
-        solution = st.solve(problem, st.guess_from_simulation(passive_step, problem), progress=False)
+        solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
         assert solution.success and solution.max_abs_torque < 1e-9
         errors.append(errors_against_the_simulator(solution, passive))
     errors = np.array(errors)
@@ -96,7 +96,7 @@ def test_discretisation_error_falls_with_the_schemes_order(passive_step, name, p
     largest = []
     for intervals in (10, 20, 40):
         problem = downhill_walk(name, intervals + 1, **parameters).problem
-        solution = st.solve(problem, st.guess_from_simulation(passive_step, problem), progress=False)
+        solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
         assert solution.success
         largest.append(solution.discretisation_error.max_q)
     ratios = np.array(largest[:-1]) / np.array(largest[1:])
@@ -109,7 +109,7 @@ def test_an_uneven_mesh_gives_the_same_gait(passive, passive_step):
     intervals (h = T/8: ~2e-5 s on an even mesh of that h; measured 4e-6 s, 1e-6 rad)."""
     mesh = np.concatenate([np.linspace(0, 0.5, 13), np.linspace(0.5, 1, 5)[1:]])
     problem = downhill_walk("hermite-simpson", mesh.size, mesh=tuple(mesh)).problem
-    solution = st.solve(problem, st.guess_from_simulation(passive_step, problem), progress=False)
+    solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
     assert solution.success and solution.max_abs_torque < 1e-9
     points = problem.transcription.fractions()
     np.testing.assert_allclose(solution.t, solution.period * points, rtol=1e-14, atol=1e-15)
@@ -123,9 +123,9 @@ def test_hermite_simpson_torque_squared_counts_every_instant(walker):
     """The seed's sum of squared torques with Hermite-Simpson sums over all 2 nodes - 1 instants,
     midpoints included, each once: at the guess it equals Pinocchio's numeric RNEA at the guess's
     q, v, a summed there. With integral = true the quadrature is Simpson's rule, exact for a cubic."""
-    transcription = st.HermiteSimpson(nodes=5, mesh=(0.0, 0.1, 0.45, 0.7, 1.0))
-    problem = st.Problem(walker=walker, transcription=transcription, objectives=[st.TorqueSquared()])
-    guess = st.linear_walker_guess(problem, 0.3, 1.0)
+    transcription = st.transcriptions.HermiteSimpson(nodes=5, mesh=(0.0, 0.1, 0.45, 0.7, 1.0))
+    problem = st.Problem(walker=walker, transcription=transcription, objectives=[st.objectives.TorqueSquared()])
+    guess = st.walking.linear_walker_guess(problem, 0.3, 1.0)
     nlp, nodes = problem.build(guess)
     f, q, v, a, t, integral = casadi.Function("at_guess", [nlp.x], [
         nlp.f, nodes.q, nodes.v, nodes.a, nodes.time, nodes.integral(nodes.time ** 3)])(nlp.x0)
@@ -143,10 +143,10 @@ def test_even_mesh_integral_is_the_trapezoidal_rule(walker):
     """TorqueSquared(integral=True) is the trapezoidal rule over the nodes where Newton's laws hold:
     finite differences impose them at interior nodes only, each weighing dt (the seed's sum);
     the trapezoidal and shooting transcriptions at every node, the two ends weighing dt / 2."""
-    for transcription in (st.Trapezoidal(7), st.FiniteDifferences(7), st.MultipleShooting(7)):
+    for transcription in (st.transcriptions.Trapezoidal(7), st.transcriptions.FiniteDifferences(7), st.transcriptions.MultipleShooting(7)):
         problem = st.Problem(walker=walker, transcription=transcription,
-                             objectives=[st.TorqueSquared(integral=True)])
-        nlp, nodes = problem.build(st.linear_walker_guess(problem, 0.3, 1.0))
+                             objectives=[st.objectives.TorqueSquared(integral=True)])
+        nlp, nodes = problem.build(st.walking.linear_walker_guess(problem, 0.3, 1.0))
         f, tau, dt = casadi.Function("at_guess", [nlp.x], [nlp.f, nodes.tau, nodes.dt])(nlp.x0)
         squared = np.sum(np.array(tau) ** 2, axis=0)
         if transcription.name != "finite-differences":
@@ -158,7 +158,7 @@ def test_shooting_interval_is_rk4(walker):
     """One interval of multiple shooting is classic RK4 over ABA with linearly varying torques,
     written out here with Pinocchio's numeric ABA (2 substeps of h/2)."""
     model = walker.model
-    shooting = st.MultipleShooting(nodes=3, substeps=2)
+    shooting = st.transcriptions.MultipleShooting(nodes=3, substeps=2)
     q0, v0 = np.array([-0.2, 0.4]), np.array([1.0, -0.5])
     tau0, tau1, h = np.array([0.3, -0.1]), np.array([-0.2, 0.5]), 0.05
     q_end, v_end = shooting.interval(model)(q0, v0, tau0, tau1, h)
@@ -184,26 +184,26 @@ def test_the_discretisation_error_of_the_true_motion_is_the_integrators(walker, 
     there by about that, and nowhere else."""
     from types import SimpleNamespace
 
-    problem = st.Problem(walker=walker, transcription=st.Trapezoidal(41), objectives=[st.TorqueSquared()])
+    problem = st.Problem(walker=walker, transcription=st.transcriptions.Trapezoidal(41), objectives=[st.objectives.TorqueSquared()])
     step = simulate_step(walker, passive.q, passive.v, samples=41)
     motion = SimpleNamespace(t=step.t, q=step.q.copy(), v=step.v, tau=np.zeros((41, 2)),
                              actuated=["root_joint", "hip_joint"])
-    exact = st.discretisation_error(problem, motion)
+    exact = st.transcriptions.discretisation_error(problem, motion)
     assert exact.max_q < 1e-10 and exact.max_v < 1e-9, (exact.max_q, exact.max_v)
     motion.q[10, 1] += 1e-4
-    moved = st.discretisation_error(problem, motion)
+    moved = st.transcriptions.discretisation_error(problem, motion)
     assert moved.q[9] == pytest.approx(1e-4, rel=1e-5)
     assert 0.5e-4 < moved.q[10] < 2e-4
     assert np.delete(moved.q, [9, 10]).max() < 1e-10
 
 
 @pytest.mark.parametrize("make, message", [
-    (lambda: st.HermiteSimpson(nodes=1), r"hermite-simpson: nodes must be an integer >= 2, got 1"),
-    (lambda: st.MultipleShooting(substeps=0), r"multiple-shooting: substeps must be an integer >= 1, got 0"),
-    (lambda: st.Trapezoidal(nodes=3, mesh=(0, 1)), r"trapezoidal: mesh has 2 fractions for nodes = 3; give one per node"),
-    (lambda: st.HermiteSimpson(nodes=3, mesh=(0, 0.6, 0.5)), r"mesh must increase strictly from 0 .* to 1"),
-    (lambda: st.MultipleShooting(nodes=2, mesh=(0.1, 1)), r"mesh must increase strictly from 0"),
-    (lambda: st.HermiteSimpson(nodes=2, mesh="even"), r"mesh must be a list of numbers"),
+    (lambda: st.transcriptions.HermiteSimpson(nodes=1), r"hermite-simpson: nodes must be an integer >= 2, got 1"),
+    (lambda: st.transcriptions.MultipleShooting(substeps=0), r"multiple-shooting: substeps must be an integer >= 1, got 0"),
+    (lambda: st.transcriptions.Trapezoidal(nodes=3, mesh=(0, 1)), r"trapezoidal: mesh has 2 fractions for nodes = 3; give one per node"),
+    (lambda: st.transcriptions.HermiteSimpson(nodes=3, mesh=(0, 0.6, 0.5)), r"mesh must increase strictly from 0 .* to 1"),
+    (lambda: st.transcriptions.MultipleShooting(nodes=2, mesh=(0.1, 1)), r"mesh must increase strictly from 0"),
+    (lambda: st.transcriptions.HermiteSimpson(nodes=2, mesh="even"), r"mesh must be a list of numbers"),
 ])
 def test_bad_transcription_settings_are_refused(make, message):
     with pytest.raises(st.ProblemError, match=message):
@@ -211,26 +211,26 @@ def test_bad_transcription_settings_are_refused(make, message):
 
 
 def test_a_free_flyer_model_is_refused_by_the_new_transcriptions():
-    model = st.Model.from_urdf(st.compass_walker_urdf(), root="free-flyer")
-    for transcription in (st.HermiteSimpson(4), st.MultipleShooting(4)):
-        problem = st.Problem(model=model, transcription=transcription, objectives=[st.TorqueSquared()])
-        guess = st.Guess(q=np.tile(model.neutral()[:, None], (1, len(st.node_fractions(transcription)))), dt=0.1)
+    model = st.Model.from_urdf(st.model.compass_walker_urdf(), root="free-flyer")
+    for transcription in (st.transcriptions.HermiteSimpson(4), st.transcriptions.MultipleShooting(4)):
+        problem = st.Problem(model=model, transcription=transcription, objectives=[st.objectives.TorqueSquared()])
+        guess = st.Guess(q=np.tile(model.neutral()[:, None], (1, len(st.transcriptions.node_fractions(transcription)))), dt=0.1)
         with pytest.raises(st.ProblemError, match=rf"{transcription.name}: the model has nq = 8 .* and nv = 7 .*needs q. = v"):
             problem.build(guess)
 
 
 def test_the_problem_file_names_the_transcription(tmp_path):
     """[transcription] name and its parameters (mesh, substeps) from a file; the override wins."""
-    text = st.problem_file.find_problem("downhill-walk").read_text()
+    text = st.io.problem_file.find_problem("downhill-walk").read_text()
     path = tmp_path / "walk.toml"
     path.write_text(text.replace('name = "trapezoidal"\nnodes = 100',
                                  'name = "multiple-shooting"\nnodes = 5\nsubsteps = 3\nmesh = [0, 0.1, 0.5, 0.9, 1]'))
     loaded = st.load_problem(path)
-    assert loaded.problem.transcription == st.MultipleShooting(5, substeps=3, mesh=(0.0, 0.1, 0.5, 0.9, 1.0))
+    assert loaded.problem.transcription == st.transcriptions.MultipleShooting(5, substeps=3, mesh=(0.0, 0.1, 0.5, 0.9, 1.0))
     assert loaded.guess.q.shape == (2, 5)
     np.testing.assert_allclose(loaded.guess.q[0], np.radians(30) * (2 * np.array([0, 0.1, 0.5, 0.9, 1]) - 1))
     loaded = st.load_problem("downhill-walk", nodes=6, transcription="hermite-simpson")
-    assert loaded.problem.transcription == st.HermiteSimpson(6) and loaded.guess.q.shape == (2, 11)
+    assert loaded.problem.transcription == st.transcriptions.HermiteSimpson(6) and loaded.guess.q.shape == (2, 11)
     assert loaded.metadata["overrides"] == {"transcription.name": "hermite-simpson", "transcription.nodes": 6}
 
 
@@ -248,7 +248,7 @@ def test_the_problem_file_names_the_transcription(tmp_path):
      r"multiple-shooting, trapezoidal"),
 ])
 def test_bad_transcriptions_in_problem_files_are_refused(tmp_path, change, message):
-    text = st.problem_file.find_problem("downhill-walk").read_text()
+    text = st.io.problem_file.find_problem("downhill-walk").read_text()
     path = tmp_path / "walk.toml"
     path.write_text(text.replace('name = "trapezoidal"\nnodes = 100', change))
     with pytest.raises(st.ProblemError, match=message) as caught:

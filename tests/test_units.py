@@ -12,7 +12,7 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.results import load_results
+from spacetime.io.results import load_results
 
 CART_MASS, BOB_MASS, POLE = 1.0, 0.2, 0.5  # kg, kg, m
 
@@ -123,8 +123,8 @@ def test_the_summary_of_a_cart_pole_says_force_and_duration(tmp_path, capsys):
 def test_the_report_and_plots_of_a_cart_pole_say_force(cart_pole):
     """The report's summary row and the plots' axes: a force in N on the rail, the rail's
     coordinate a position in m (not an angle converted to degrees)."""
-    from spacetime import plots
-    from spacetime.report import summary_rows
+    from spacetime.views import plots
+    from spacetime.views.report import summary_rows
 
     results = load_results(cart_pole)
     rows = dict(summary_rows(results))
@@ -147,7 +147,7 @@ def test_the_report_and_plots_of_a_cart_pole_say_force(cart_pole):
 def test_a_motor_at_each_joint_gives_a_force_and_a_torque(tmp_path, capsys):
     """Both joints actuated: the summary gives the largest force (N) and the largest torque (N m)
     apart, the torque plot names each column's unit."""
-    from spacetime import plots
+    from spacetime.views import plots
 
     out = tmp_path / "both"
     assert main(["solve", cart_pole_problem(tmp_path, actuated=("slider", "hinge")), "--out", str(out),
@@ -163,7 +163,7 @@ def test_a_motor_at_each_joint_gives_a_force_and_a_torque(tmp_path, capsys):
 
 
 def test_force_words():
-    from spacetime.results import force_words
+    from spacetime.io.results import force_words
 
     tau = np.array([[1.0, -30.0], [-2.5, 4.0]])
     assert force_words(tau, ["N m", "N m"]) == "max |torque| 30 N m"
@@ -176,7 +176,7 @@ def test_model_units_follow_the_joint_types():
     """Model.units against Pinocchio's joint kinds: planar-xz's x and z translate (m, N), its
     pitch turns (rad, N m); a free-flyer's position is in m, its quaternion unitless; revolute
     joints in rad and N m."""
-    five = st.Model.from_urdf(st.five_link_biped_urdf(), root="planar-xz")
+    five = st.Model.from_urdf(st.model.five_link_biped_urdf(), root="planar-xz")
     units = five.units()
     assert units["q"] == ["m", "m", "rad"] + ["rad"] * (five.nq - 3)
     assert units["tau"] == ["N", "N", "N m"] + ["N m"] * (five.nv - 3)
@@ -256,7 +256,7 @@ def test_the_two_point_problem_reports_the_torques_its_end_nodes_need(tmp_path, 
     assert main(["solve", str(path), "--out", str(out), "--no-report"]) == 0
     stdout = capsys.readouterr().out
     results = load_results(out)
-    model = st.Walker.compass(slope=0.0525).model
+    model = st.walking.Walker.compass(slope=0.0525).model
     ends = [np.array(model.inverse_dynamics(results.q[k], results.v[k], results.a[k])).ravel() for k in (0, -1)]
     np.testing.assert_allclose(results.tau[[0, -1]], ends, rtol=1e-2)
     interior = float(np.abs(results.tau[1:-1]).max())

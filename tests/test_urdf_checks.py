@@ -20,7 +20,7 @@ import pytest
 
 import spacetime as st
 from spacetime import limits
-from spacetime.model import numeric_forward_dynamics
+from spacetime.model.model import numeric_forward_dynamics
 from test_fuzz_urdf import c_stderr
 
 LINK = ('<link name="{n}"><inertial><origin xyz="0 0 {z}"/><mass value="{m}"/>'
@@ -229,13 +229,13 @@ def test_followed_mimic_survives_results_and_transcriptions():
     shooting (which integrates forward dynamics) gives the closed-form accelerations at its nodes."""
     import casadi
 
-    from spacetime.results import _from_record, model_record
-    from spacetime.transcription import Guess
+    from spacetime.io.results import _from_record, model_record
+    from spacetime.transcriptions.transcription import Guess
 
     model = load_quietly(mimic_chain(), mimic=True)
     assert _from_record(model_record(model)).nv == 1
     assert _from_record(model_record(st.Model.from_urdf(mimic_chain(), mimic=False))).nv == 2
-    problem = st.Problem(model=model, transcription=st.MultipleShooting(nodes=5), objectives=[st.TorqueSquared()])
+    problem = st.Problem(model=model, transcription=st.transcriptions.MultipleShooting(nodes=5), objectives=[st.objectives.TorqueSquared()])
     nlp, nodes = problem.build(Guess(q=np.linspace(-0.4, 0.8, 5)[None, :], dt=0.1))
     q, v, tau, a = (np.array(x).ravel() for x in casadi.Function("at", [nlp.x], [nodes.q, nodes.v, nodes.tau, nodes.a])(nlp.x0))
     expected = [closed_form(*state)[2] for state in zip(q, v, tau)]

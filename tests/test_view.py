@@ -13,7 +13,7 @@ import pytest
 import umsgpack
 
 import spacetime as st
-import spacetime.view as view
+import spacetime.views.view as view
 from spacetime.cli import main
 
 LEG = 1.0  # m: the nominal compass walker's legs (a + b)
@@ -123,17 +123,17 @@ def test_the_standalone_page_holds_the_model_and_plays_the_steps_in_real_time(wa
 
 
 def test_the_model_is_rebuilt_from_the_results_folder(walk, tmp_path):
-    walker = st.results_model(walk)
-    assert isinstance(walker, st.Walker)
+    walker = st.io.results_model(walk)
+    assert isinstance(walker, st.walking.Walker)
     assert walker.slope == walk["slope_rad"] and walker.stance_foot == "stance_foot"
-    np.testing.assert_array_equal(walker.relabel, np.array(st.walker.LEGS_SWAP))
+    np.testing.assert_array_equal(walker.relabel, np.array(st.walking.walker.LEGS_SWAP))
     metadata = {key: value for key, value in walk.metadata.items() if key != "model"}
     metadata["kind"] = "solve"  # a solve without a model record or a problem file: nothing to draw with
     with pytest.raises(st.ResultsError, match=r"records no model to draw the motion with"):
-        st.results_model(dataclasses.replace(walk, metadata={**metadata, "problem_file": None}))
+        st.io.results_model(dataclasses.replace(walk, metadata={**metadata, "problem_file": None}))
     broken = {**walk.metadata, "model": {**walk["model"], "urdf": "<robot name='x'><link name='a'/>"}}
     with pytest.raises(st.ResultsError, match=r"result.json: its model cannot be rebuilt: .*not well-formed XML"):
-        st.results_model(dataclasses.replace(walk, metadata=broken))
+        st.io.results_model(dataclasses.replace(walk, metadata=broken))
 
 
 def test_a_robot_with_meshes_is_drawn_from_its_package_paths():
@@ -258,7 +258,7 @@ def test_a_malformed_zmq_address_is_one_error(walk):
 
 
 def server_children(pid: int) -> list[int]:
-    """The meshcat servers (spacetime._meshcat_server) that process `pid` started."""
+    """The meshcat servers (spacetime.views.meshcat_server) that process `pid` started."""
     found = []
     for entry in pathlib.Path("/proc").iterdir():
         if not entry.name.isdigit():
@@ -269,7 +269,7 @@ def server_children(pid: int) -> list[int]:
         except OSError:
             continue
         ppid = int(re.search(r"^PPid:\s+(\d+)", status, re.M).group(1))
-        if ppid == pid and b"spacetime._meshcat_server" in command:
+        if ppid == pid and b"spacetime.views.meshcat_server" in command:
             found.append(int(entry.name))
     return found
 

@@ -21,9 +21,10 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
-from spacetime import plots, view
+from spacetime.views import plots
+from spacetime.views import view
 from spacetime.cli import main
-from spacetime.report import summary_rows
+from spacetime.views.report import summary_rows
 
 JUMPER = pathlib.Path(__file__).resolve().parent.parent / "models" / "jumper.urdf"
 
@@ -43,8 +44,8 @@ def take_off(tmp_path_factory):
     problem = st.MultiphaseProblem([motion.phases[0], st.Phase(motion.phases[1].problem, "identity")])
     solution = st.solve_multiphase(problem, guesses[:2], progress=False, check_discretisation=False)
     assert solution.success, solution.status
-    metadata, trajectory = st.multiphase_results(solution)
-    metadata["model"] = st.results.model_record(leg)
+    metadata, trajectory = st.io.multiphase_results(solution)
+    metadata["model"] = st.io.results.model_record(leg)
     folder = tmp_path_factory.mktemp("jump") / "take-off"
     st.write_results(folder, metadata, trajectory)
     return solution, st.load_results(folder), leg
@@ -84,7 +85,7 @@ def test_the_squat_animation_holds_the_feet_and_draws_their_forces(squat):
     q on the Lie group, and the feet wander by that interpolation's error (measured 0.28 mm at 11
     nodes; accepted 1 mm), not by the height of the squat (8 cm). The forces at the first and last
     frames are the recorded ones."""
-    model = st.results.results_model(squat)
+    model = st.io.results.results_model(squat)
     played = view.motion(squat, model)
     data = model.pinocchio.createData()
     frames = list(squat.metadata["contact_forces"])

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.witkin_kass import WitkinKassOptions
+from spacetime.solvers.witkin_kass import WitkinKassOptions
 from test_downhill_walk import downhill_walk, seed_guess
 
 MASS, DURATION, DISTANCE = 2.0, 1.0, 0.5
@@ -33,10 +33,10 @@ def rest_to_rest(transcription):
     s = t / T, force u = m L (6 - 12 s) / T^2."""
     model = st.Model.from_urdf(POINT_MASS, root="fixed")
     return st.Problem(model=model, transcription=transcription, name="rest-to-rest",
-                      constraints=[st.Duration(DURATION, DURATION),
-                                   st.FixedState("initial", q=[0.0], v=[0.0]),
-                                   st.FixedState("final", q=[DISTANCE], v=[0.0])],
-                      objectives=[st.TorqueSquared()])
+                      constraints=[st.constraints.Duration(DURATION, DURATION),
+                                   st.constraints.FixedState("initial", q=[0.0], v=[0.0]),
+                                   st.constraints.FixedState("final", q=[DISTANCE], v=[0.0])],
+                      objectives=[st.objectives.TorqueSquared()])
 
 
 def cubic(t):
@@ -46,12 +46,12 @@ def cubic(t):
 
 @pytest.fixture(scope="module")
 def walker():
-    return st.Walker.compass(slope=0.0525)
+    return st.walking.Walker.compass(slope=0.0525)
 
 
 @pytest.fixture(scope="module")
 def passive(walker):
-    return st.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
+    return st.walking.find_limit_cycle(walker, [-0.27, 0.54], [1.09, -0.72])
 
 
 @pytest.mark.parametrize("solver, options", [("witkin-kass", v) for v in VARIANTS] + [("sqpmethod", {})],
@@ -65,7 +65,7 @@ def test_rest_to_rest_matches_ipopt_and_the_cubic(solver, options):
     about half the continuous ones (the sum weights them like interior nodes), so forces are
     compared at the middle third only (measured 0.23 N of 2 to 6 N; bound 0.3 N)."""
     n = 41
-    problem = rest_to_rest(st.Trapezoidal(n))
+    problem = rest_to_rest(st.transcriptions.Trapezoidal(n))
     guess = st.Guess(q=np.zeros((1, n)), dt=0.7 * DURATION / (n - 1))
     reference = st.solve(problem, guess, progress=False)
     solution = st.solve(problem, guess, progress=False, solver=solver, options=options)
@@ -83,7 +83,7 @@ def test_rest_to_rest_matches_ipopt_and_the_cubic(solver, options):
 def test_witkin_kass_log_and_result_fields(options):
     """The iteration log has one entry per iteration, ends feasible, and the Solution carries
     the same fields as IPOPT's."""
-    problem = rest_to_rest(st.Trapezoidal(21))
+    problem = rest_to_rest(st.transcriptions.Trapezoidal(21))
     solution = st.solve(problem, st.Guess(q=np.zeros((1, 21)), dt=0.05), progress=False, solver="witkin-kass",
                         options=options)
     assert solution.iterations == len(solution.log) > 1
@@ -97,7 +97,7 @@ def test_bspline_of_one_cubic_piece_is_the_closed_form():
     """With 4 control points of degree 3 the spline is one cubic polynomial, and the four
     boundary conditions leave exactly one: the closed-form optimum, at every node and between
     (positions to 1e-12 m, forces to 1e-9 N: only rounding)."""
-    problem = rest_to_rest(st.BSpline(nodes=15, control_points=4, degree=3))
+    problem = rest_to_rest(st.transcriptions.BSpline(nodes=15, control_points=4, degree=3))
     solution = st.solve(problem, st.Guess(q=np.zeros((1, 15)), dt=0.05), progress=False, solver="witkin-kass",
                         options=SEED)
     assert solution.success
@@ -109,7 +109,7 @@ def test_bspline_of_one_cubic_piece_is_the_closed_form():
 def test_bspline_basis_is_a_partition_of_unity_with_exact_derivatives():
     """The clamped basis sums to 1 (so a constant is representable), and its derivative
     matrices match central differences of the basis (O(h^2) with h = 1e-5: 1e-6)."""
-    from spacetime.bspline import bspline_basis
+    from spacetime.transcriptions.bspline import bspline_basis
 
     s = np.linspace(0.01, 0.99, 37)
     B0, B1, B2 = bspline_basis(9, 5, s)
@@ -129,7 +129,7 @@ def test_witkin_kass_finds_the_passive_gait_on_the_bspline_walker(walker, passiv
     (measured 1.66e-3; bound 5e-3), but the state after heel strike and the period equal the
     simulator's limit cycle to 1e-4 rad and 1e-5 s (measured 2e-8 rad and 3e-8 s), and the
     period equals IPOPT's gait of the shipped problem (trapezoidal, 0.734539 s) to 1e-4 s."""
-    problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
+    problem = downhill_walk(walker, st.transcriptions.BSpline(nodes=100, control_points=20))
     solution = st.solve(problem, seed_guess(problem, 30, 90), progress=False, solver="witkin-kass", options=SEED)
     assert solution.success, solution.status
     assert solution.max_abs_torque < 5e-3
@@ -147,7 +147,7 @@ def test_default_witkin_kass_reaches_ipopt_on_the_bspline_walker(walker):
     problem whose optimum has 1.7e-3 N m of torque). Without the switching condition in its line
     search (a nearly feasible descent step taken on the objective's Armijo test) it crawled for
     1000 iterations at 3 N m: the penalty rejected full steps whose violation grew as alpha^2."""
-    problem = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
+    problem = downhill_walk(walker, st.transcriptions.BSpline(nodes=100, control_points=20))
     guess = seed_guess(problem, 30, 90)
     solution = st.solve(problem, guess, progress=False, solver="witkin-kass")
     reference = st.solve(problem, guess, progress=False)
@@ -157,7 +157,7 @@ def test_default_witkin_kass_reaches_ipopt_on_the_bspline_walker(walker):
 
 
 def test_unknown_solver_is_a_clear_error():
-    problem = rest_to_rest(st.Trapezoidal(5))
+    problem = rest_to_rest(st.transcriptions.Trapezoidal(5))
     with pytest.raises(st.SolverError, match=r"unknown solver 'snopt'; choices: ipopt, witkin-kass, sqpmethod"):
         st.solve(problem, st.Guess(q=np.zeros((1, 5)), dt=0.25), progress=False, solver="snopt")
 
@@ -180,7 +180,7 @@ def test_unknown_witkin_kass_option_names_the_accepted_ones():
 ])
 def test_bad_bspline_parameters(parameters, message):
     with pytest.raises(st.ProblemError, match=message):
-        st.BSpline(**parameters)
+        st.transcriptions.BSpline(**parameters)
 
 
 @pytest.mark.slow
@@ -192,10 +192,10 @@ def test_seed_iteration_reaches_the_ipopt_gait_through_the_bspline(walker):
     angles at every node to 1e-4 rad (measured 1e-9), period to 1e-6 s, torques ~0 (measured
     1.4e-11 N m). Started directly on the trapezoidal problem, this variant ends in the
     grazing-foot local minimum (see README)."""
-    coarse = downhill_walk(walker, st.BSpline(nodes=100, control_points=20))
+    coarse = downhill_walk(walker, st.transcriptions.BSpline(nodes=100, control_points=20))
     first = st.solve(coarse, seed_guess(coarse, 30, 90), progress=False, solver="witkin-kass", options=SEED)
     assert first.success, first.status
-    fine = downhill_walk(walker, st.Trapezoidal(100))
+    fine = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
     solution = st.solve(fine, st.Guess(q=first.q.T.copy(), dt=first.dt), progress=False, solver="witkin-kass",
                         options=SEED)
     reference = st.solve_multistart(fine, seed_guess(fine, 30, 90), progress=False)
@@ -216,7 +216,7 @@ def test_witkin_kass_reaches_the_ipopt_gait_from_both_seed_guesses(walker, ampli
     solvers' tolerances), torques below 1e-7 N m (measured 2e-9 / 8e-9: the barrier's last mu)
     against the 0.15-10 N m of the local minima. A single IPOPT start ends in such a minimum
     from either guess."""
-    problem = downhill_walk(walker, st.Trapezoidal(100))
+    problem = downhill_walk(walker, st.transcriptions.Trapezoidal(100))
     guess = seed_guess(problem, amplitude_deg, rate_deg_per_s)
     solution = st.solve(problem, guess, progress=False, solver="witkin-kass")
     reference = st.solve_multistart(problem, guess, progress=False)

@@ -1,0 +1,116 @@
+"""OpenSim motion files (.mot): a trajectory's coordinates in the format OpenSim's tools read.
+
+The file (OpenSim's Storage format, read by OpenSim 3 and 4: File > Load Motion, the Coordinates
+panel, Analyze and Inverse Dynamics tools) is plain text:
+
+    trajectory                 <- the name of the motion
+    version=1
+    nRows=100                  <- instants
+    nColumns=3                 <- time and the coordinates
+    inDegrees=yes
+    endheader
+    time	root_joint	hip_joint
+    0.000000000000	-12.3456...	24.6912...
+
+then one tab-separated row per instant: `time` in s, then one column per coordinate, named
+after the joint: rotational coordinates in degrees (inDegrees=yes), translational ones in metres.
+A joint with several coordinates gets suffixes: `planar-xz` roots `_tx`, `_tz`, `_ry`; free-flyer
+roots `_rx`, `_ry`, `_rz` (body-fixed X-Y-Z Euler angles, as OpenSim's FreeJoint) then `_tx`,
+`_ty`, `_tz`; spherical joints `_rx`, `_ry`, `_rz`. To play the motion on an OpenSim model, its
+coordinates must carry these names (rename the columns otherwise).
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import numpy as np
+
+from spacetime.errors import ResultsError
+
+MOTION_FILE = "trajectory.mot"
+_AXES = "xyz"
+
+
+def _coordinates(joint, name: str) -> list[tuple[str, str, object]]:
+    """(column, kind, reader) per coordinate of one Pinocchio joint: kind "rotation" or "translation",
+    reader(q_joint) -> the column's values in SI (rad or m), q_joint the joint's (n, nq) block."""
+    kind = joint.shortname()
+    if kind in ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"):
+        return [(name, "rotation", lambda q: q[:, 0])]
+    if kind in ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned"):
+        return [(name, "rotation", lambda q: np.unwrap(np.arctan2(q[:, 1], q[:, 0])))]
+    if kind in ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"):
+        return [(name, "translation", lambda q: q[:, 0])]
+    if kind == "JointModelComposite":
+        columns, start = [], 0
+        for part in joint.extract().joints:
+            suffix = part.shortname()[-1].lower()
+            if part.nq != 1 or suffix not in _AXES:
+                break
+            moves = "rotation" if part.shortname().startswith("JointModelR") else "translation"
+            label = f"{name}_{'r' if moves == 'rotation' else 't'}{suffix}"
+            columns.append((label, moves, lambda q, i=start: q[:, i]))
+            start += 1
+        else:
+            return columns
+    if kind in ("JointModelFreeFlyer", "JointModelSpherical"):
+        offset = 3 if kind == "JointModelFreeFlyer" else 0
+        rotations = [(f"{name}_r{axis}", "rotation", lambda q, i=i: _euler_xyz(q[:, offset:offset + 4])[:, i])
+                     for i, axis in enumerate(_AXES)]
+        translations = [(f"{name}_t{axis}", "translation", lambda q, i=i: q[:, i]) for i, axis in enumerate(_AXES)]
+        return rotations + (translations if offset else [])
+    raise ResultsError(f"joint '{name}': no OpenSim coordinates for a {kind}; exported are revolute, "
+                       "prismatic, planar (composite), spherical and free-flyer joints")
+
+
+def _euler_xyz(quaternions: np.ndarray) -> np.ndarray:
+    """Body-fixed X-Y-Z Euler angles (rad), unwrapped in time, of (x, y, z, w) quaternions."""
+    from scipy.spatial.transform import Rotation
+
+    return np.unwrap(Rotation.from_quat(quaternions).as_euler("XYZ"), axis=0)
+
+
+def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
+    """The text of an OpenSim .mot file of a trajectory's coordinates (see the module docstring)."""
+    pin_model = model.pinocchio
+    q = np.asarray(trajectory.q, dtype=float)
+    if q.ndim != 2 or q.shape[1] != pin_model.nq:
+        raise ResultsError(f"OpenSim export: q has shape {q.shape}, the model {model.source} has nq = "
+                           f"{pin_model.nq}")
+    labels, columns = ["time"], [np.asarray(trajectory.t, dtype=float)]
+    for joint, joint_name in zip(list(pin_model.joints)[1:], list(pin_model.names)[1:]):
+        block = q[:, joint.idx_q:joint.idx_q + joint.nq]
+        for label, kind, reader in _coordinates(joint, joint_name):
+            values = reader(block)
+            labels.append(label)
+            columns.append(np.degrees(values) if kind == "rotation" else values)
+    table = np.column_stack(columns) if len(trajectory.t) else np.zeros((0, len(labels)))
+    if not np.all(np.isfinite(table)):
+        raise ResultsError("OpenSim export: the trajectory has non-finite values")
+    header = [name, "version=1", f"nRows={table.shape[0]}", f"nColumns={table.shape[1]}", "inDegrees=yes",
+              "endheader", "\t".join(labels)]
+    rows = ["\t".join(f"{x:.12g}" for x in row) for row in table]
+    return "\n".join(header + rows) + "\n"
+
+
+def write_opensim_motion(path: str | pathlib.Path, trajectory, model, name: str = "trajectory") -> pathlib.Path:
+    """Write `opensim_motion` to `path` (written atomically); returns the path."""
+    from spacetime.io.results import write_file
+
+    return write_file(path, opensim_motion(trajectory, model, name))
+
+
+def read_opensim_motion(path: str | pathlib.Path) -> tuple[dict[str, str], list[str], np.ndarray]:
+    """(header entries, column labels, table) of a .mot file, angles as written (degrees)."""
+    lines = pathlib.Path(path).read_text(encoding="utf-8").splitlines()
+    try:
+        end = lines.index("endheader")
+    except ValueError:
+        raise ResultsError(f"{path}: not an OpenSim motion file (no endheader line)") from None
+    header = dict(line.split("=", 1) for line in lines[1:end] if "=" in line)
+    header["name"] = lines[0]
+    labels = lines[end + 1].split("\t")
+    table = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2:] if line.strip()])
+    return header, labels, table.reshape(-1, len(labels)) if table.size else np.zeros((0, len(labels)))
+

@@ -1,0 +1,19 @@
+"""The model layer: a Pinocchio model from a URDF (checked first), its symbolic functions through the
+compiled bridge, robots of example-robot-data, left/right mirror maps, and generators of the project's
+own models (`spacetime.model.generators`).
+"""
+
+from spacetime._lazy import lazy_exports
+
+_PUBLIC = {
+    "spacetime.model.model": ("ROOTS", "Model"),
+    "spacetime.model.mirror": ("MirrorMap", "mirror_map", "mirror_transition", "mirrored_names"),
+    "spacetime.model.generators.compass_walker": (
+        "CompassWalkerParameters", "compass_walker_urdf", "write_compass_walker",
+    ),
+    "spacetime.model.generators.five_link_biped": (
+        "FiveLinkBipedParameters", "five_link_biped_urdf", "write_five_link_biped",
+    ),
+    "spacetime.model.generators.lifter": ("LifterParameters", "lifter_urdf", "write_lifter"),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

@@ -1,0 +1,2 @@
+"""URDF generators of the project's own models: the compass walker, the five-link biped RABBIT, a lifter
+(reached as `spacetime.model.compass_walker_urdf`, ...)."""

@@ -1,0 +1,70 @@
+"""The compiled bridge's Python side: serialized CasADi functions become checked casadi.Function objects."""
+
+from __future__ import annotations
+
+import casadi
+import numpy as np
+
+from spacetime.errors import ModelError
+
+try:
+    from spacetime import _bridge
+except ImportError as exc:  # the extension is built by `pip install`; say so rather than fail later
+    raise ImportError(f"spacetime's compiled bridge is missing or broken ({exc}); "
+                      "reinstall with `pip install .` from the project folder") from None
+
+
+class CheckedFunction(casadi.Function):
+    """A casadi.Function that refuses inputs of the wrong size with one clear line.
+
+    It is a casadi.Function in every other respect (map, jacobian, symbolic calls, serialization).
+    """
+
+    def __init__(self, function: casadi.Function, label: str, source: str):
+        super().__init__(function)
+        self.label = label
+        self.source = source
+
+    def __call__(self, *args, **kwargs):
+        for i, arg in enumerate(args[: self.n_in()]):
+            self._check(i, arg)
+        for key, arg in kwargs.items():
+            if key in self.name_in():
+                self._check(self.index_in(key), arg)
+        return super().__call__(*args, **kwargs)
+
+    def _check(self, i: int, arg) -> None:
+        expected = (self.size1_in(i), self.size2_in(i))
+        if isinstance(arg, (casadi.SX, casadi.MX, casadi.DM)):
+            shape = arg.shape
+        else:
+            try:
+                shape = np.shape(arg)
+            except Exception:  # ragged lists and the like
+                shape = None
+        column = expected[1] == 1
+        accepted = {expected}
+        if column:
+            accepted |= {(expected[0],), (1, expected[0])}
+        if expected == (1, 1):
+            accepted |= {()}
+        if shape not in accepted:
+            raise ModelError(f"{self.label} of {self.source}: input '{self.name_in(i)}' has shape {shape}, "
+                             f"expected {expected[0] if column else expected} entries")
+
+
+def build_function(archive: str, name: str, frame_id: int, reference: str, label: str,
+                   source: str) -> CheckedFunction:
+    """Ask the bridge for one function of a model given as Pinocchio's text archive."""
+    if name not in _bridge.FUNCTIONS:
+        raise ModelError(f"unknown function '{name}'; the bridge builds {', '.join(_bridge.FUNCTIONS)}")
+    try:
+        blob = _bridge.build(archive, name, frame_id, reference)
+    except (ValueError, IndexError, RuntimeError) as exc:
+        raise ModelError(f"{label} of {source}: the bridge failed: {exc}") from None
+    return CheckedFunction(casadi.Function.deserialize(blob), label, source)
+
+
+def bridge_versions() -> dict[str, str]:
+    """The Pinocchio and CasADi versions the bridge was compiled against."""
+    return {"pinocchio": _bridge.PINOCCHIO_VERSION, "casadi": _bridge.CASADI_VERSION}

@@ -1,0 +1,228 @@
+"""Compiled CasADi functions, cached on disk by content.
+
+`compiled(functions, label)` generates C for a list of casadi.Function objects (CasADi's code
+generator), compiles it once with the system C compiler into a shared library, and loads it back
+as casadi.Function objects (`casadi.external`) that compute the same numbers as the originals,
+faster.
+
+The cache folder is $SPACETIME_CACHE, or ~/.cache/spacetime. It survives between runs and is safe
+for several processes at once:
+- an entry's name is the SHA-256 of everything that decides the library: the functions'
+  serialized form, the CasADi version, the compiler and its flags; so a changed model, problem
+  or compiler never finds a stale library;
+- a library is compiled into a temporary name in the folder and renamed into place, and its
+  record (the library's SHA-256, signed with a per-user secret key) is written the same way
+  after it; a lock file makes a second process wait for the first instead of compiling twice;
+- a library is loaded only if its bytes hash to the recorded value and the signature is right
+  (so a truncated, foreign or tampered file is refused, never run), from the very file that was
+  hashed (read once, loaded from a private copy of those bytes), from a folder that only its
+  owner can write.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import hmac
+import json
+import logging
+import os
+import pathlib
+import secrets
+import shlex
+import shutil
+import stat
+import subprocess
+import tempfile
+from collections.abc import Callable, Sequence
+
+import casadi
+
+from spacetime.errors import CompileError
+
+log = logging.getLogger(__name__)
+
+COMPILER_FLAGS = ("-O2", "-fPIC", "-shared")
+_SECRET = "secret.key"
+
+
+def cache_folder() -> pathlib.Path:
+    """Where compiled libraries live: $SPACETIME_CACHE, else ~/.cache/spacetime."""
+    given = os.environ.get("SPACETIME_CACHE")
+    return pathlib.Path(given).expanduser() if given else pathlib.Path.home() / ".cache" / "spacetime"
+
+
+def compiler() -> list[str]:
+    """The C compiler command: $CC, else cc or gcc; CompileError when there is none."""
+    given = os.environ.get("CC")
+    if given:
+        return shlex.split(given)
+    for name in ("cc", "gcc"):
+        found = shutil.which(name)
+        if found:
+            return [found]
+    raise CompileError("no C compiler found (set CC, or install gcc) to compile CasADi functions")
+
+
+def _private_folder(folder: pathlib.Path) -> pathlib.Path:
+    """The cache folder, created private; refused if another user could write into it."""
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    info = folder.stat()
+    if info.st_uid != os.getuid() or info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise CompileError(f"compiled-code cache {folder}: not owned by this user or writable by others; "
+                           "choose a private folder with SPACETIME_CACHE")
+    return folder
+
+
+def _secret(folder: pathlib.Path) -> bytes:
+    """This user's key for signing cache records (created once, readable by the owner only)."""
+    path = folder / _SECRET
+    try:
+        descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        pass
+    else:
+        with os.fdopen(descriptor, "wb") as file:
+            file.write(secrets.token_bytes(32))
+    key = path.read_bytes()
+    if len(key) != 32 or path.stat().st_uid != os.getuid():
+        raise CompileError(f"compiled-code cache {folder}: {_SECRET} is not this user's 32-byte key; remove it")
+    return key
+
+
+def entry_key(label: str, names: Sequence[str], source: str, command: Sequence[str]) -> str:
+    """SHA-256 of what decides a library: what its functions are computed from (`source`, for
+    example an NLP's fingerprint or a function's serialized form), their names, CasADi's
+    version, the compiler and its flags."""
+    digest = hashlib.sha256()
+    for part in (label, *names, source, casadi.__version__, shlex.join(command), *COMPILER_FLAGS):
+        digest.update(part.encode() + b"\0")
+    return digest.hexdigest()
+
+
+def _signature(key: bytes, entry: str, library_hash: str) -> str:
+    return hmac.new(key, f"{entry}:{library_hash}".encode(), hashlib.sha256).hexdigest()
+
+
+def _paths(folder: pathlib.Path, label: str, entry: str) -> tuple[pathlib.Path, pathlib.Path]:
+    stem = f"{label}-{entry[:32]}"
+    return folder / f"{stem}.so", folder / f"{stem}.json"
+
+
+def _load(folder: pathlib.Path, label: str, entry: str, names: Sequence[str]) -> list[casadi.Function]:
+    """The cached library's functions, or CompileError if it is missing, incomplete or not ours."""
+    library, record = _paths(folder, label, entry)
+    if not record.is_file():
+        raise FileNotFoundError(record)
+    try:
+        saved = json.loads(record.read_text())
+    except (OSError, ValueError) as exc:
+        raise CompileError(f"{record}: unreadable cache record ({exc}); not loaded") from None
+    with open(library, "rb") as file:
+        if os.fstat(file.fileno()).st_uid != os.getuid():
+            raise CompileError(f"{library}: not owned by this user; not loaded")
+        content = file.read()
+    library_hash = hashlib.sha256(content).hexdigest()
+    expected = _signature(_secret(folder), entry, library_hash)
+    if (saved.get("entry") != entry or saved.get("sha256") != library_hash
+            or not hmac.compare_digest(str(saved.get("signature", "")), expected)):
+        raise CompileError(f"{library}: its contents do not match the hash recorded when spacetime "
+                           "built it; not loaded")
+    # Load the bytes just checked, from a private copy, not whatever the path names by now.
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".load-") as private:
+        copy = pathlib.Path(private) / library.name
+        descriptor = os.open(copy, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o500)
+        with os.fdopen(descriptor, "wb") as file:
+            file.write(content)
+        return [casadi.external(name, str(copy)) for name in names]
+
+
+def _build(folder: pathlib.Path, label: str, entry: str, functions: Sequence[casadi.Function],
+           command: Sequence[str], max_source_bytes: int | None = None) -> None:
+    """Generate, compile and record one library under a temporary name, then rename it into place."""
+    library, record = _paths(folder, label, entry)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as work:
+        work = pathlib.Path(work)
+        generator = casadi.CodeGenerator(f"{label}.c", {"with_header": False})
+        for function in functions:
+            generator.add(function)
+        generator.generate(str(work) + os.sep)
+        size = (work / f"{label}.c").stat().st_size
+        if max_source_bytes is not None and size > max_source_bytes:
+            raise CompileError(f"{label}: {size / 1e6:.1f} MB of C, more than the {max_source_bytes / 1e6:.1f} MB "
+                               "compiled without being asked (compiling would take minutes)")
+        built = work / f"{label}.so"
+        try:
+            run = subprocess.run([*command, *COMPILER_FLAGS, str(work / f"{label}.c"), "-o", str(built), "-lm"],
+                                 capture_output=True, text=True)
+        except OSError as exc:
+            raise CompileError(f"compiling {label} failed: cannot run {shlex.join(command)}: {exc.strerror}") from None
+        if run.returncode != 0:
+            raise CompileError(f"compiling {label} failed: {(run.stderr or run.stdout).strip()[-400:]}")
+        built.chmod(0o500)
+        library_hash = hashlib.sha256(built.read_bytes()).hexdigest()
+        written = work / "record.json"
+        written.write_text(json.dumps({"entry": entry, "label": label, "sha256": library_hash,
+                                       "signature": _signature(_secret(folder), entry, library_hash),
+                                       "functions": [f.name() for f in functions],
+                                       "casadi": casadi.__version__, "compiler": list(command),
+                                       "flags": list(COMPILER_FLAGS)}))
+        os.replace(built, library)  # the library first: a record names a complete library only
+        os.replace(written, record)
+
+
+@contextlib.contextmanager
+def _locked(folder: pathlib.Path, label: str, entry: str):
+    path = folder / f".{label}-{entry[:32]}.lock"
+    with open(path, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def is_cached(label: str, names: Sequence[str], source: str) -> bool:
+    """Whether the cache holds a library for these functions (not yet checked: `compiled` does)."""
+    try:
+        entry = entry_key(label, names, source, compiler())
+    except CompileError:
+        return False
+    return _paths(cache_folder(), label, entry)[1].is_file()
+
+
+def compiled(label: str, names: Sequence[str], source: str, generate: Callable[[], Sequence[casadi.Function]],
+             max_source_bytes: int | None = None) -> dict[str, casadi.Function]:
+    """Compiled functions `names`, from the disk cache or built there by compiling `generate()`.
+
+    `source` must determine the functions completely (it names the cache entry), and `generate`
+    is called only when the cache has no valid library. A cached library that fails its check is
+    logged, never loaded, and rebuilt. CompileError when there is no compiler, compiling fails,
+    or the generated C is larger than `max_source_bytes`.
+    """
+    names = list(names)
+    if len(set(names)) != len(names):
+        raise CompileError(f"{label}: functions to compile need distinct names, got {names}")
+    folder = _private_folder(cache_folder())
+    command = compiler()
+    entry = entry_key(label, names, source, command)
+    with _locked(folder, label, entry):
+        try:
+            return dict(zip(names, _load(folder, label, entry, names)))
+        except FileNotFoundError:
+            pass
+        except CompileError as exc:
+            log.warning("%s; rebuilding it", exc)
+        functions = list(generate())
+        if [f.name() for f in functions] != names:
+            raise CompileError(f"{label}: generated functions {[f.name() for f in functions]}, expected {names}")
+        log.info("compiling %s (%s) into %s", label, ", ".join(names), folder)
+        _build(folder, label, entry, functions, command, max_source_bytes)
+        return dict(zip(names, _load(folder, label, entry, names)))
+
+
+def compile_function(function: casadi.Function) -> casadi.Function:
+    """`function` compiled (from the disk cache, or compiled into it once): same inputs, outputs
+    and numbers, evaluated by machine code instead of CasADi's virtual machine."""
+    return compiled(function.name(), [function.name()], function.serialize(), lambda: [function])[function.name()]

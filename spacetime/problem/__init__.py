@@ -1,0 +1,18 @@
+"""The problem layer: what to solve, independent of how. A Problem (or the phases of a MultiphaseProblem)
+is a model, a transcription, constraint and objective modules (`spacetime.constraints`,
+`spacetime.objectives`, registered by name for problem files), contacts, and initial guesses.
+"""
+
+from spacetime._lazy import lazy_exports
+
+_PUBLIC = {
+    "spacetime.problem.problem": ("Problem", "linear_configuration_guess"),
+    "spacetime.problem.modules": ("Constraint", "Module", "Objective", "register"),
+    "spacetime.problem.contacts": ("Contact", "contact_axes", "contact_impulse", "impact", "impact_transition"),
+    "spacetime.problem.multiphase": ("MultiphaseProblem", "Phase"),
+    "spacetime.problem.flight": ("centroidal_angular_momentum",),
+    "spacetime.problem.guesses": (
+        "guess_from_results", "guess_from_simulation", "guess_from_solution", "guess_from_trajectory",
+    ),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

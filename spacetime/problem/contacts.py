@@ -1,0 +1,194 @@
+"""Contacts: frames held fixed on a flat horizontal surface, with contact forces as decisions, and
+the impact that brings a landing contact to rest.
+
+A contact adds its force f (world axes, at the frame's origin; 3-D for a model that moves in
+space, (x, z) for one that moves in the sagittal plane) as a decision at each node where Newton's
+laws hold, and Newton's laws become tau = RNEA(q, v, a) - sum_c J_c(q)^T f_c, J_c the linear rows
+of the frame's Jacobian in world-aligned axes. The floating base's rows of tau stay unactuated
+(`Problem.actuated`), so the whole body is held up and moved by the contact forces alone.
+
+Kinematics: the frame's origin stays at its first-node position (or at a given `point`) at every
+node. Its velocity and acceleration are not also set to zero at every node: the transcription
+already ties q, v and a together, and the three levels imposed at every node over-constrain the
+discrete motion (the chord between two nodes on the constraint manifold is not tangent to it),
+leaving only rest as a feasible motion. Nor at the first node alone: the phase's start (`Rest`,
+an impact transition whose landing frame stops) usually sets it already, and a repeated equality
+makes the constraint Jacobian rank-deficient. The contact point's velocity and acceleration are
+zero up to the transcription's discretisation error (second order in dt for the trapezoidal rule).
+
+Force limits: a unilateral normal force f_z >= 0, and friction |f_t| <= mu f_z, either as the
+linearised pyramid (|f_x| <= mu f_z and |f_y| <= mu f_z: the square around the cone, which
+allows up to sqrt(2) mu f_z along a diagonal) or as the exact cone mu^2 f_z^2 >= f_x^2 + f_y^2.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import casadi
+import numpy as np
+import pinocchio as pin
+
+from spacetime.errors import ModelError, ProblemError
+from spacetime.nlp.nlp import NLP
+from spacetime.transcriptions.transcription import Nodes
+
+FRICTION_MODELS = ("pyramid", "cone")
+VERTICAL = 2  # index of z among the world axes
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A frame that stays fixed on the ground during the phase: a foot, a hand on a rail."""
+
+    frame: str
+    mu: float = 0.7  # friction coefficient, positive and finite
+    friction: str = "pyramid"  # "pyramid" (linearised) or "cone" (exact)
+    point: tuple[float, ...] | None = None  # where the frame is held (m, world); None: its first-node position
+
+    def __post_init__(self):
+        if not isinstance(self.frame, str) or not self.frame:
+            raise ProblemError(f"contact: frame must be a frame name, got {self.frame!r}")
+        mu = self.mu
+        if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not (0 < mu < math.inf):
+            raise ProblemError(f"contact({self.frame}): friction coefficient mu must be positive and finite, "
+                               f"got {mu!r}")
+        if self.friction not in FRICTION_MODELS:
+            raise ProblemError(f"contact({self.frame}): friction must be one of {', '.join(FRICTION_MODELS)}, "
+                               f"got {self.friction!r}")
+        if self.point is not None:
+            point = np.asarray(self.point, dtype=float).ravel()
+            if point.size != 3 or not np.all(np.isfinite(point)):
+                raise ProblemError(f"contact({self.frame}): point must be three finite numbers (m, x y z), "
+                                   f"got {self.point!r}")
+            object.__setattr__(self, "point", tuple(point.tolist()))
+
+
+def contact_axes(model, frame: str) -> tuple[int, ...]:
+    """The world axes a contact force at `frame` acts along: (0, 2) when the frame moves in the
+    sagittal (x, z) plane only (a planar-xz model: a y force would do no work and be
+    undetermined), else (0, 1, 2). Decided from the frame's Jacobian at random configurations."""
+    frame_id = model.frame_id(frame)  # ModelError listing the frames
+    data = model.pinocchio.createData()
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        q, _ = model.random_state(rng)
+        J = pin.computeFrameJacobian(model.pinocchio, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)
+        if np.abs(J[1]).max() > 1e-12:
+            return (0, 1, 2)
+    return (0, 2)
+
+
+def _generalized_force(model, frame: str, axes: tuple[int, ...]) -> casadi.Function:
+    """(q, f) -> J(q)^T f: the generalized force of a contact force f (world axes `axes`)."""
+    q, f = casadi.SX.sym("q", model.nq), casadi.SX.sym("f", len(axes))
+    J = model.frame_jacobian(frame)(q)[list(axes), :]
+    return casadi.Function("contact_force", [q, f], [J.T @ f], ["q", "f"], ["tau"])
+
+
+def check_contacts(problem) -> None:
+    """Clear errors before any solve: contacts that are not Contact objects, unknown frames, a frame
+    listed twice, a transcription whose torques are controls rather than inverse dynamics."""
+    frames = []
+    for contact in problem.contacts:
+        if not isinstance(contact, Contact):
+            raise ProblemError(f"{problem.name}: {contact!r} is not a Contact")
+        try:
+            problem.model.frame_id(contact.frame)
+        except ModelError as exc:
+            raise ProblemError(f"{problem.name}: contact: {exc}") from None
+        if contact.frame in frames:
+            raise ProblemError(f"{problem.name}: contact frame '{contact.frame}' is listed twice")
+        frames.append(contact.frame)
+    if problem.contacts and problem.transcription.name == "multiple-shooting":
+        raise ProblemError(f"{problem.name}: contacts need a transcription with inverse dynamics "
+                           "(finite-differences, trapezoidal, hermite-simpson), not multiple-shooting")
+
+
+def add_contacts(problem, nodes: Nodes, nlp: NLP) -> Nodes:
+    """The contact forces as decisions, their kinematic and force constraints, and the Nodes with
+    tau = RNEA - sum J^T f and `forces` {frame: (axes, dynamics nodes)}."""
+    model = problem.model
+    dynamics = list(nodes.dynamics_nodes)
+    q_dynamics = nodes.q[:, dynamics]
+    weight = float(pin.computeTotalMass(model.pinocchio) * np.linalg.norm(model.gravity))
+    tau, forces = nodes.tau, {}
+    for contact in problem.contacts:
+        axes = contact_axes(model, contact.frame)
+        guess = np.zeros((len(axes), 1))
+        guess[axes.index(VERTICAL)] = weight / len(problem.contacts)  # the weight shared evenly
+        lower = np.full((len(axes), 1), -np.inf)
+        lower[axes.index(VERTICAL)] = 0.0  # unilateral: the ground pushes, never pulls
+        f = nlp.variable(f"force({contact.frame})", (len(axes), len(dynamics)), lower, np.inf, guess)
+        tau = tau - _generalized_force(model, contact.frame, axes).map(len(dynamics))(q_dynamics, f)
+        forces[contact.frame] = f
+        _friction(contact, axes, f, nlp, dynamics)
+        _hold(model, contact, nodes, nlp)
+    return dataclasses.replace(nodes, tau=tau, forces=forces)
+
+
+def _friction(contact: Contact, axes: tuple[int, ...], f, nlp: NLP, dynamics: list[int]) -> None:
+    normal = f[axes.index(VERTICAL), :]
+    tangential = [f[i, :] for i, axis in enumerate(axes) if axis != VERTICAL]
+    label = f"contact({contact.frame} friction {contact.friction})"
+    if contact.friction == "pyramid":
+        rows = casadi.vertcat(*[contact.mu * normal + sign * t for t in tangential for sign in (1, -1)])
+        nlp.constrain(label, rows, 0.0, math.inf, nodes=dynamics)
+    else:
+        squared = sum((t ** 2 for t in tangential), 0)
+        nlp.constrain(label, contact.mu ** 2 * normal ** 2 - squared, 0.0, math.inf, nodes=dynamics)
+
+
+def _hold(model, contact: Contact, nodes: Nodes, nlp: NLP) -> None:
+    """The frame's origin stays put at every node."""
+    axes = contact_axes(model, contact.frame)
+    position = model.frame_placement(contact.frame).map(nodes.n)(nodes.q)[0][list(axes), :]
+    if contact.point is None:
+        nlp.constrain(f"contact({contact.frame} position)", position[:, 1:] - position[:, 0] @ np.ones((1, nodes.n - 1)),
+                      nodes=range(1, nodes.n))
+    else:
+        point = np.asarray(contact.point)[list(axes)][:, None]
+        nlp.constrain(f"contact({contact.frame} position)", position - point @ np.ones((1, nodes.n)))
+
+
+def _impact_system(model, frames: list[str]):
+    """Symbols (q, v-) and the impact's (v+, impulses): M (v+ - v-) = J^T P, J v+ = 0."""
+    if isinstance(frames, str):
+        frames = [frames]
+    if not frames:
+        raise ProblemError("impact: give at least one contact frame")
+    q, v_minus = casadi.SX.sym("q", model.nq), casadi.SX.sym("v_minus", model.nv)
+    J = casadi.vertcat(*[model.frame_jacobian(frame)(q)[list(contact_axes(model, frame)), :] for frame in frames])
+    M = model.mass_matrix(q)
+    m = J.shape[0]
+    kkt = casadi.blockcat([[M, -J.T], [J, casadi.SX(m, m)]])
+    solution = casadi.solve(kkt, casadi.vertcat(M @ v_minus, casadi.SX(m, 1)))
+    return q, v_minus, solution[: model.nv], solution[model.nv:]
+
+
+def impact(model, frames: str | list[str]) -> casadi.Function:
+    """The velocity just after a perfectly inelastic impact at `frames` (one frame or several
+    landing together): (q, v-) -> v+.
+
+    The impulses P (world axes at each frame's origin) solve the KKT system
+    [M -J^T; J 0] [v+; P] = [M v-; 0]: the generalized momentum changes by J^T P, and the landing
+    frames stop (J v+ = 0). No sticking or sliding check: the impulse is what stops the contact.
+    A plain function, so that it can serve as a transition between phases.
+    """
+    q, v_minus, v_plus, _ = _impact_system(model, frames)
+    return casadi.Function("impact", [q, v_minus], [v_plus], ["q", "v_minus"], ["v_plus"])
+
+
+def contact_impulse(model, frames: str | list[str]) -> casadi.Function:
+    """(q, v-) -> the impulses P of `impact` (N s), stacked frame by frame along `contact_axes`."""
+    q, v_minus, _, impulse = _impact_system(model, frames)
+    return casadi.Function("contact_impulse", [q, v_minus], [impulse], ["q", "v_minus"], ["impulse"])
+
+
+def impact_transition(model, frames: str | list[str]) -> casadi.Function:
+    """`impact` as a transition between phases (spacetime.problem.multiphase.Phase): (q, v-) -> (q, v+),
+    the configuration unchanged across the instant of the impact."""
+    q, v_minus, v_plus, _ = _impact_system(model, frames)
+    return casadi.Function("impact_transition", [q, v_minus], [q, v_plus], ["q", "v_minus"], ["q_plus", "v_plus"])

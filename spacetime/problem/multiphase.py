@@ -1,0 +1,227 @@
+"""Multiphase motions: a sequence of single-phase problems joined by transition maps, in one NLP.
+
+Each `Phase` is a `Problem` (its own model or walker, transcription, node count, Duration,
+constraints and objectives) and the map from its last state to the next phase's first:
+"heel_strike" (the phase's walker: impact at its swing foot, legs relabelled into the next
+stance model), "identity", "mirror" (the model's left/right mirror image, `spacetime.model.mirror`;
+`mirror_transition` adds a forward step) or a casadi.Function (q-, v-) -> (q+, v+). With
+`periodic=True` the last phase's transition carries its end onto the first phase's start: a stride of two steps of a
+walker with unequal legs, or a period-two gait.
+
+Every phase is built by its own `Problem.build`, unchanged, and its variables, constraint blocks
+and objective terms are included in one NLP under the phase's name ("left/q", "left: heel_strike
+(...)"), so a violation names its phase. The transitions are constraint blocks
+"transition(a -> b)". The objective is the sum of the phases' objectives.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import casadi
+import numpy as np
+
+from spacetime.errors import ModelError, ProblemError, SolverError
+from spacetime.model.mirror import mirror_map
+from spacetime.nlp.nlp import NLP
+from spacetime.problem.problem import Problem
+from spacetime.solvers.solver import (COMPILE_FROM_DOF, DEFAULT_IPOPT, _SOLVERS, Solution, _solution, objective_and_violations,
+                    refused_options, reported_iterations, run_nlpsol, with_discretisation_error)
+from spacetime.transcriptions.transcription import Guess, Nodes
+
+TRANSITIONS = ("heel_strike", "identity", "mirror")
+
+
+@dataclass
+class Phase:
+    """One phase of a motion, and the transition map from its end to the next phase's start
+    (for the last phase: back onto the first, used only when the motion is periodic)."""
+
+    problem: Problem
+    transition: str | casadi.Function = "heel_strike"
+    name: str | None = None  # default: the problem's name; unique within the motion
+
+    def __post_init__(self):
+        if not isinstance(self.problem, Problem):
+            raise ProblemError(f"phase {self.name!r}: {self.problem!r} is not a spacetime.Problem")
+        if self.name is None:
+            self.name = self.problem.name
+        if not isinstance(self.transition, casadi.Function) and self.transition not in TRANSITIONS:
+            raise ProblemError(f"phase '{self.name}': transition must be one of {', '.join(TRANSITIONS)} or a "
+                               f"casadi.Function (q, v) -> (q, v), got {self.transition!r}")
+
+
+@dataclass
+class MultiphaseProblem:
+    """Phases solved as one motion; `periodic`: the last phase's end, through its transition,
+    is the first phase's start."""
+
+    phases: list[Phase]
+    periodic: bool = False
+    name: str = "multiphase"
+    _maps: list[casadi.Function] = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.phases = [p if isinstance(p, Phase) else Phase(p) for p in self.phases]
+        if not self.phases:
+            raise ProblemError(f"{self.name}: no phases")
+        names = [p.name for p in self.phases]
+        repeated = sorted({n for n in names if names.count(n) > 1})
+        if repeated:
+            raise ProblemError(f"{self.name}: phase names must be unique, '{repeated[0]}' is used "
+                               f"{names.count(repeated[0])} times (give Phase(name=...))")
+        for phase in self.phases:
+            lower, upper = phase.problem.duration_bounds()
+            if lower > upper:
+                raise ProblemError(f"{self.name}: phase '{phase.name}': its duration bounds conflict, lower "
+                                   f"{lower} s is above upper {upper} s")
+        self._maps = [self._transition_map(i) for i in range(len(self.links()))]
+
+    def links(self) -> list[tuple[int, int]]:
+        """(from, to) phase indices of each transition, in order; the last one closes the cycle when periodic."""
+        n = len(self.phases)
+        return [(i, i + 1) for i in range(n - 1)] + ([(n - 1, 0)] if self.periodic else [])
+
+    def phase(self, name: str) -> Phase:
+        """The phase called `name`."""
+        for phase in self.phases:
+            if phase.name == name:
+                return phase
+        raise ProblemError(f"{self.name}: no phase '{name}'; phases: {', '.join(p.name for p in self.phases)}")
+
+    def _transition_map(self, link: int) -> casadi.Function:
+        """The transition of link `link` as a casadi.Function (q, v) -> (q, v), its sizes checked."""
+        i, j = self.links()[link]
+        before, after = self.phases[i], self.phases[j]
+        where = f"{self.name}: transition '{before.name}' -> '{after.name}'"
+        model, next_model = before.problem.model, after.problem.model
+        if isinstance(before.transition, casadi.Function):
+            function = before.transition
+            if function.n_in() != 2 or function.n_out() != 2:
+                raise ProblemError(f"{where}: a transition function takes (q, v) and returns (q, v), this one has "
+                                   f"{function.n_in()} inputs and {function.n_out()} outputs")
+            inputs = tuple(function.size_in(k) for k in range(2))
+            if inputs != ((model.nq, 1), (model.nv, 1)):
+                raise ProblemError(f"{where}: the function takes inputs of sizes {inputs}, the phase's state is "
+                                   f"q ({model.nq}, 1) and v ({model.nv}, 1)")
+        elif before.transition == "mirror":  # the left/right mirror image, no forward step
+            try:
+                function = mirror_map(model).transition()
+            except ModelError as exc:
+                raise ProblemError(f"{where} (mirror): {exc}") from None
+        elif before.transition == "identity":
+            q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
+            function = casadi.Function("identity", [q, v], [q, v])
+        else:
+            walker = before.problem.require_walker(f"transition '{before.name}' -> '{after.name}' (heel_strike)")
+            landing = walker.landing_urdf or walker.urdf
+            if after.problem.walker is not None and after.problem.walker.urdf != landing:
+                raise ProblemError(f"{where}: the heel strike of '{before.name}' lands on its walker's landing "
+                                   f"model, but phase '{after.name}' stands on another model (for unequal legs "
+                                   "use Walker.compass_pair, one walker per stance leg)")
+            function = walker.heel_strike
+        outputs = tuple(function.size_out(k) for k in range(2))
+        if outputs != ((next_model.nq, 1), (next_model.nv, 1)):
+            raise ProblemError(f"{where}: the map gives q and v of sizes {outputs}, phase '{after.name}' starts "
+                               f"with q ({next_model.nq}, 1) and v ({next_model.nv}, 1)")
+        return function
+
+    def symbols(self) -> type:
+        """casadi.MX when every phase is MX-ready (`Problem.symbols`), else SX, for all phases."""
+        return casadi.MX if all(p.problem.symbols() is casadi.MX for p in self.phases) else casadi.SX
+
+    def build(self, guesses: list[Guess], symbols: type | None = None) -> tuple[NLP, list[NLP], list[Nodes]]:
+        """The NLP of the whole motion, each phase's own NLP (its part of the whole, for per-phase
+        objectives and violations) and each phase's Nodes."""
+        if len(guesses) != len(self.phases):
+            raise ProblemError(f"{self.name}: {len(guesses)} guesses for {len(self.phases)} phases; give one per phase")
+        symbols = self.symbols() if symbols is None else symbols
+        nlp, parts, all_nodes = NLP(symbols=symbols), [], []
+        for phase, guess in zip(self.phases, guesses):
+            try:
+                part, nodes = phase.problem.build(guess, symbols)
+            except ProblemError as exc:
+                raise ProblemError(f"{self.name}: phase '{phase.name}': {exc}") from None
+            nlp.include(part, phase.name)
+            parts.append(part)
+            all_nodes.append(nodes)
+        for (i, j), function in zip(self.links(), self._maps):
+            q, v = function(all_nodes[i].q[:, -1], all_nodes[i].v[:, -1])
+            gap = casadi.vertcat(q - all_nodes[j].q[:, 0], v - all_nodes[j].v[:, 0])
+            nlp.constrain(f"transition({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
+        return nlp, parts, all_nodes
+
+
+@dataclass(frozen=True)
+class MultiphaseSolution:
+    """A solved multiphase motion: one `Solution` per phase (each on its own time grid from 0;
+    status, iterations and times are the whole solve's) and the totals."""
+
+    problem: str
+    status: str
+    success: bool
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    objective: float  # the sum of the phases' objectives
+    max_constraint_violation: float
+    violations: list[dict]  # module names prefixed with the phase's name; transitions as "transition(a -> b)"
+    phases: tuple[Solution, ...]
+    phase_names: tuple[str, ...]
+    periodic: bool
+    x: np.ndarray = field(repr=False)
+    transitions: tuple[str, ...] = ()  # each phase's transition by name ("function" for a casadi.Function)
+
+    @property
+    def period(self) -> float:
+        """The whole motion's duration (s): the stride, when periodic."""
+        return float(sum(p.period for p in self.phases))
+
+    @property
+    def max_abs_torque(self) -> float:
+        return max(p.max_abs_torque for p in self.phases)
+
+    def phase(self, name: str) -> Solution:
+        if name not in self.phase_names:
+            raise ProblemError(f"{self.problem}: no phase '{name}'; phases: {', '.join(self.phase_names)}")
+        return self.phases[self.phase_names.index(name)]
+
+
+def solve_multiphase(problem: MultiphaseProblem, guesses: list[Guess], ipopt: dict | None = None,
+                     progress: bool = True, violation_tolerance: float = 1e-6, x0: np.ndarray | None = None,
+                     check_discretisation: bool = True, compiled: bool | None = None,
+                     symbols: type | None = None) -> MultiphaseSolution:
+    """Solve a multiphase problem from one guess per phase with IPOPT, as `spacetime.solvers.solver` does
+    a single phase (same options, warm start `x0` from a previous MultiphaseSolution's x, and
+    each phase's discretisation error). `symbols`: casadi.SX or MX (default `problem.symbols()`)."""
+    start = time.perf_counter()
+    nlp, parts, all_nodes = problem.build(guesses, symbols)
+    if x0 is not None and np.shape(x0) != np.shape(nlp.x0):
+        raise SolverError(f"{problem.name}: warm start x0 has {np.size(x0)} values, the problem {np.size(nlp.x0)}")
+    options = {**DEFAULT_IPOPT, "print_level": 5 if progress else 0, **(ipopt or {})}
+    largest = max(p.problem.model.nv for p in problem.phases)
+    solver, _ = _SOLVERS.solver(problem.name, nlp, options, compiled, worth_compiling=largest >= COMPILE_FROM_DOF)
+    build_time = time.perf_counter() - start
+    result, solve_time = run_nlpsol(f"{problem.name}: IPOPT", solver, nlp, nlp.x0 if x0 is None else x0)
+    stats = solver.stats()
+    refused_options(f"{problem.name}: IPOPT", solver, stats)
+    x = np.array(result["x"]).ravel()
+    run = (stats["return_status"], bool(stats["success"]), reported_iterations(stats), solve_time, build_time)
+    # The whole motion's objective and violations (f and g recomputed at x, as `solve` does), then
+    # each phase's own, from its slice of x: a phase's variables are contiguous (`NLP.include`).
+    whole = objective_and_violations(nlp, x, violation_tolerance)
+    phases, offset = [], 0
+    for phase, part, nodes in zip(problem.phases, parts, all_nodes):
+        size = part.x.numel()
+        solution = dataclasses.replace(
+            _solution(phase.problem, part, nodes, x[offset:offset + size], *run, violation_tolerance, "ipopt", ()),
+            problem=phase.name)
+        phases.append(with_discretisation_error(phase.problem, solution) if check_discretisation else solution)
+        offset += size
+    return MultiphaseSolution(
+        problem=problem.name, status=run[0], success=run[1], iterations=run[2], solve_time_s=solve_time,
+        build_time_s=build_time, **whole, phases=tuple(phases), phase_names=tuple(p.name for p in problem.phases),
+        periodic=problem.periodic, x=x,
+        transitions=tuple(p.transition if isinstance(p.transition, str) else "function" for p in problem.phases))

@@ -1,0 +1,19 @@
+"""Walking, one application on the generic core: the walker system (a biped on a slope with its
+heel strike), hybrid forward simulation, limit cycles and Floquet multipliers, the bifurcation diagram.
+"""
+
+from spacetime._lazy import lazy_exports
+
+_PUBLIC = {
+    "spacetime.walking.walker": ("Walker", "slope_gravity"),
+    "spacetime.problem.problem": ("linear_walker_guess",),
+    "spacetime.walking.simulate": ("Simulation", "Step", "heel_strike_report", "seed_forward_run"),
+    "spacetime.walking.limit_cycle": (
+        "LimitCycle", "StrideCycle", "StrideStability", "find_limit_cycle", "find_stride_cycle",
+        "floquet_multipliers", "poincare_map", "stride_stability",
+    ),
+    "spacetime.walking.bifurcation": (
+        "attractor", "bifurcation_diagram", "period_doubling_slope", "period_one_branch",
+    ),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
