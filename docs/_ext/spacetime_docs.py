@@ -1,0 +1,370 @@
+"""Sphinx directives that generate spacetime's reference pages from the package and the measurements.
+
+Nothing here is written out by hand: the API reference walks `spacetime._PUBLIC`, the problem-file
+modules come from the module registry, the command line from its argparse parser, and the tables
+of measured figures from the JSON files the benchmarks write. So a page cannot drift from the code
+or from the last measurement: a name, key or column that no longer exists stops the build.
+
+Directives (MyST: ```{name} argument):
+- `spacetime-api`: one autodoc entry per public name, grouped by the module that defines it.
+- `spacetime-modules`: every registered constraint and objective module with its parameters.
+- `argparse-cli` ARGUMENT: every subcommand of an argparse parser and its options; ARGUMENT is
+  `package.module:function` returning the parser, or `script:NAME` for the console script NAME of
+  pyproject.toml (its module's `build_parser`, or the function given by `:parser:`).
+- `measured-table` FILE: rows of a JSON file under benchmarks/ as a table (`:rows:` a path in the
+  file, `:columns:` one `key | header | format` per line, `:where:` key=value filters).
+Role `measured`: one value of such a file, `FILE#path/to/value|format`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import importlib
+import inspect
+import json
+import pathlib
+import re
+import tomllib
+from typing import Any
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from docutils.statemachine import StringList
+from sphinx.util.docutils import SphinxDirective, SphinxRole
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BENCHMARKS = ROOT / "benchmarks"
+
+
+def _public() -> tuple[Any, dict[str, tuple[str, ...]]]:
+    """The package and its public names by defining module, the exceptions under 'errors'."""
+    import spacetime
+
+    groups = dict(spacetime._PUBLIC)
+    listed = {name for names in groups.values() for name in names}
+    others = tuple(name for name in spacetime.__all__ if name not in listed)
+    if others:
+        groups = {"errors": others, **groups}
+    return spacetime, groups
+
+
+def _section(directive: SphinxDirective, title: str, key: str) -> nodes.section:
+    section = nodes.section(ids=[nodes.make_id(f"{directive.env.docname}-{key}")])
+    section += nodes.title(text=title)
+    return section
+
+
+def _parse(directive: SphinxDirective, lines: list[str], into: nodes.Element) -> None:
+    """Parse generated reStructuredText into `into`, on a Markdown (MyST) page as on an .rst one."""
+    source = directive.get_source_info()[0]
+    _generated(directive.env).add(directive.env.docname)
+    if type(directive.state).__module__.startswith("myst_parser"):
+        lines = ["`````{eval-rst}", *lines, "`````"]
+    directive.state.nested_parse(StringList(lines, source=source), directive.content_offset, into)
+
+
+def _literal(text: str) -> str:
+    """Inline literal in reStructuredText (whatever the text holds)."""
+    text = " ".join(str(text).split())
+    return f":code:`{text.replace('`', chr(39))}`" if text else ""
+
+
+def _text(text: str) -> str:
+    """Plain words safe in reStructuredText: markup characters escaped, `code` spans literal."""
+    parts = re.split(r"(`[^`]+`)", " ".join(str(text).split()))
+    out = []
+    for part in parts:
+        if part.startswith("`") and part.endswith("`") and len(part) > 2:
+            out.append(_literal(part[1:-1]))
+        else:
+            out.append(re.sub(r"([\\*|_`\[\]<>])", r"\\\1", part))
+    return "".join(out)
+
+
+def _first_line(obj: Any) -> str:
+    doc = inspect.getdoc(obj) or ""
+    return doc.strip().split("\n\n", 1)[0].replace("\n", " ")
+
+
+def _list_table(header: list[str], rows: list[list[str]], widths: str | None = None) -> list[str]:
+    lines = [".. list-table::", "   :header-rows: 1"]
+    if widths:
+        lines.append(f"   :widths: {widths}")
+    lines.append("")
+    for row in [header, *rows]:
+        for i, cell in enumerate(row):
+            lines.append(("   * - " if i == 0 else "     - ") + (cell or ""))
+    lines.append("")
+    return lines
+
+
+class PublicApi(SphinxDirective):
+    """One autodoc entry per name of `spacetime.__all__`, grouped by the module that defines it."""
+
+    def run(self):
+        package, groups = _public()
+        out = []
+        for module in groups:
+            section = _section(self, module.replace("_", " ").replace(".", ": "), f"api-{module}")
+            lines = []
+            for name in groups[module]:
+                obj = getattr(package, name)
+                if inspect.isclass(obj) and issubclass(obj, BaseException):
+                    lines += [f".. autoexception:: spacetime.{name}", ""]
+                elif inspect.isclass(obj):
+                    lines += [f".. autoclass:: spacetime.{name}", "   :members:", ""]
+                elif callable(obj):
+                    lines += [f".. autofunction:: spacetime.{name}", ""]
+                else:
+                    lines += [f".. autodata:: spacetime.{name}", "   :no-value:", ""]
+            _parse(self, lines, section)
+            out.append(section)
+        return out
+
+
+def _modules_module():
+    """The module registry's module, wherever the package keeps it (it defines the public `register`)."""
+    package, _ = _public()
+    return importlib.import_module(f"spacetime.{package._MODULE_OF['register']}")
+
+
+class ModuleTables(SphinxDirective):
+    """Every registered constraint and objective module: its first docstring line and parameters."""
+
+    option_spec = {"kind": directives.unchanged}
+
+    def run(self):
+        package, _ = _public()
+        for name in package.__all__:  # importing every public name registers the built-in modules
+            getattr(package, name)
+        registry = _modules_module()
+        kinds = [self.options["kind"]] if "kind" in self.options else list(registry.KINDS)
+        out = []
+        for kind in kinds:
+            for name, cls in sorted(registry.REGISTRY.items()):
+                if cls.kind != kind:
+                    continue
+                section = _section(self, name, f"module-{name}")
+                types = registry.field_types(cls)
+                fields = {f.name: f for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else {}
+                rows = []
+                for parameter, hint in types.items():
+                    field = fields.get(parameter)
+                    if field is None or field.default is dataclasses.MISSING and \
+                            field.default_factory is dataclasses.MISSING:
+                        default = "required"
+                    elif field.default is not dataclasses.MISSING:
+                        default = _literal(repr(field.default))
+                    else:
+                        default = _literal(repr(field.default_factory()))
+                    words = _text(registry.describe(hint))
+                    if registry._numeric(hint):
+                        words += "; also " + ", ".join(_literal(parameter + s) for s in registry.UNIT_SUFFIXES) \
+                            + " (degrees)"
+                    rows.append([_literal(parameter), words, default])
+                lines = [f"{_text(kind.capitalize())} {_literal(name)} ({_literal('st.' + cls.__name__)}"
+                         f" in Python): {_text(_first_line(cls))}", ""]
+                lines += _list_table(["parameter", "value", "default"], rows, "25 50 25") if rows else \
+                    ["No parameters.", ""]
+                _parse(self, lines, section)
+                out.append(section)
+        if not out:
+            return [self.state.document.reporter.error("spacetime-modules: the registry is empty",
+                                                       line=self.lineno)]
+        return out
+
+
+def _parser_factory(argument: str, function: str):
+    """The function that builds the parser, from `module:function` or `script:NAME` (pyproject.toml)."""
+    kind, _, name = argument.partition(":")
+    if kind == "script":
+        scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+        target_module, _, target = scripts[name].partition(":")
+        entry = getattr(importlib.import_module(target_module), target)
+        return getattr(importlib.import_module(entry.__module__), function)
+    return getattr(importlib.import_module(kind), name)
+
+
+def _help(parser: argparse.ArgumentParser, action: argparse.Action) -> str:
+    if not action.help or action.help == argparse.SUPPRESS:
+        return ""
+    return parser._get_formatter()._expand_help(action)
+
+
+class ArgparseCli(SphinxDirective):
+    """Every subcommand of an argparse parser: its help, usage and options, from the parser itself."""
+
+    required_arguments = 1
+    option_spec = {"parser": directives.unchanged, "prog": directives.unchanged}
+
+    def run(self):
+        build = _parser_factory(self.arguments[0], self.options.get("parser", "build_parser"))
+        parser = build()
+        subcommands = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        out = []
+        top = _section(self, parser.prog, f"cli-{parser.prog}")
+        _parse(self, ["::", "", *["   " + line for line in parser.format_usage().rstrip().splitlines()], ""], top)
+        out.append(top)
+        for group in subcommands:
+            helps = {choice.dest: choice.help for choice in group._choices_actions}
+            for name, command in group.choices.items():
+                section = _section(self, f"{parser.prog} {name}", f"cli-{name}")
+                lines = [_text(helps.get(name) or command.description or ""), "", "::", ""]
+                lines += ["   " + line for line in command.format_usage().rstrip().splitlines()]
+                lines.append("")
+                rows = []
+                for action in command._actions:
+                    if isinstance(action, argparse._HelpAction):
+                        continue
+                    if action.option_strings:
+                        words = ", ".join(action.option_strings)
+                        if action.nargs != 0:
+                            metavar = action.metavar or (("{" + ",".join(map(str, action.choices)) + "}")
+                                                         if action.choices else action.dest.upper())
+                            words += " " + (" ".join(metavar) if isinstance(metavar, tuple) else metavar)
+                            if action.nargs in ("+", "*"):
+                                words += " ..."
+                    else:
+                        words = action.metavar or action.dest
+                        if action.choices:
+                            words += " {" + ",".join(map(str, action.choices)) + "}"
+                    repeat = " (repeatable)" if isinstance(action, argparse._AppendAction) else ""
+                    default = ""
+                    if action.default not in (None, False, [], argparse.SUPPRESS) and action.nargs != 0:
+                        default = _literal(repr(action.default))
+                    rows.append([_literal(words), _text(_help(command, action)) + repeat, default])
+                if rows:
+                    lines += _list_table(["argument", "meaning", "default"], rows, "30 55 15")
+                _parse(self, lines, section)
+                out.append(section)
+        return out
+
+
+def _measured(file: str) -> Any:
+    path = BENCHMARKS / file
+    return json.loads(path.read_text())
+
+
+def _select(value: Any, path: str, where: str) -> Any:
+    """Walk `a/b/0/key=value&key2=value2/c` through a JSON value (a filter picks the one matching item)."""
+    for segment in [s for s in path.split("/") if s]:
+        if isinstance(value, list) and "=" in segment:
+            tests = [t.split("=", 1) for t in segment.split("&")]
+            found = [item for item in value if all(str(item.get(k)) == v for k, v in tests)]
+            if len(found) != 1:
+                raise ValueError(f"{where}: {segment!r} matches {len(found)} rows, not one")
+            value = found[0]
+        elif isinstance(value, list):
+            value = value[int(segment)]
+        else:
+            if segment not in value:
+                raise ValueError(f"{where}: no key {segment!r}; keys: {', '.join(value)}")
+            value = value[segment]
+    return value
+
+
+def _format(value: Any, spec: str) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, list):
+        return ", ".join(_format(v, spec) for v in value)
+    if spec and isinstance(value, (int, float)):
+        return format(value, spec)
+    return str(value)
+
+
+class MeasuredTable(SphinxDirective):
+    """Rows of a benchmarks/*.json file as a table: the figures are the file's, never retyped."""
+
+    required_arguments = 1
+    option_spec = {"rows": directives.unchanged_required, "columns": directives.unchanged_required,
+                   "where": directives.unchanged}
+
+    def run(self):
+        file = self.arguments[0]
+        try:
+            data = _measured(file)
+            rows = _select(data, self.options["rows"], file)
+            if "where" in self.options:
+                tests = [t.split("=", 1) for t in self.options["where"].split("&")]
+                rows = [r for r in rows if all(str(r.get(k)) == v for k, v in tests)]
+            columns = []
+            for line in self.options["columns"].strip().splitlines():
+                key, header, *spec = [p.strip() for p in line.split("|")]
+                columns.append((key, header, spec[0] if spec else ""))
+            body = []
+            for row in rows:
+                body.append([_text(_format(_select(row, key, file), spec)) for key, _, spec in columns])
+        except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+            _generated(self.env).add(self.env.docname)
+            return [self.state.document.reporter.error(f"measured-table {file}: {exc}", line=self.lineno)]
+        container = nodes.container()
+        _parse(self, _list_table([_text(h) for _, h, _ in columns], body), container)
+        return container.children
+
+
+class MeasuredValue(SphinxRole):
+    """`FILE#path|format`: one value of a benchmarks/*.json file."""
+
+    def run(self):
+        target, _, spec = self.text.partition("|")
+        file, _, path = target.partition("#")
+        _generated(self.env).add(self.env.docname)
+        try:
+            text = _format(_select(_measured(file.strip()), path.strip(), file), spec.strip())
+        except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+            message = self.inliner.reporter.error(f"measured {self.text}: {exc}", line=self.lineno)
+            return [self.inliner.problematic(self.rawtext, self.rawtext, message)], [message]
+        return [nodes.Text(text)], []
+
+
+def _docstring(app, what, name, obj, options, lines):
+    """Docstrings are written in plain words with `code` spans (the package's convention, read in a
+    terminal): make them valid reStructuredText without changing a word."""
+    text, out, fenced = lines[:], [], False
+    for line in text:
+        stripped = line.strip()
+        if stripped.startswith(("..", ":param", ":return", ":raises")):
+            out.append(line)
+            continue
+        indent = line[: len(line) - len(line.lstrip())]
+        out.append(indent + _text(stripped) if stripped else "")
+    # an indented line right after a paragraph line is a continuation, not a block quote
+    joined = []
+    for line in out:
+        if joined and joined[-1].strip() and line.startswith(" ") and not joined[-1].startswith(" ") \
+                and not joined[-1].rstrip().endswith("::"):
+            joined[-1] = joined[-1] + " " + line.strip()
+        else:
+            joined.append(line)
+    lines[:] = joined
+
+
+def _generated(env) -> set[str]:
+    """Pages with generated content: always read again, since what they show lives outside them."""
+    if not hasattr(env, "spacetime_generated"):
+        env.spacetime_generated = set()
+    return env.spacetime_generated
+
+
+def _outdated(app, env, added, changed, removed):
+    return sorted(_generated(env) - set(removed))
+
+
+def _purge(app, env, docname):
+    _generated(env).discard(docname)
+
+
+def setup(app):
+    app.connect("env-get-outdated", _outdated)
+    app.connect("env-purge-doc", _purge)
+    app.add_directive("spacetime-api", PublicApi)
+    app.add_directive("spacetime-modules", ModuleTables)
+    app.add_directive("argparse-cli", ArgparseCli)
+    app.add_directive("measured-table", MeasuredTable)
+    app.add_role("measured", MeasuredValue())
+    app.connect("autodoc-process-docstring", _docstring)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
