@@ -12,7 +12,7 @@ Directives (MyST: ```{name} argument):
   `package.module:function` returning the parser, or `script:NAME` for the console script NAME of
   pyproject.toml (its module's `build_parser`, or the function given by `:parser:`).
 - `measured-table` FILE: rows of a JSON file under benchmarks/ as a table (`:rows:` a path in the
-  file, `:columns:` one `key | header | format` per line, `:where:` key=value filters).
+  file, the content one `key | header | format` column per line, `:where:` key=value filters).
 Role `measured`: one value of such a file, `FILE#path/to/value|format`.
 """
 
@@ -129,6 +129,122 @@ def _modules_module():
     return importlib.import_module(f"spacetime.{package._MODULE_OF['register']}")
 
 
+def _parameter_rows(registry, cls) -> list[list[str]]:
+    """parameter, its type in a problem file's words, its default: one row per dataclass field."""
+    types = registry.field_types(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else {}
+    rows = []
+    for parameter, hint in types.items():
+        field = fields.get(parameter)
+        if field is None or (field.default is dataclasses.MISSING
+                             and field.default_factory is dataclasses.MISSING):
+            default = "required"
+        elif field.default is not dataclasses.MISSING:
+            default = _literal(repr(field.default))
+        else:
+            default = _literal(repr(field.default_factory()))
+        words = _text(registry.describe(hint))
+        rows.append([_literal(parameter), words, default])
+    return rows
+
+
+def _package_attribute(name: str) -> tuple[Any, Any]:
+    """(module, value) of the one loaded spacetime module that defines `name` at its top level."""
+    import sys
+
+    package, _ = _public()
+    for public in package.__all__:
+        getattr(package, public)
+    found = [(m, getattr(m, name)) for key, m in sorted(sys.modules.items())
+             if key.startswith("spacetime.") and m is not None and name in vars(m)
+             and not inspect.ismodule(getattr(m, name))]
+    owners = [(m, v) for m, v in found if getattr(v, "__module__", m.__name__) == m.__name__] or found
+    if not owners:
+        raise ValueError(f"no spacetime module defines {name}")
+    return owners[0]
+
+
+def _code(lines: list[str], language: str) -> list[str]:
+    return [f".. code-block:: {language}", "", *["   " + line if line else "" for line in lines], ""]
+
+
+def _docstring_lines(doc: str, language: str = "toml") -> list[str]:
+    """A plain-text docstring as reStructuredText: paragraphs as words, indented blocks as code."""
+    out = []
+    for block in re.split(r"\n\s*\n", inspect.cleandoc(doc)):
+        lines = block.split("\n")
+        if all(line.startswith("    ") or not line.strip() for line in lines):
+            out += _code([line[4:] for line in lines], language)
+        else:
+            out += [_text(" ".join(line.strip() for line in lines)), ""]
+    return out
+
+
+class ModuleDocstring(SphinxDirective):
+    """The docstring of the module that defines a public name (`load_problem`: the problem files)."""
+
+    required_arguments = 1
+    option_spec = {"language": directives.unchanged, "skip-first": directives.flag}
+
+    def run(self):
+        package, _ = _public()
+        module = importlib.import_module(f"spacetime.{package._MODULE_OF[self.arguments[0]]}")
+        doc = inspect.getdoc(module) or ""
+        if "skip-first" in self.options:
+            doc = doc.split("\n\n", 1)[-1]
+        container = nodes.container()
+        _parse(self, _docstring_lines(doc, self.options.get("language", "toml")), container)
+        return container.children
+
+
+class TranscriptionTables(SphinxDirective):
+    """Every transcription a problem file names, with its parameters."""
+
+    def run(self):
+        registry = _modules_module()
+        _, transcriptions = _package_attribute("TRANSCRIPTIONS")
+        out = []
+        for name, cls in transcriptions.items():
+            section = _section(self, name, f"transcription-{name}")
+            rows = _parameter_rows(registry, cls)
+            lines = [f"{_literal(name)} ({_literal('st.' + cls.__name__)} in Python): {_text(_first_line(cls))}", ""]
+            lines += _list_table(["parameter", "value", "default"], rows, "25 50 25")
+            _parse(self, lines, section)
+            out.append(section)
+        return out
+
+
+def _option_words(spec) -> str:
+    if getattr(spec, "choices", None):
+        return "one of " + ", ".join(_literal(c) for c in spec.choices)
+    words = {"integer": "an integer", "real": "a number"}.get(spec.kind, spec.kind)
+    for side, sign in (("lower", ">"), ("upper", "<")):
+        bound = getattr(spec, side, None)
+        if bound is not None:
+            strict = getattr(spec, f"{side}_strict", False)
+            words += f" {sign}{'' if strict else '='} {bound:g}"
+    return _text(words)
+
+
+class SolverOptionTables(SphinxDirective):
+    """The solver options a problem file may set (the allow-lists the loader checks)."""
+
+    def run(self):
+        _, ipopt = _package_attribute("PROBLEM_FILE_IPOPT")
+        _, sqp = _package_attribute("PROBLEM_FILE_SQPMETHOD")
+        _, choices = _package_attribute("SQPMETHOD_CHOICES")
+        lines = ["IPOPT (``[ipopt]``, or ``[solver.options]`` with ``name = \"ipopt\"``):", ""]
+        lines += _list_table(["option", "value"], [[_literal(k), _option_words(v)] for k, v in ipopt.items()],
+                             "40 60")
+        lines += ["CasADi's sqpmethod (``[solver.options]`` with ``name = \"sqpmethod\"``):", ""]
+        lines += _list_table(["option", "value"],
+                             [[_literal(k), "one of " + ", ".join(_literal(c) for c in choices[k])
+                               if k in choices else "its CasADi type"] for k in sqp], "40 60")
+        container = nodes.container()
+        _parse(self, lines, container)
+        return container.children
+
+
 class ModuleTables(SphinxDirective):
     """Every registered constraint and objective module: its first docstring line and parameters."""
 
@@ -146,25 +262,9 @@ class ModuleTables(SphinxDirective):
                 if cls.kind != kind:
                     continue
                 section = _section(self, name, f"module-{name}")
-                types = registry.field_types(cls)
-                fields = {f.name: f for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else {}
-                rows = []
-                for parameter, hint in types.items():
-                    field = fields.get(parameter)
-                    if field is None or field.default is dataclasses.MISSING and \
-                            field.default_factory is dataclasses.MISSING:
-                        default = "required"
-                    elif field.default is not dataclasses.MISSING:
-                        default = _literal(repr(field.default))
-                    else:
-                        default = _literal(repr(field.default_factory()))
-                    words = _text(registry.describe(hint))
-                    if registry._numeric(hint):
-                        words += "; also " + ", ".join(_literal(parameter + s) for s in registry.UNIT_SUFFIXES) \
-                            + " (degrees)"
-                    rows.append([_literal(parameter), words, default])
-                lines = [f"{_text(kind.capitalize())} {_literal(name)} ({_literal('st.' + cls.__name__)}"
-                         f" in Python): {_text(_first_line(cls))}", ""]
+                rows = _parameter_rows(registry, cls)
+                python = f" ({_literal('st.' + cls.__name__)} in Python)" if cls.__name__ in package.__all__ else ""
+                lines = [f"{_text(kind.capitalize())} {_literal(name)}{python}: {_text(_first_line(cls))}", ""]
                 lines += _list_table(["parameter", "value", "default"], rows, "25 50 25") if rows else \
                     ["No parameters.", ""]
                 _parse(self, lines, section)
@@ -229,7 +329,8 @@ class ArgparseCli(SphinxDirective):
                         words = action.metavar or action.dest
                         if action.choices:
                             words += " {" + ",".join(map(str, action.choices)) + "}"
-                    repeat = " (repeatable)" if isinstance(action, argparse._AppendAction) else ""
+                    repeat = " (repeatable)" if isinstance(action, argparse._AppendAction) \
+                        and "repeatable" not in (action.help or "") else ""
                     default = ""
                     if action.default not in (None, False, [], argparse.SUPPRESS) and action.nargs != 0:
                         default = _literal(repr(action.default))
@@ -280,8 +381,8 @@ class MeasuredTable(SphinxDirective):
     """Rows of a benchmarks/*.json file as a table: the figures are the file's, never retyped."""
 
     required_arguments = 1
-    option_spec = {"rows": directives.unchanged_required, "columns": directives.unchanged_required,
-                   "where": directives.unchanged}
+    has_content = True  # the columns, one `key | header | format` per line
+    option_spec = {"rows": directives.unchanged_required, "where": directives.unchanged}
 
     def run(self):
         file = self.arguments[0]
@@ -292,12 +393,13 @@ class MeasuredTable(SphinxDirective):
                 tests = [t.split("=", 1) for t in self.options["where"].split("&")]
                 rows = [r for r in rows if all(str(r.get(k)) == v for k, v in tests)]
             columns = []
-            for line in self.options["columns"].strip().splitlines():
+            for line in [line for line in self.content if line.strip()]:
                 key, header, *spec = [p.strip() for p in line.split("|")]
                 columns.append((key, header, spec[0] if spec else ""))
-            body = []
-            for row in rows:
-                body.append([_text(_format(_select(row, key, file), spec)) for key, _, spec in columns])
+            for key, _, _ in columns:  # a column no row has is a renamed key, not a gap
+                if not any(isinstance(row, dict) and key in row for row in rows):
+                    raise ValueError(f"no row has the key {key!r}")
+            body = [[_text(_format(row.get(key), spec)) for key, _, spec in columns] for row in rows]
         except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
             _generated(self.env).add(self.env.docname)
             return [self.state.document.reporter.error(f"measured-table {file}: {exc}", line=self.lineno)]
@@ -364,6 +466,9 @@ def setup(app):
     app.add_directive("spacetime-api", PublicApi)
     app.add_directive("spacetime-modules", ModuleTables)
     app.add_directive("argparse-cli", ArgparseCli)
+    app.add_directive("spacetime-docstring", ModuleDocstring)
+    app.add_directive("spacetime-transcriptions", TranscriptionTables)
+    app.add_directive("spacetime-solver-options", SolverOptionTables)
     app.add_directive("measured-table", MeasuredTable)
     app.add_role("measured", MeasuredValue())
     app.connect("autodoc-process-docstring", _docstring)
