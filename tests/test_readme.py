@@ -104,3 +104,14 @@ def test_page_examples_run_as_written(page, tmp_path, monkeypatch):
     for line, code in python_blocks(page):
         source = "\n" * (line - 1) + code  # tracebacks point at the page's own lines
         exec(compile(source, str(page), "exec"), namespace)
+
+
+@pytest.mark.parametrize("name, generator", [("compass_walker", "compass_walker_urdf"),
+                                             ("five_link_biped", "five_link_biped_urdf"),
+                                             ("jumper", "jumper_urdf"), ("lifter", "lifter_urdf")])
+def test_the_examples_generators_write_the_shipped_models(name, generator):
+    """The examples load a model from its generator's text where a user has no checkout; the pages
+    say that this is the shipped URDF, so it must be, byte for byte."""
+    import spacetime as st
+
+    assert getattr(st, generator)() == (ROOT / "models" / f"{name}.urdf").read_text(encoding="utf-8")
