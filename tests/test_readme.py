@@ -3,6 +3,7 @@ every Python example in them runs, as written, from a folder outside the source 
 
 import pathlib
 import re
+import warnings
 
 import pytest
 
@@ -101,9 +102,13 @@ def test_page_examples_run_as_written(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     namespace = {"__name__": "docs_example"}
-    for line, code in python_blocks(page):
-        source = "\n" * (line - 1) + code  # tracebacks point at the page's own lines
-        exec(compile(source, str(page), "exec"), namespace)
+    with warnings.catch_warnings():
+        # the documentation teaches the current names: one spacetime keeps for a release, with a
+        # DeprecationWarning, fails here
+        warnings.filterwarnings("error", message=r".*\bspacetime\b.*\bdeprecated\b", category=DeprecationWarning)
+        for line, code in python_blocks(page):
+            source = "\n" * (line - 1) + code  # tracebacks point at the page's own lines
+            exec(compile(source, str(page), "exec"), namespace)
 
 
 @pytest.mark.parametrize("name, generator", [("compass_walker", "compass_walker_urdf"),

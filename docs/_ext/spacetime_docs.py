@@ -37,16 +37,70 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BENCHMARKS = ROOT / "benchmarks"
 
 
+def _module_path(key: str) -> str:
+    """`_PUBLIC`'s keys are module paths relative to the package ("model") or absolute ("spacetime.model.model")."""
+    return key if key.startswith("spacetime.") or key == "spacetime" else f"spacetime.{key}"
+
+
+def _namespaces(package) -> dict[str, str]:
+    """attribute -> module path of the package's namespaces (`st.walking`, `st.constraints`), if it has any."""
+    return dict(getattr(package, "NAMESPACES", {}))
+
+
+def _namespace_names(path: str) -> tuple[str, ...]:
+    """The public names of a namespace: its `__all__`, else what its module defines without a leading _."""
+    module = importlib.import_module(path)
+    names = getattr(module, "__all__", None)
+    if names is None:
+        names = [n for n, v in vars(module).items() if not n.startswith("_") and not inspect.ismodule(v)
+                 and getattr(v, "__module__", None) == path]
+    return tuple(names)
+
+
 def _public() -> tuple[Any, dict[str, tuple[str, ...]]]:
-    """The package and its public names by defining module, the exceptions under 'errors'."""
+    """The package and the names of its top level by defining module (the exceptions under 'errors')."""
     import spacetime
 
-    groups = dict(spacetime._PUBLIC)
-    listed = {name for names in groups.values() for name in names}
+    groups = {_module_path(k): tuple(v) for k, v in spacetime._PUBLIC.items()}
+    listed = {name for names in groups.values() for name in names} | set(_namespaces(spacetime))
     others = tuple(name for name in spacetime.__all__ if name not in listed)
     if others:
-        groups = {"errors": others, **groups}
+        groups = {"spacetime.errors": others, **groups}
     return spacetime, groups
+
+
+def _import_everything(package) -> None:
+    """Import every module of the package, so that every registry (modules, transcriptions) is full."""
+    import pkgutil
+
+    for info in pkgutil.walk_packages(package.__path__, "spacetime."):
+        if not info.name.endswith("__main__"):  # `python -m` entry points run the command when imported
+            importlib.import_module(info.name)
+
+
+def _resolve(name: str) -> tuple[str, Any]:
+    """(how a user writes it, object) for a public name: `st.Name` at the top level, else `st.namespace.Name`."""
+    package, _ = _public()
+    if name in package.__all__:
+        return f"st.{name}", getattr(package, name)
+    for attribute, path in _namespaces(package).items():
+        if name in _namespace_names(path):
+            return f"st.{attribute}.{name}", getattr(importlib.import_module(path), name)
+    raise ValueError(f"{name} is not a public name of spacetime")
+
+
+def _user_path(obj: Any) -> str | None:
+    """How a user reaches a class or function (`st.JointRange`, `st.constraints.JointRange`), or None."""
+    package, _ = _public()
+    for name in package.__all__:
+        if name not in _namespaces(package) and getattr(package, name) is obj:
+            return f"st.{name}"
+    for attribute, path in _namespaces(package).items():
+        module = importlib.import_module(path)
+        for name in _namespace_names(path):
+            if getattr(module, name, None) is obj:
+                return f"st.{attribute}.{name}"
+    return None
 
 
 def _section(directive: SphinxDirective, title: str, key: str) -> nodes.section:
@@ -99,25 +153,46 @@ def _list_table(header: list[str], rows: list[list[str]], widths: str | None = N
     return lines
 
 
+def _autodoc(target: str, obj: Any) -> list[str]:
+    if inspect.isclass(obj) and issubclass(obj, BaseException):
+        return [f".. autoexception:: {target}", ""]
+    if inspect.isclass(obj):
+        return [f".. autoclass:: {target}", "   :members:", ""]
+    if callable(obj):
+        return [f".. autofunction:: {target}", ""]
+    return [f".. autodata:: {target}", "   :no-value:", ""]
+
+
 class PublicApi(SphinxDirective):
-    """One autodoc entry per name of `spacetime.__all__`, grouped by the module that defines it."""
+    """One autodoc entry per public name: the top level's, grouped by the module that defines each,
+    then each namespace's (`st.walking`, `st.constraints`, ...) where the package has namespaces."""
 
     def run(self):
         package, groups = _public()
-        out = []
-        for module in groups:
-            section = _section(self, module.replace("_", " ").replace(".", ": "), f"api-{module}")
+        out, documented = [], {}  # id of an object -> where it is documented (one entry per object)
+        for module, names in groups.items():
+            title = module.removeprefix("spacetime.").replace("_", " ").replace(".", ": ")
+            section = _section(self, title, f"api-{module}")
             lines = []
-            for name in groups[module]:
+            for name in names:
                 obj = getattr(package, name)
-                if inspect.isclass(obj) and issubclass(obj, BaseException):
-                    lines += [f".. autoexception:: spacetime.{name}", ""]
-                elif inspect.isclass(obj):
-                    lines += [f".. autoclass:: spacetime.{name}", "   :members:", ""]
-                elif callable(obj):
-                    lines += [f".. autofunction:: spacetime.{name}", ""]
-                else:
-                    lines += [f".. autodata:: spacetime.{name}", "   :no-value:", ""]
+                lines += _autodoc(f"spacetime.{name}", obj)
+                documented.setdefault(id(obj), f"st.{name}")
+            _parse(self, lines, section)
+            out.append(section)
+        for attribute, path in _namespaces(package).items():
+            module = importlib.import_module(path)
+            section = _section(self, f"st.{attribute}", f"api-namespace-{attribute}")
+            lines, also = [_text(_first_line(module)), ""], []
+            for name in _namespace_names(path):
+                obj = getattr(module, name)
+                if id(obj) in documented and (inspect.isclass(obj) or inspect.isfunction(obj)):
+                    also.append(f"{_literal(name)} ({_literal(documented[id(obj)])})")
+                    continue
+                lines += _autodoc(f"{path}.{name}", obj)
+                documented.setdefault(id(obj), f"st.{attribute}.{name}")
+            if also:
+                lines += ["Also here, documented above: " + ", ".join(also) + ".", ""]
             _parse(self, lines, section)
             out.append(section)
         return out
@@ -126,7 +201,8 @@ class PublicApi(SphinxDirective):
 def _modules_module():
     """The module registry's module, wherever the package keeps it (it defines the public `register`)."""
     package, _ = _public()
-    return importlib.import_module(f"spacetime.{package._MODULE_OF['register']}")
+    _import_everything(package)
+    return importlib.import_module(_module_path(package._MODULE_OF["register"]))
 
 
 def _parameter_rows(registry, cls) -> list[list[str]]:
@@ -153,8 +229,7 @@ def _package_attribute(name: str) -> tuple[Any, Any]:
     import sys
 
     package, _ = _public()
-    for public in package.__all__:
-        getattr(package, public)
+    _import_everything(package)
     found = [(m, getattr(m, name)) for key, m in sorted(sys.modules.items())
              if key.startswith("spacetime.") and m is not None and name in vars(m)
              and not inspect.ismodule(getattr(m, name))]
@@ -187,8 +262,8 @@ class ModuleDocstring(SphinxDirective):
     option_spec = {"language": directives.unchanged, "skip-first": directives.flag}
 
     def run(self):
-        package, _ = _public()
-        module = importlib.import_module(f"spacetime.{package._MODULE_OF[self.arguments[0]]}")
+        _, obj = _resolve(self.arguments[0])
+        module = importlib.import_module(obj.__module__)
         doc = inspect.getdoc(module) or ""
         if "skip-first" in self.options:
             doc = doc.split("\n\n", 1)[-1]
@@ -207,7 +282,9 @@ class TranscriptionTables(SphinxDirective):
         for name, cls in transcriptions.items():
             section = _section(self, name, f"transcription-{name}")
             rows = _parameter_rows(registry, cls)
-            lines = [f"{_literal(name)} ({_literal('st.' + cls.__name__)} in Python): {_text(_first_line(cls))}", ""]
+            user = _user_path(cls)
+            python = f" ({_literal(user)} in Python)" if user else ""
+            lines = [f"{_literal(name)}{python}: {_text(_first_line(cls))}", ""]
             lines += _list_table(["parameter", "value", "default"], rows, "25 50 25")
             _parse(self, lines, section)
             out.append(section)
@@ -251,10 +328,7 @@ class ModuleTables(SphinxDirective):
     option_spec = {"kind": directives.unchanged}
 
     def run(self):
-        package, _ = _public()
-        for name in package.__all__:  # importing every public name registers the built-in modules
-            getattr(package, name)
-        registry = _modules_module()
+        registry = _modules_module()  # every module of the package imported: the registry is full
         kinds = [self.options["kind"]] if "kind" in self.options else list(registry.KINDS)
         out = []
         for kind in kinds:
@@ -263,7 +337,8 @@ class ModuleTables(SphinxDirective):
                     continue
                 section = _section(self, name, f"module-{name}")
                 rows = _parameter_rows(registry, cls)
-                python = f" ({_literal('st.' + cls.__name__)} in Python)" if cls.__name__ in package.__all__ else ""
+                user = _user_path(cls)
+                python = f" ({_literal(user)} in Python)" if user else ""
                 lines = [f"{_text(kind.capitalize())} {_literal(name)}{python}: {_text(_first_line(cls))}", ""]
                 lines += _list_table(["parameter", "value", "default"], rows, "25 50 25") if rows else \
                     ["No parameters.", ""]
