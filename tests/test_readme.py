@@ -85,11 +85,15 @@ def test_every_code_fence_says_whether_it_runs(page):
 
 @pytest.mark.parametrize("page", pages(), ids=_page_id)
 def test_examples_use_the_public_names_only(page):
-    """Examples reach spacetime as a user does, `import spacetime as st` and `st.Name`: module paths
-    are being reorganised, the public names stay."""
+    """Examples reach spacetime as a user does, `import spacetime as st` and `st.Name` (or a public
+    namespace's `st.namespace.Name`), never by a module path, which may change."""
+    import spacetime as st
+
+    namespaces = set(getattr(st, "NAMESPACES", ()))  # `st.walking.Walker`, where the package has them
     for line, code in python_blocks(page):
         assert not re.search(r"\b(from|import)\s+spacetime\.", code), f"{_page_id(page)}:{line}"
-        assert not re.search(r"\b(st|spacetime)\.[a-z_]+\.", code), f"{_page_id(page)}:{line}"
+        for path in re.findall(r"\b(?:st|spacetime)\.([a-z_]+)\.", code):
+            assert path in namespaces, f"{_page_id(page)}:{line}: st.{path}. is a module path"
         assert not re.search(r"[\"'](\.\./)*(models|problems)/", code), \
             f"{_page_id(page)}:{line}: a path into the source tree; use a shipped name or a generator"
 
