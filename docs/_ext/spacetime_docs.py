@@ -6,8 +6,14 @@ of measured figures from the JSON files the benchmarks write. So a page cannot d
 or from the last measurement: a name, key or column that no longer exists stops the build.
 
 Directives (MyST: ```{name} argument):
-- `spacetime-api`: one autodoc entry per public name, grouped by the module that defines it.
-- `spacetime-modules`: every registered constraint and objective module with its parameters.
+- `spacetime-api`: one autodoc entry per public name, grouped by the module that defines it, then
+  the names of each public namespace (`st.walking`, ...) where the package has them.
+- `spacetime-modules` (`:kind:` constraint or objective): every registered module, its parameters,
+  their types in a problem file's words and their defaults.
+- `spacetime-transcriptions`: the same for the transcriptions a problem file names.
+- `spacetime-solver-options`: the solver options a problem file may set.
+- `spacetime-docstring` NAME: the docstring of the module that defines the public NAME (plain
+  paragraphs; indented blocks as TOML).
 - `argparse-cli` ARGUMENT: every subcommand of an argparse parser and its options; ARGUMENT is
   `package.module:function` returning the parser, or `script:NAME` for the console script NAME of
   pyproject.toml (its module's `build_parser`, or the function given by `:parser:`).
