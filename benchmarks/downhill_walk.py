@@ -92,7 +92,7 @@ def model_build_time() -> float:
 def problem(n: int) -> st.Problem:
     """problems/downhill-walk.toml, from Python."""
     return st.Problem(
-        walker=walker(), transcription=st.transcriptions.Trapezoidal(n), name="downhill-walk",
+        system=walker(), transcription=st.transcriptions.Trapezoidal(n), name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),

@@ -41,7 +41,7 @@ SHIPPED = st.load_problem("downhill-walk").problem  # the seed's problem, proble
 
 def downhill_walk(walker, transcription):
     """The shipped problem with another transcription."""
-    return dataclasses.replace(SHIPPED, walker=walker, model=None, transcription=transcription)
+    return dataclasses.replace(SHIPPED, system=walker, model=None, transcription=transcription)
 
 
 def guess_for(problem, amplitude_deg, rate_deg_per_s):

@@ -33,7 +33,7 @@ def passive(walker):
 def downhill_walk(walker, transcription, actuated=None):
     """The seed's problem as in problems/downhill-walk.toml."""
     return st.Problem(
-        walker=walker, transcription=transcription, actuated=actuated, name="downhill-walk",
+        system=walker, transcription=transcription, actuated=actuated, name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
@@ -146,7 +146,7 @@ def test_an_infeasible_problem_names_its_violated_constraints(walker):
     """A step of at least 0.5 m with the hip limited to +-10 deg (legs of 1 m reach 2 sin 5 deg =
     0.17 m at most): IPOPT fails and the solution lists the violated blocks by module and node."""
     problem = st.Problem(
-        walker=walker, transcription=st.transcriptions.Trapezoidal(20), name="cramped",
+        system=walker, transcription=st.transcriptions.Trapezoidal(20), name="cramped",
         constraints=[st.constraints.JointRange("hip_joint", math.radians(-10), math.radians(10)), st.constraints.Periodicity(),
                      st.constraints.HeelStrike(min_step_length=0.5)],
         objectives=[st.objectives.TorqueSquared()])

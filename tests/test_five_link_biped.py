@@ -219,7 +219,7 @@ def spacetime_step(nodes: int, transcription=None):
     constraints += [st.constraints.SegmentAngleRange(link, -np.pi / 2, np.pi / 2) for link in links]
     constraints += [st.constraints.SegmentAngularVelocityRange(link, -RATE_LIMIT, RATE_LIMIT) for link in links]
     constraints += [st.constraints.TorqueRange(joint, -TORQUE_LIMIT, TORQUE_LIMIT) for joint in joints]
-    problem = st.Problem(walker=walker, transcription=transcription or st.transcriptions.Trapezoidal(nodes), actuated=joints,
+    problem = st.Problem(system=walker, transcription=transcription or st.transcriptions.Trapezoidal(nodes), actuated=joints,
                          name="five-link step", constraints=constraints,
                          objectives=[st.objectives.TorqueSquared(integral=True)])
     start, end = np.linalg.solve(S, GUESS_START), np.linalg.solve(S, GUESS_START[::-1])

@@ -56,7 +56,7 @@ def test_a_simulated_step_is_resampled_at_the_nodes(walker, passive, small_walk)
     without accelerations, to ~1e-7 rad/s (tolerance 1e-6)."""
     problem = small_walk(st.transcriptions.HermiteSimpson(11))
     run = simulate(walker, passive.q, passive.v, 1)
-    guess = st.problem.guess_from_simulation(run, problem)
+    guess = st.walking.guess_from_simulation(run, problem)
     direct = simulate_step(walker, passive.q, passive.v, samples=21)
     assert guess.q.shape == (2, 21) and guess.v.shape == (2, 21)
     assert guess.dt == pytest.approx(run.steps[-1].period / 20, rel=1e-14)
@@ -69,7 +69,7 @@ def test_a_solution_seeds_another_transcription(walker, passive, small_walk):
     duration and the end states, and the Hermite-Simpson solve from it reaches the passive gait
     within Hermite-Simpson's own error (2e-6 s at 20 intervals) in a few dozen iterations."""
     coarse = small_walk(st.transcriptions.Trapezoidal(31))
-    first = st.solve(coarse, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), coarse),
+    first = st.solve(coarse, st.walking.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), coarse),
                      progress=False)
     assert first.success
     fine = small_walk(st.transcriptions.HermiteSimpson(21))
@@ -93,7 +93,7 @@ def test_problem_file_guesses_from_a_simulation_and_from_results(tmp_path, walke
         steps = 3
     """))
     q0, v0 = seed_initial_state()
-    expected = st.problem.guess_from_simulation(simulate(walker, q0, v0, 3), loaded.problem)
+    expected = st.walking.guess_from_simulation(simulate(walker, q0, v0, 3), loaded.problem)
     np.testing.assert_allclose(loaded.guess.q, expected.q, atol=1e-13)
     assert loaded.metadata["guess"] == {"name": "simulation", "q_rad": q0.tolist(), "v_rad_s": v0.tolist(), "steps": 3}
     default = st.load_problem(write(tmp_path, 'name = "simulation"\n'))
@@ -156,8 +156,8 @@ def test_bad_trajectories_are_refused_in_python(walker, small_walk):
         st.problem.guess_from_trajectory(problem, t, np.zeros((4, 2)), np.full((4, 2), np.nan))
     fell = simulate(walker, [-1.0, 2.0], [0.0, 0.0], 1)
     with pytest.raises(st.ProblemError, match=r"guess from a simulation: it completed no step \(step 1 of 1: "):
-        st.problem.guess_from_simulation(fell, problem)
+        st.walking.guess_from_simulation(fell, problem)
     with pytest.raises(st.ProblemError, match=r"expected a spacetime Simulation or Step, got str"):
-        st.problem.guess_from_simulation("run", problem)
+        st.walking.guess_from_simulation("run", problem)
     with pytest.raises(st.ProblemError, match=r"initial guess v has shape \(2, 4\), expected \(2, 5\)"):
         problem.build(st.Guess(q=np.zeros((2, 5)), dt=0.1, v=np.zeros((2, 4))))

@@ -17,7 +17,8 @@ from spacetime import limits
 from spacetime.studies import sweep
 from spacetime.cli import main
 from spacetime.io.problem_file import find_problem
-from spacetime.problem.problem import linear_configuration_guess, linear_walker_guess
+from spacetime.problem.problem import linear_configuration_guess
+from spacetime.walking.guesses import linear_walker_guess
 from spacetime.walking.simulate import simulate
 from spacetime.transcriptions.transcription import Guess, difference_matrices
 

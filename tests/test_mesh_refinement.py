@@ -31,7 +31,7 @@ def test_refinement_meets_the_tolerance(walker, passive, transcription, small_wa
     predicts: Hermite-Simpson's period to 2e-6 s (measured 5e-7), trapezoidal's to 1e-4 s (its
     global error is the local one times about 1/h: measured 4e-5 s at 146 nodes)."""
     problem = small_walk(transcription)
-    first = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    first = st.solve(problem, st.walking.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                      progress=False)
     refinement = st.solvers.refine_mesh(problem, first, tolerance=1e-6)
     solution = refinement.solution
@@ -48,7 +48,7 @@ def test_refinement_meets_the_tolerance(walker, passive, transcription, small_wa
 
 def test_refinement_stops_at_the_node_limit(walker, passive, small_walk):
     problem = small_walk(st.transcriptions.HermiteSimpson(4))
-    first = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    first = st.solve(problem, st.walking.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                      progress=False)
     refinement = st.solvers.refine_mesh(problem, first, tolerance=1e-12, max_nodes=10)
     assert not refinement.converged and refinement.problem.transcription.nodes <= 10
@@ -67,7 +67,7 @@ def test_bad_refinement_settings_are_refused(settings, message, small_walk):
 
 def test_the_results_folder_records_the_discretisation_error(tmp_path, walker, passive, small_walk):
     problem = small_walk(st.transcriptions.HermiteSimpson(6))
-    solution = st.solve(problem, st.problem.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
+    solution = st.solve(problem, st.walking.guess_from_simulation(simulate(walker, passive.q, passive.v, 1), problem),
                         progress=False)
     folder = st.write_results(tmp_path / "walk", *st.io.solution_results(solution, walker, stability=False))
     recorded = json.loads((folder / "result.json").read_text())["discretisation_error"]

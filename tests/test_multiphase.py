@@ -34,7 +34,7 @@ def walk_phase(walker, name, retraction=0.0, nodes=NODES, periodic=False):
     if periodic:
         constraints.append(st.constraints.Periodicity())
     return st.Problem(constraints=constraints, objectives=[st.objectives.TorqueSquared(integral=True)],
-                      transcription=st.transcriptions.HermiteSimpson(nodes), walker=walker, name=name)
+                      transcription=st.transcriptions.HermiteSimpson(nodes), system=walker, name=name)
 
 
 def stride(walkers, retraction=0.0, nodes=NODES):
@@ -309,7 +309,7 @@ def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
 # --- bad input -------------------------------------------------------------------------------------------
 def test_errors_before_solving():
     compass = walk_phase(st.walking.Walker.compass(), "compass")
-    five_link = st.Problem(objectives=[st.objectives.TorqueSquared()], walker=st.walking.Walker.five_link_biped(), name="five-link")
+    five_link = st.Problem(objectives=[st.objectives.TorqueSquared()], system=st.walking.Walker.five_link_biped(), name="five-link")
     with pytest.raises(ProblemError, match=r"transition 'compass' -> 'five-link'.*sizes \(\(2, 1\), \(2, 1\)\).*"
                                            r"'five-link' starts with q \(5, 1\)"):
         MultiphaseProblem([Phase(compass, "identity"), Phase(five_link)])
@@ -320,7 +320,7 @@ def test_errors_before_solving():
     with pytest.raises(ProblemError, match="transition must be one of heel_strike, identity, mirror or a casadi.Function"):
         Phase(compass, "teleport")
     slow = st.Problem(constraints=[st.constraints.Duration(0.8, 1.0), st.constraints.Duration(0.1, 0.5)], objectives=[st.objectives.TorqueSquared()],
-                      walker=st.walking.Walker.compass(), name="slow")
+                      system=st.walking.Walker.compass(), name="slow")
     with pytest.raises(ProblemError, match="phase 'slow': its duration bounds conflict, lower 0.8 s is above upper 0.5 s"):
         MultiphaseProblem([Phase(slow), Phase(compass)])
     with pytest.raises(ProblemError, match="phase names must be unique, 'compass'"):

@@ -34,7 +34,7 @@ def python_stride():
     """The README's stride in Python: the passive one-step gait (Hermite-Simpson, 15 points), then
     the left leg 3% short, the short stance's swing foot allowed 0.03 m below the slope."""
     def step(walker, name, retraction=0.0):
-        return st.Problem(walker=walker, name=name, transcription=st.transcriptions.HermiteSimpson(15),
+        return st.Problem(system=walker, name=name, transcription=st.transcriptions.HermiteSimpson(15),
                           constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.HeelStrike(0.05), st.constraints.SwingFootClearance(retraction)],
                           objectives=[st.objectives.TorqueSquared(integral=True)])
 

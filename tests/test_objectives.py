@@ -29,7 +29,7 @@ def walker():
 
 @pytest.fixture(scope="module")
 def problem(walker):
-    return st.Problem(walker=walker, objectives=[st.objectives.TorqueSquared()])
+    return st.Problem(system=walker, objectives=[st.objectives.TorqueSquared()])
 
 
 def numeric_nodes(q, v, a, tau, duration, dt_symbol=None):
@@ -217,7 +217,7 @@ def passive(walker):
 def downhill_walk(walker, objectives, transcription):
     """problems/downhill-walk.toml's constraints with the given objectives."""
     return st.Problem(
-        walker=walker, transcription=transcription, name="downhill-walk", objectives=objectives,
+        system=walker, transcription=transcription, name="downhill-walk", objectives=objectives,
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),

@@ -46,7 +46,7 @@ def fresh_solvers(monkeypatch):
 def downhill_walk(transcription):
     """problems/downhill-walk.toml's problem."""
     return st.Problem(
-        walker=st.walking.Walker.compass(slope=0.0525), transcription=transcription, name="downhill-walk",
+        system=st.walking.Walker.compass(slope=0.0525), transcription=transcription, name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
@@ -97,7 +97,7 @@ def test_a_module_that_is_not_mx_ready_gets_sx(fresh_solvers):
         def add(self, problem, nodes, nlp):
             nlp.minimize(self.name, casadi.SX(0) + casadi.sumsqr(nodes.tau))  # SX only
 
-    problem = st.Problem(walker=st.walking.Walker.compass(), transcription=st.transcriptions.Trapezoidal(10),
+    problem = st.Problem(system=st.walking.Walker.compass(), transcription=st.transcriptions.Trapezoidal(10),
                          constraints=[st.constraints.Duration(0.5, 0.5)], objectives=[OldTorqueSquared()])
     assert problem.symbols() is casadi.SX
     nlp, _ = problem.build(guess(problem))

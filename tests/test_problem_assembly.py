@@ -9,7 +9,8 @@ import spacetime as st
 from spacetime.problem import modules
 from spacetime.problem.constraints import Duration, FixedState, JointRange, Periodicity
 from spacetime.problem.objectives import TorqueSquared
-from spacetime.problem.problem import Problem, linear_walker_guess
+from spacetime.problem.problem import Problem
+from spacetime.walking.guesses import linear_walker_guess
 from spacetime.solvers.solver import solve
 from spacetime.transcriptions.transcription import FiniteDifferences, Guess, difference_matrices
 from spacetime.walking.walker import Walker
@@ -64,7 +65,7 @@ def test_too_few_nodes_refused():
 
 def test_unknown_joint_in_a_module_names_the_joints():
     walker = Walker.compass()
-    problem = Problem(walker=walker, constraints=[JointRange("knee", -1, 1)], objectives=[TorqueSquared()],
+    problem = Problem(system=walker, constraints=[JointRange("knee", -1, 1)], objectives=[TorqueSquared()],
                       transcription=FiniteDifferences(10))
     with pytest.raises(st.ModelError, match="no joint 'knee'; joints: root_joint, hip_joint"):
         problem.build(linear_walker_guess(problem, 0.3, 1.0))
@@ -74,7 +75,7 @@ def test_infeasible_problem_reports_violations_by_module_and_node():
     """A final state outside the range of motion cannot be reached: the solve says so, and names
     the violated constraints by module and node instead of returning an anonymous vector."""
     walker = Walker.compass()
-    problem = Problem(walker=walker, actuated=["hip_joint"], transcription=FiniteDifferences(20),
+    problem = Problem(system=walker, actuated=["hip_joint"], transcription=FiniteDifferences(20),
                       constraints=[Duration(0.3, 0.3), JointRange("root_joint", -1.0, 1.0),
                                    FixedState("final", q=[1.2, 0.0])],
                       objectives=[TorqueSquared()])
@@ -87,7 +88,7 @@ def test_infeasible_problem_reports_violations_by_module_and_node():
 def test_hip_only_walker_has_no_ankle_torque():
     """Only the hip is actuated: inverse dynamics must give zero ankle torque at every dynamics node."""
     walker = Walker.compass()
-    problem = Problem(walker=walker, actuated=["hip_joint"], transcription=FiniteDifferences(20),
+    problem = Problem(system=walker, actuated=["hip_joint"], transcription=FiniteDifferences(20),
                       constraints=[Duration(0.4, 0.4), FixedState("initial", q=[-0.2, 0.4])],
                       objectives=[TorqueSquared()])
     solution = solve(problem, linear_walker_guess(problem, 0.2, 1.0), progress=False)
@@ -107,7 +108,7 @@ def test_two_point_boundary_value_problem_obeys_newton():
     """
     walker = Walker.compass()
     model = walker.model
-    problem = Problem(walker=walker, transcription=FiniteDifferences(30),
+    problem = Problem(system=walker, transcription=FiniteDifferences(30),
                       constraints=[Duration(0.5, 0.5), FixedState("initial", q=[-0.2, 0.4], v=[0.0, 0.0]),
                                    FixedState("final", q=[0.2, -0.4], v=[0.0, 0.0])],
                       objectives=[TorqueSquared()])

@@ -23,7 +23,7 @@ def python_downhill_walk(nodes: int, slope: float = 0.0525) -> tuple[st.Problem,
     degrees = math.radians
     walker = st.walking.Walker.compass(slope=slope)
     problem = st.Problem(
-        walker=walker, transcription=st.transcriptions.Trapezoidal(nodes), name="downhill-walk",
+        system=walker, transcription=st.transcriptions.Trapezoidal(nodes), name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -degrees(90), degrees(90)),
                      st.constraints.JointRange("hip_joint", -degrees(90), degrees(90)),
                      st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),

@@ -74,7 +74,7 @@ def test_hermite_simpson_is_fourth_order(passive, passive_step):
     errors = []
     for intervals in (10, 20, 40):
         problem = downhill_walk("hermite-simpson", intervals + 1).problem
-        solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
+        solution = st.solve(problem, st.walking.guess_from_simulation(passive_step, problem), progress=False)
         assert solution.success and solution.max_abs_torque < 1e-9
         errors.append(errors_against_the_simulator(solution, passive))
     errors = np.array(errors)
@@ -96,7 +96,7 @@ def test_discretisation_error_falls_with_the_schemes_order(passive_step, name, p
     largest = []
     for intervals in (10, 20, 40):
         problem = downhill_walk(name, intervals + 1, **parameters).problem
-        solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
+        solution = st.solve(problem, st.walking.guess_from_simulation(passive_step, problem), progress=False)
         assert solution.success
         largest.append(solution.discretisation_error.max_q)
     ratios = np.array(largest[:-1]) / np.array(largest[1:])
@@ -109,7 +109,7 @@ def test_an_uneven_mesh_gives_the_same_gait(passive, passive_step):
     intervals (h = T/8: ~2e-5 s on an even mesh of that h; measured 4e-6 s, 1e-6 rad)."""
     mesh = np.concatenate([np.linspace(0, 0.5, 13), np.linspace(0.5, 1, 5)[1:]])
     problem = downhill_walk("hermite-simpson", mesh.size, mesh=tuple(mesh)).problem
-    solution = st.solve(problem, st.problem.guess_from_simulation(passive_step, problem), progress=False)
+    solution = st.solve(problem, st.walking.guess_from_simulation(passive_step, problem), progress=False)
     assert solution.success and solution.max_abs_torque < 1e-9
     points = problem.transcription.fractions()
     np.testing.assert_allclose(solution.t, solution.period * points, rtol=1e-14, atol=1e-15)
@@ -124,7 +124,7 @@ def test_hermite_simpson_torque_squared_counts_every_instant(walker):
     midpoints included, each once: at the guess it equals Pinocchio's numeric RNEA at the guess's
     q, v, a summed there. With integral = true the quadrature is Simpson's rule, exact for a cubic."""
     transcription = st.transcriptions.HermiteSimpson(nodes=5, mesh=(0.0, 0.1, 0.45, 0.7, 1.0))
-    problem = st.Problem(walker=walker, transcription=transcription, objectives=[st.objectives.TorqueSquared()])
+    problem = st.Problem(system=walker, transcription=transcription, objectives=[st.objectives.TorqueSquared()])
     guess = st.walking.linear_walker_guess(problem, 0.3, 1.0)
     nlp, nodes = problem.build(guess)
     f, q, v, a, t, integral = casadi.Function("at_guess", [nlp.x], [
@@ -144,7 +144,7 @@ def test_even_mesh_integral_is_the_trapezoidal_rule(walker):
     finite differences impose them at interior nodes only, each weighing dt (the seed's sum);
     the trapezoidal and shooting transcriptions at every node, the two ends weighing dt / 2."""
     for transcription in (st.transcriptions.Trapezoidal(7), st.transcriptions.FiniteDifferences(7), st.transcriptions.MultipleShooting(7)):
-        problem = st.Problem(walker=walker, transcription=transcription,
+        problem = st.Problem(system=walker, transcription=transcription,
                              objectives=[st.objectives.TorqueSquared(integral=True)])
         nlp, nodes = problem.build(st.walking.linear_walker_guess(problem, 0.3, 1.0))
         f, tau, dt = casadi.Function("at_guess", [nlp.x], [nlp.f, nodes.tau, nodes.dt])(nlp.x0)
@@ -184,7 +184,7 @@ def test_the_discretisation_error_of_the_true_motion_is_the_integrators(walker, 
     there by about that, and nowhere else."""
     from types import SimpleNamespace
 
-    problem = st.Problem(walker=walker, transcription=st.transcriptions.Trapezoidal(41), objectives=[st.objectives.TorqueSquared()])
+    problem = st.Problem(system=walker, transcription=st.transcriptions.Trapezoidal(41), objectives=[st.objectives.TorqueSquared()])
     step = simulate_step(walker, passive.q, passive.v, samples=41)
     motion = SimpleNamespace(t=step.t, q=step.q.copy(), v=step.v, tau=np.zeros((41, 2)),
                              actuated=["root_joint", "hip_joint"])

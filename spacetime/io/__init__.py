@@ -9,6 +9,7 @@ _PUBLIC = {
         "Results", "Trajectory", "load_results", "multiphase_results", "results_model", "simulation_results",
         "solution_results", "write_results",
     ),
+    "spacetime.io.guesses": ("guess_from_results",),
     "spacetime.io.export": ("opensim_motion", "read_opensim_motion", "write_opensim_motion"),
     "spacetime.io.problem_file": ("LoadedProblem", "available_problems", "load_problem", "problem_parameters"),
     "spacetime.io.multiphase_file": ("LoadedMultiphase",),

@@ -36,7 +36,7 @@ most MAX_DEPTH levels.
     # substeps = 2                            # multiple-shooting: RK4 steps per interval
 
     [guess]
-    name = "linear"                           # spacetime.problem.problem.linear_walker_guess
+    name = "linear"                           # spacetime.walking.guesses.linear_walker_guess
     amplitude_deg = 30                        # or amplitude (rad)
     rate_deg_per_s = 90                       # or rate (rad/s)
     # name = "simulation"                     # a passive forward simulation's last step
@@ -109,8 +109,9 @@ from spacetime.limits import HOW_TO_LIFT, MAX_DURATION, lifted as limits_lifted
 from spacetime.model import robots
 from spacetime.problem.contacts import Contact
 from spacetime.model.model import Model
-from spacetime.problem.guesses import guess_from_results, guess_from_simulation
-from spacetime.problem.problem import Problem, linear_configuration_guess, linear_walker_guess
+from spacetime.io.guesses import guess_from_results
+from spacetime.problem.problem import Problem, linear_configuration_guess
+from spacetime.walking.guesses import guess_from_simulation, linear_walker_guess
 from spacetime.solvers.options import check_problem_file
 from spacetime._paths import PACKAGE_FOLDER  # shipped problems and models are found from it
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
@@ -585,7 +586,7 @@ class _Reader:
                 package_dirs = robots.package_dirs() if "robot" in model_table else ()
                 model = Model.from_urdf(urdf, root=root, package_dirs=package_dirs)
             problem = Problem(constraints=constraints, objectives=objectives, transcription=transcription,
-                              walker=walker, model=model, actuated=actuated, name=name, contacts=contacts)
+                              system=walker, model=model, actuated=actuated, name=name, contacts=contacts)
         except SpacetimeError as exc:
             raise self.located(exc) from None
         return problem, {

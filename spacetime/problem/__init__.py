@@ -11,8 +11,7 @@ _PUBLIC = {
     "spacetime.problem.contacts": ("Contact", "contact_axes", "contact_impulse", "impact", "impact_transition"),
     "spacetime.problem.multiphase": ("MultiphaseProblem", "Phase"),
     "spacetime.problem.flight": ("centroidal_angular_momentum",),
-    "spacetime.problem.guesses": (
-        "guess_from_results", "guess_from_simulation", "guess_from_solution", "guess_from_trajectory",
-    ),
+    "spacetime.problem.guesses": ("guess_from_solution", "guess_from_trajectory"),
+    "spacetime.problem.system": ("System",),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

@@ -1,5 +1,6 @@
-"""Initial guesses on a problem's nodes: from a previous solution, a forward simulation, a results
-folder, or any sampled motion (the linear leg-angle guess is `spacetime.problem.problem.linear_walker_guess`).
+"""Initial guesses on a problem's nodes: from a previous solution or any sampled motion (a walker's
+guesses, from a forward simulation or the linear leg-angles, are in `spacetime.walking.guesses`;
+from a results folder, `spacetime.io.guesses`).
 
 Each resamples a motion onto the instants of the problem's nodes (`node_fractions` of its
 transcription: another node count, an uneven mesh or another transcription than the motion's
@@ -9,8 +10,6 @@ so a guess from a converged solution is within the interpolation's O(h^4) of it.
 """
 
 from __future__ import annotations
-
-import pathlib
 
 import numpy as np
 
@@ -55,7 +54,8 @@ def guess_from_trajectory(problem, t, q, v=None, a=None, *, source: str = "traje
     return Guess(q=positions(at).T, dt=duration / (fractions.size - 1), v=velocities(at).T)
 
 
-def _check_joints(problem, joint_names, source: str) -> None:
+def check_joints(problem, joint_names, source: str) -> None:
+    """ProblemError unless a motion's joints (`joint_names`) are the problem's model's, in order."""
     if list(joint_names) != list(problem.model.joint_names):
         raise ProblemError(f"guess from {source}: its joints ({', '.join(joint_names)}) are not the problem's "
                            f"({', '.join(problem.model.joint_names)})")
@@ -64,37 +64,5 @@ def _check_joints(problem, joint_names, source: str) -> None:
 def guess_from_solution(solution, problem) -> Guess:
     """A guess from a `Solution` (of this or another transcription or node count of the same model)."""
     source = f"the solution of '{solution.problem}'"
-    _check_joints(problem, solution.joint_names, source)
+    check_joints(problem, solution.joint_names, source)
     return guess_from_trajectory(problem, solution.t, solution.q, solution.v, solution.a, source=source)
-
-
-def guess_from_simulation(simulation, problem, step: int = -1) -> Guess:
-    """A guess from a forward simulation: one of its steps (default the last, the closest to a
-    limit cycle), heel strike to heel strike. Takes a `Simulation` or a `Step`."""
-    from spacetime.walking.simulate import Simulation
-
-    if isinstance(simulation, Simulation):
-        if not simulation.steps:
-            raise ProblemError(f"guess from a simulation: it completed no step ({simulation.message})")
-        try:
-            simulation = simulation.steps[step]
-        except (IndexError, TypeError):
-            raise ProblemError(f"guess from a simulation: no step {step!r}; it took {len(simulation.steps)} "
-                               "(0 is the first, -1 the last)") from None
-    if not all(hasattr(simulation, name) for name in ("t", "q", "v")):
-        raise ProblemError(f"guess from a simulation: expected a spacetime Simulation or Step, got "
-                           f"{type(simulation).__name__}")
-    return guess_from_trajectory(problem, simulation.t, simulation.q, simulation.v, source="a simulated step")
-
-
-def guess_from_results(results, problem) -> Guess:
-    """A guess from a results folder (its path, or `load_results`' Results): its trajectory."""
-    from spacetime.io.results import Results, load_results
-
-    if not isinstance(results, Results):
-        results = load_results(pathlib.Path(results))
-    source = f"results folder {results.folder}"
-    if results.t.size < 2:
-        raise ProblemError(f"guess from {source}: its trajectory has {results.t.size} rows, fewer than 2")
-    _check_joints(problem, results.metadata["joint_names"], source)
-    return guess_from_trajectory(problem, results.t, results.q, results.v, results.a, source=source)

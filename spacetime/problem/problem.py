@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+import sys
+import warnings
+from dataclasses import InitVar, dataclass, field
 
 import casadi
 import numpy as np
@@ -12,14 +14,14 @@ from spacetime.problem import constraints as _constraints  # noqa: F401  (regist
 from spacetime.problem import objectives as _objectives  # noqa: F401
 from spacetime.problem.contacts import Contact, add_contacts, check_contacts
 from spacetime.errors import ProblemError
-from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, MAX_RATE, check_bound
+from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, check_bound
 from spacetime.model.model import Model
 from spacetime.problem.modules import Module
+from spacetime.problem.system import System, check_system
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.bspline import BSpline
 from spacetime.transcriptions.transcription import (FiniteDifferences, Guess, HermiteSimpson, MultipleShooting, Nodes,
                             Trapezoidal, node_fractions)
-from spacetime.walking.walker import Walker
 
 # dt is positive; a step is not a fraction of a millisecond. Upper bounds come from modules.
 MIN_TIME_STEP = 1e-5
@@ -27,23 +29,37 @@ MIN_TIME_STEP = 1e-5
 
 @dataclass
 class Problem:
-    """What to solve. `model` may be omitted when `walker` is given (its stance model is used)."""
+    """What to solve: a model, or a `system` (`spacetime.problem.system.System`: a model and its
+    transitions, such as a `spacetime.walking.Walker`) whose model is used when `model` is omitted.
+
+    `walker=` is 0.1's name for `system=`, accepted with a DeprecationWarning until 0.3;
+    `problem.walker` stays readable: the system when it is a Walker, else None.
+    """
 
     constraints: list[Module] = field(default_factory=list)
     objectives: list[Module] = field(default_factory=list)
     transcription: FiniteDifferences | Trapezoidal | HermiteSimpson | MultipleShooting | BSpline = field(
         default_factory=FiniteDifferences)
-    walker: Walker | None = None
+    walker: InitVar[System | None] = None  # deprecated: system=; the property `walker` below reads it
     model: Model | None = None
     actuated: list[str] | None = None  # one-DoF joints with a motor; default all of them
     name: str = "problem"
     contacts: list[Contact] = field(default_factory=list)  # frames held on the ground (spacetime.problem.contacts)
+    system: System | None = None
 
-    def __post_init__(self):
+    def __post_init__(self, walker):
+        if walker is not None and walker is not self.system:
+            if self.system is not None:
+                raise ProblemError(f"{self.name}: give system= only (walker= is its deprecated name), not both")
+            warnings.warn("Problem(walker=...) is deprecated: use Problem(system=...) (spacetime 0.2)",
+                          DeprecationWarning, stacklevel=3)
+            self.system = walker
+        if self.system is not None:
+            check_system(self.system, self.name)
         if self.model is None:
-            if self.walker is None:
-                raise ProblemError(f"{self.name}: give a model or a walker")
-            self.model = self.walker.model
+            if self.system is None:
+                raise ProblemError(f"{self.name}: give a model or a system (a walker, say)")
+            self.model = self.system.model
         one_dof = [j for j in self.model.joint_names if self.model.pinocchio.joints[self.model.joint_id(j)].nv == 1]
         if self.actuated is None:
             self.actuated = one_dof
@@ -63,10 +79,23 @@ class Problem:
         """Whether a Periodicity constraint closes the motion onto its start: its duration is a period."""
         return any(isinstance(m, _constraints.Periodicity) for m in self.constraints)
 
-    def require_walker(self, module: str) -> Walker:
-        if self.walker is None:
+    def require_walker(self, module: str):
+        """The problem's walker, for a module that needs its ground, feet and heel strike; a
+        ProblemError naming `module` when the problem has none."""
+        walker = self.walker
+        if walker is None:
             raise ProblemError(f"{self.name}: module '{module}' needs a walker (ground, feet, heel strike)")
-        return self.walker
+        return walker
+
+    def transition(self, name: str, where: str) -> casadi.Function:
+        """The system's transition `name` (a casadi.Function (q-, v-) -> (q+, v+)); a ProblemError
+        naming `where` and the transitions there are when the problem has no system or no such one."""
+        transitions = dict(self.system.transitions) if self.system is not None else {}
+        if name not in transitions:
+            have = (f"its system has {', '.join(sorted(transitions))}" if transitions else
+                    "it has no system with transitions (a walker has 'heel_strike')")
+            raise ProblemError(f"{self.name}: {where}: transition '{name}' is not one of this problem's; {have}")
+        return transitions[name]
 
     def duration_bounds(self) -> tuple[float, float]:
         """The tightest bounds the Duration modules put on the motion's duration (s)."""
@@ -119,29 +148,6 @@ class Problem:
         return nlp, nodes
 
 
-def linear_walker_guess(problem: Problem, amplitude: float, rate: float) -> Guess:
-    """The seed's guess: leg angles varying linearly between the extremes over the step.
-
-    The stance leg goes from -amplitude to +amplitude and the swing leg the other way, so both
-    turn at `rate` (rad/s) and the step lasts 2 amplitude / rate. The angles are given at the
-    instants of the transcription's nodes (`node_fractions`), whatever their spacing.
-    """
-    if not (amplitude > 0 and rate > 0):
-        raise ProblemError(f"guess amplitude and rate must be positive, got {amplitude} rad and {rate} rad/s")
-    check_bound("linear guess", "amplitude", amplitude, MAX_ANGLE, "rad")
-    check_bound("linear guess", "rate", rate, MAX_RATE, "rad/s")
-    check_bound("linear guess", "duration 2 amplitude / rate", 2 * amplitude / rate, MAX_DURATION, "s")
-    walker = problem.require_walker("linear guess")
-    if walker.nq != 2:
-        raise ProblemError("the linear leg-angle guess is for two-angle walkers (stance, hip)")
-    fractions = node_fractions(problem.transcription)
-    n = fractions.size
-    stance = amplitude * (2 * fractions - 1)
-    swing = -stance
-    q = np.vstack([stance, swing - stance])
-    return Guess(q=q, dt=2 * amplitude / rate / (n - 1))
-
-
 def linear_configuration_guess(problem: Problem, q_initial, q_final, duration: float) -> Guess:
     """A guess for a motion between two postures: q varying linearly from q_initial to q_final
     (rad, one value per configuration entry) over `duration` (s). Walker-free: any fixed-base model."""
@@ -162,3 +168,18 @@ def linear_configuration_guess(problem: Problem, q_initial, q_final, duration: f
     fractions = node_fractions(problem.transcription)  # Hermite-Simpson's midpoints included
     q = q_initial[:, None] + np.outer(q_final - q_initial, fractions)
     return Guess(q=q, dt=duration / (fractions.size - 1))  # the increment between those nodes
+
+
+def _walker(problem: Problem):
+    """The system when it is a `spacetime.walking.Walker`, else None. Read from the modules already
+    imported, not imported: a Walker exists only once its module has been imported."""
+    walking = sys.modules.get("spacetime.walking.walker")
+    system = problem.system
+    return system if walking is not None and isinstance(system, walking.Walker) else None
+
+
+Problem.walker = property(_walker, doc="The system when it is a spacetime.walking.Walker, else None (0.1's field; "
+                                       "read-only now: give system=).")
+# dataclasses.replace would pass the deprecated InitVar `walker` back in, read from the property;
+# with the system passed too, a replace(problem, system=other) could not be told from giving both.
+del Problem.__dataclass_fields__["walker"]

@@ -124,6 +124,11 @@ class Walker:
     def nq(self) -> int:
         return self.model.nq
 
+    @property
+    def transitions(self) -> dict[str, casadi.Function]:
+        """The walker as a `spacetime.problem.system.System`: its one transition, "heel_strike"."""
+        return {"heel_strike": self.heel_strike}
+
     def _function(self, name: str, build) -> casadi.Function:
         if name not in self._functions:
             self._functions[name] = build()
