@@ -21,7 +21,7 @@ MOVED_NAMES = {
         "SegmentAngleRange", "SegmentAngularVelocityRange", "SwingFootClearance", "TorqueRange", "UrdfJointLimits"),
     "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems", "guess_from_results",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
-        "simulation_results", "solution_results", "write_opensim_motion"),
+        "solution_results", "write_opensim_motion"),
     "spacetime.jump": ("JointAccelerationSquared", "JumperParameters", "jump_problem", "jumper_urdf", "solve_jump",
         "write_jumper"),
     "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "LifterParameters", "MirrorMap",
@@ -43,7 +43,7 @@ MOVED_NAMES = {
         "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
         "guess_from_simulation",
         "heel_strike_report", "linear_walker_guess", "period_doubling_slope", "period_one_branch", "poincare_map",
-        "seed_forward_run", "slope_gravity", "stride_stability"),
+        "seed_forward_run", "simulation_results", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
 

@@ -10,6 +10,7 @@ import pytest
 
 from spacetime.cli import main
 from spacetime.io.results import REQUIRED_KEYS, REQUIRED_SOLVE_KEYS, load_results
+from spacetime.walking.results import REQUIRED_KEYS as WALKING_KEYS
 
 # Passive gait of the nominal compass walker at slope 0.0525 rad (README, tests/test_limit_cycle.py).
 PASSIVE_PERIOD = 0.73446  # s, to the 5 digits quoted; the simulator's fixed point is 0.734461
@@ -29,7 +30,8 @@ def test_solve_writes_a_consistent_results_folder(tmp_path, capsys):
     assert stdout == f"{out}\n" and stderr == ""  # --quiet: the folder, for scripts
     results = load_results(out)
     m, trajectory = results.metadata, results.trajectory
-    assert set(REQUIRED_KEYS + REQUIRED_SOLVE_KEYS) <= set(m)
+    assert set(REQUIRED_KEYS + REQUIRED_SOLVE_KEYS + WALKING_KEYS) <= set(m)  # a walker's: its fields too
+    assert m["format_version"] == 2 and m["system"]["type"] == "spacetime.walking.walker.Walker"
     assert code == (0 if m["success"] else 1)
     assert m["nodes"] == 40 and trajectory.t.shape == (40,) and trajectory.q.shape == (40, 2)
     assert m["period_s"] == pytest.approx(39 * (trajectory.t[1] - trajectory.t[0]), rel=1e-12)
@@ -82,7 +84,7 @@ def test_simulate_passive_walker_finds_the_passive_gait(tmp_path, capsys):
     assert "completed: 20 steps taken" in stdout  # the heel-strike report
     results = load_results(out)
     m, trajectory = results.metadata, results.trajectory
-    assert set(REQUIRED_KEYS) <= set(m) and m["kind"] == "simulate"
+    assert set(REQUIRED_KEYS + WALKING_KEYS) <= set(m) and m["kind"] == "simulate"
     assert m["period_s"] == pytest.approx(PASSIVE_PERIOD, abs=1e-5)
     assert m["stable"] is True and m["status"] == "completed" and m["steps"] == 20
     assert len(m["heel_strikes"]) == 20

@@ -26,6 +26,7 @@ from conftest import subprocess_environment
 CHILD = textwrap.dedent("""
     import os, pathlib, signal, sys
     import numpy as np
+    from spacetime import _files
     from spacetime.io import results
     folder, point, target = pathlib.Path(sys.argv[1]), sys.argv[2], sys.argv[3]
 
@@ -57,11 +58,11 @@ CHILD = textwrap.dedent("""
             die()
         np.savez = half
     elif point.startswith("fsync"):
-        results._flush_to_disk = counted(results._flush_to_disk, int(point.split()[1]))
+        _files.flush_to_disk = counted(_files.flush_to_disk, int(point.split()[1]))
     elif point == "before exchange":
-        results._exchange = die
+        _files.exchange = die
     elif point == "between renames":
-        results._exchange = lambda a, b: False  # file systems without an atomic exchange
+        _files.exchange = lambda a, b: False  # file systems without an atomic exchange
         pathlib.Path.rename = counted(pathlib.Path.rename, 2)
     results.write_results(folder / target, metadata, trajectory(6), overwrite=True)
     print("finished")

@@ -97,7 +97,7 @@ def test_a_folder_without_a_model_gets_a_report_without_animation(passive, tmp_p
     (lambda f: (f / "result.json").write_text((f / "result.json").read_text()[:100]), r"not readable JSON"),
     (lambda f: (f / "result.json").write_text(json.dumps({**json.loads((f / "result.json").read_text()),
                                                           "format_version": 0})),
-     r"format_version 0; this spacetime reads version 1"),
+     r"format_version 0; this spacetime reads versions 1, 2"),
 ], ids=["missing", "half-written", "truncated", "older-format"])
 def test_report_and_view_refuse_a_bad_folder_in_one_line(passive, tmp_path, capsys, damage, message):
     folder = tmp_path / "damaged"

@@ -12,8 +12,9 @@ import pytest
 import spacetime as st
 from spacetime.io import results
 from spacetime.io.problem_file import load_problem
-from spacetime.io.results import (Trajectory, limit_cycle_summary, load_results, solution_results,
-                               write_results)
+from spacetime.io.metadata import solution_results
+from spacetime.io.results import Trajectory, load_results, write_results
+from spacetime.walking.results import limit_cycle_summary
 from spacetime.solvers.solver import solve
 
 
@@ -222,7 +223,7 @@ def test_a_failure_mid_write_leaves_no_complete_looking_folder(tmp_path, monkeyp
         path.write_text("t (s),q[root_joint]")  # half a file
         raise OSError("disk full")
 
-    monkeypatch.setattr(results, "_write_csv", failing)
+    monkeypatch.setattr(results, "write_csv", failing)
     with pytest.raises(st.ResultsError, match=r"run: writing the results failed \(disk full\); nothing was written"):
         write_results(tmp_path / "run", metadata, trajectory, overwrite=overwrite)
     if overwrite:
@@ -248,8 +249,8 @@ def test_an_interrupted_write_cleans_up_too(tmp_path, monkeypatch):
     (lambda f: (f / "result.json").write_text("{"), r"result.json: not readable JSON"),
     (lambda f: (f / "result.json").write_text('{"format": "other"}'), r"not a spacetime results file"),
     (lambda f: (f / "result.json").write_text(json.dumps(
-        {k: v for k, v in json.loads((f / "result.json").read_text()).items() if k != "period_s"})),
-     r"result.json: incomplete, missing period_s"),
+        {k: v for k, v in json.loads((f / "result.json").read_text()).items() if k != "duration_s"})),
+     r"result.json: incomplete, missing duration_s"),
     (lambda f: np.savez(f / "trajectory.npz", t=np.zeros(3)), r"trajectory.npz: incomplete or unreadable"),
     (lambda f: (f / "trajectory.npz").write_bytes(b"PK\x03\x04 truncated"), r"trajectory.npz: incomplete or unreadable"),
 ])
@@ -269,8 +270,9 @@ def test_solved_gait_fields_have_the_right_types(tmp_path):
     """A real (small) solve: every field result.json promises, with its JSON type."""
     problem, guess, ipopt, source = load_problem("downhill-walk", nodes=20)
     solution = solve(problem, guess, ipopt=ipopt, progress=False)
-    folder = write_results(tmp_path / "run", *solution_results(solution, problem.walker, problem_file=source,
-                                                               ipopt=ipopt, command=["test"]))
+    folder = write_results(tmp_path / "run", *solution_results(solution, problem.system, problem_file=source,
+                                                               ipopt=ipopt, command=["test"],
+                                                               periodic=problem.periodic))
     loaded = load_results(folder)
     m = loaded.metadata
     types = {"status": str, "success": bool, "iterations": int, "solve_time_s": float, "objective": float,
@@ -278,7 +280,8 @@ def test_solved_gait_fields_have_the_right_types(tmp_path):
              "period_s": float, "step_length_m": float, "slope_rad": float, "nodes": int, "gravity": list,
              "initial_state": dict, "stable": (bool, type(None)), "problem": str, "joint_names": list,
              "actuated": list, "units": dict, "versions": dict, "command": list, "problem_file": dict,
-             "limit_cycle": dict, "floquet_multipliers": (list, type(None))}
+             "limit_cycle": dict, "floquet_multipliers": (list, type(None)), "duration_s": float,
+             "periodic": bool, "system": dict, "model": dict}
     for key, kind in types.items():
         assert isinstance(m[key], kind), (key, m[key])
     assert set(m["versions"]) >= {"spacetime", "pinocchio", "casadi"}

@@ -229,12 +229,12 @@ def test_followed_mimic_survives_results_and_transcriptions():
     shooting (which integrates forward dynamics) gives the closed-form accelerations at its nodes."""
     import casadi
 
-    from spacetime.io.results import _from_record, model_record
+    from spacetime.io.models import from_records, model_record
     from spacetime.transcriptions.transcription import Guess
 
     model = load_quietly(mimic_chain(), mimic=True)
-    assert _from_record(model_record(model)).nv == 1
-    assert _from_record(model_record(st.Model.from_urdf(mimic_chain(), mimic=False))).nv == 2
+    assert from_records(model_record(model), None, "test").nv == 1
+    assert from_records(model_record(st.Model.from_urdf(mimic_chain(), mimic=False)), None, "test").nv == 2
     problem = st.Problem(model=model, transcription=st.transcriptions.MultipleShooting(nodes=5), objectives=[st.objectives.TorqueSquared()])
     nlp, nodes = problem.build(Guess(q=np.linspace(-0.4, 0.8, 5)[None, :], dt=0.1))
     q, v, tau, a = (np.array(x).ravel() for x in casadi.Function("at", [nlp.x], [nodes.q, nodes.v, nodes.tau, nodes.a])(nlp.x0))

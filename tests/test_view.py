@@ -13,6 +13,8 @@ import pytest
 import umsgpack
 
 import spacetime as st
+import spacetime.views.live as live
+import spacetime.views.scene as scene
 import spacetime.views.view as view
 from spacetime.cli import main
 
@@ -139,8 +141,8 @@ def test_the_model_is_rebuilt_from_the_results_folder(walk, tmp_path):
 def test_a_robot_with_meshes_is_drawn_from_its_package_paths():
     """example-robot-data's solo: package:// paths to OBJ meshes, resolved through the package folders."""
     model = st.Model.from_robot("solo", root="fixed")
-    geometry = view._visual_model(model)
-    shapes = [shape for element in geometry.geometryObjects for shape, _ in view._meshcat_shapes(element, model.source)]
+    geometry = scene.visual_model(model)
+    shapes = [shape for element in geometry.geometryObjects for shape, _ in scene.meshcat_shapes(element, model.source)]
     assert len(shapes) == len(geometry.geometryObjects) == 13
     assert all(type(shape).__name__ == "MeshGeometry" and shape.contents for shape in shapes)
 
@@ -185,7 +187,7 @@ def test_the_server_takes_another_port_when_one_is_in_use_and_listens_on_loopbac
 
 
 def test_attaching_to_no_server_is_a_clear_error(walk, monkeypatch, capsys):
-    monkeypatch.setattr(view, "SERVER_REPLY_TIMEOUT", 0.3)
+    monkeypatch.setattr(live, "SERVER_REPLY_TIMEOUT", 0.3)
     with socket.socket() as probe:  # a port nobody listens on
         probe.bind(("127.0.0.1", 0))
         free = probe.getsockname()[1]

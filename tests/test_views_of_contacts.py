@@ -22,7 +22,7 @@ import pytest
 
 import spacetime as st
 from spacetime.views import plots
-from spacetime.views import view
+from spacetime.views import scene, view
 from spacetime.cli import main
 from spacetime.views.report import summary_rows
 
@@ -135,15 +135,15 @@ def test_a_force_arrow_starts_at_its_contact_and_lies_along_its_force():
                          np.zeros((1, 0)), 1, None, 0.0, "", points, forces)
     frame = _Frame()
     height = 0.8
-    view._set_force_arrows(frame, played, 0, height)
+    scene.set_force_arrows(frame, played, 0, height)
     for j, (point, force) in enumerate(zip(points[0], forces[0])):
-        node = frame[f"{view.ROOT}/forces/{j:02d}"]
+        node = frame[f"{scene.ROOT}/forces/{j:02d}"]
         length = node["arrow"].scale[1]
         ends = [node.transform @ np.r_[0.0, s * length / 2, 0.0, 1.0] for s in (-1, 1)]
         if j == 2:
             assert length < 1e-5
             continue
-        expected = view.ARROW_LENGTH * height * np.linalg.norm(force) / 13.0
+        expected = scene.ARROW_LENGTH * height * np.linalg.norm(force) / 13.0
         assert length == pytest.approx(expected, rel=1e-12)
         np.testing.assert_allclose(ends[0][:3], point, atol=1e-12)
         np.testing.assert_allclose(ends[1][:3], point + expected * force / np.linalg.norm(force), atol=1e-12)

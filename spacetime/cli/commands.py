@@ -124,7 +124,10 @@ def _cycle_line(metadata: dict) -> str:
 def _solve(args: argparse.Namespace) -> int:
     from spacetime.walking.limit_cycle import PASSIVE_TORQUE
     from spacetime.io.problem_file import load_problem
-    from spacetime.io.results import actuation_summary, check_output_folder, solution_results, write_results
+    from spacetime.io.folders import check_output_folder
+    from spacetime.io.metadata import solution_results
+    from spacetime.io.results import write_results
+    from spacetime.io.summaries import actuation_summary
     from spacetime.solvers.solver import CHECKPOINT_SOLVERS, DEFAULT_IPOPT, certificate_text
 
     options = dict(_solver_option(text) for text in args.solver_option)
@@ -172,18 +175,18 @@ def _solve(args: argparse.Namespace) -> int:
         ipopt.pop("print_level", None)
     else:
         ipopt = None  # result.json records the other solvers' options under problem_file.solver
-    metadata, trajectory = solution_results(solution, problem.walker, problem_file=loaded.metadata,
+    metadata, trajectory = solution_results(solution, problem.system, problem_file=loaded.metadata,
                                             ipopt=ipopt, command=args.command_line, model=problem.model,
                                             periodic=problem.periodic)
     interrupts.check()  # a Ctrl-C that compiled code swallowed on the way: no results folder
     folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
     if checkpoint is not None:  # the results are whole: nothing left to resume
         checkpoint.unlink(missing_ok=True)
-    report = _write_products(folder, problem.walker or problem.model, args.no_report)
+    report = _write_products(folder, problem.system or problem.model, args.no_report)
     if args.quiet:
         print(folder)
     else:
-        step = f", step length {metadata['step_length_m']:.6f} m" if metadata["step_length_m"] is not None else ""
+        step = f", step length {metadata['step_length_m']:.6f} m" if metadata.get("step_length_m") is not None else ""
         print(f"{problem.name}: {solution.solver} {solution.status} after {solution.iterations} iterations "
               f"({solution.solve_time_s:.2f} s solving, {solution.build_time_s:.2f} s building)")
         impacts = problem.walker is not None and problem.periodic  # the end nodes are heel strikes
@@ -202,7 +205,7 @@ def _solve(args: argparse.Namespace) -> int:
                   f"{error.max_v:.2g} {v_unit} over {len(error.q)} intervals")
         if not solution.success and solution.violations:
             print(_violated_line(solution))
-        if problem.walker is not None:
+        if "limit_cycle" in metadata:  # a walker's: searched, or why not (actuated, not periodic, failed)
             print(f"  {_cycle_line(metadata)}")
         print(f"  results: {folder}")
         if report is not None:
@@ -220,7 +223,10 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     """`spacetime solve` of a multiphase file: one IPOPT solve, the stride's Floquet multipliers,
     one results folder."""
     from spacetime.walking.limit_cycle import stride_stability
-    from spacetime.io.results import check_output_folder, force_words, multiphase_results, write_results
+    from spacetime.io.folders import check_output_folder
+    from spacetime.io.metadata import multiphase_results
+    from spacetime.io.results import write_results
+    from spacetime.io.summaries import force_words
     from spacetime.solvers.solver import DEFAULT_IPOPT
 
     if args.resume:
@@ -235,9 +241,10 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
         f"{phases}{', periodic' if problem.periodic else ''}", flush=True)
     solution = loaded.solve(progress=not args.quiet)
     walkers = loaded.walkers
+    walking = any(w is not None for w in walkers)  # without walkers there is no stride to analyse
     if solution.success and problem.periodic and all(w is not None for w in walkers):
         say("spacetime: searching the stride's periodic orbit from the solved gait's first node", flush=True)
-    stability = stride_stability(solution, walkers)
+    stability = stride_stability(solution, walkers) if walking else False
     ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}
     ipopt.pop("print_level", None)
     metadata, trajectory = multiphase_results(solution, walkers, ipopt=ipopt, command=args.command_line,
@@ -245,25 +252,25 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     interrupts.check()  # a Ctrl-C that compiled code swallowed on the way: no results folder
     folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
     first = problem.phases[0].problem
-    report = _write_products(folder, first.walker or first.model, args.no_report)
+    report = _write_products(folder, first.system or first.model, args.no_report)
     if args.quiet:
         print(folder)
         return 0 if solution.success else 1
     print(f"{problem.name}: ipopt {solution.status} after {solution.iterations} iterations "
           f"({solution.solve_time_s:.2f} s solving, {solution.build_time_s:.2f} s building)")
     for record in metadata["phases"]:
-        step = f", step length {record['step_length_m']:.6f} m" if record["step_length_m"] is not None else ""
+        step = f", step length {record['step_length_m']:.6f} m" if record.get("step_length_m") is not None else ""
         rows = [record["rows"][0] + k for k in record["dynamics_nodes"]]  # where Newton's laws hold
-        print(f"  phase {record['name']}: duration {record['period_s']:.6f} s{step}, "
+        print(f"  phase {record['name']}: duration {record['duration_s']:.6f} s{step}, "
               f"{force_words(trajectory.tau[rows], trajectory.column_units['tau'])}, "
               f"objective {record['objective']:.6g}")
     print(f"  whole motion: {'period' if solution.periodic else 'duration'} {solution.period:.6f} s, objective "
           f"{solution.objective:.6g}, max constraint violation {solution.max_constraint_violation:.2g}")
     if not solution.success and solution.violations:
         print(_violated_line(solution))
-    if stability.cycle is None:
+    if walking and stability.cycle is None:
         print(f"  periodic stride ({stability.kind}): no Floquet multipliers: {stability.reason}")
-    else:
+    elif walking:
         print(f"  periodic stride ({stability.kind}): period {stability.cycle.period:.6f} s, |Floquet multipliers| "
               f"{_magnitudes(metadata)}: {'stable' if stability.stable else 'unstable'}; its start is "
               f"{stability.distance_from_solution:.2g} (rad, rad/s) from the solved one")
@@ -278,18 +285,20 @@ def _write_products(folder: pathlib.Path, model, no_report: bool) -> pathlib.Pat
     from spacetime.io.export import MOTION_FILE, write_opensim_motion
     from spacetime.views.report import write_report
     from spacetime.io.results import load_results
-    from spacetime.walking.walker import Walker
+    from spacetime.model.model import Model
 
     results = load_results(folder)
-    if no_report:
+    if no_report:  # `model`: a Model, or a system (a Walker) with its model
         write_opensim_motion(folder / MOTION_FILE, results.trajectory,
-                             model.model if isinstance(model, Walker) else model)
+                             model if isinstance(model, Model) else model.model)
         return None
     return write_report(results, model)
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from spacetime.io.results import check_output_folder, simulation_results, write_results
+    from spacetime.io.folders import check_output_folder
+    from spacetime.io.results import write_results
+    from spacetime.walking.results import simulation_results
     from spacetime.walking.simulate import heel_strike_report, simulate
     from spacetime.walking.walker import Walker
 

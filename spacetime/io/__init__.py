@@ -1,14 +1,14 @@
-"""Files: results folders (JSON + NPZ + CSV, versioned, written atomically), OpenSim `.mot` exports,
-TOML problem files.
+"""Files: results folders (JSON + NPZ + CSV, versioned, written atomically: `results` the format,
+`metadata` what a solve puts in it, `models` the model rebuilt from it, `folders` where it may go,
+`schema` its value types, `summaries` words about it), OpenSim `.mot` exports, TOML problem files.
 """
 
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
-    "spacetime.io.results": (
-        "Results", "Trajectory", "load_results", "multiphase_results", "results_model", "simulation_results",
-        "solution_results", "write_results",
-    ),
+    "spacetime.io.results": ("Results", "Trajectory", "load_results", "write_results"),
+    "spacetime.io.metadata": ("multiphase_results", "solution_results"),
+    "spacetime.io.models": ("phase_models", "results_model"),
     "spacetime.io.guesses": ("guess_from_results",),
     "spacetime.io.export": ("opensim_motion", "read_opensim_motion", "write_opensim_motion"),
     "spacetime.io.problem_file": ("LoadedProblem", "available_problems", "load_problem", "problem_parameters"),

@@ -26,6 +26,7 @@ import pathlib
 
 import numpy as np
 
+from spacetime._files import write_file
 from spacetime.errors import ResultsError
 
 MOTION_FILE = "trajectory.mot"
@@ -96,8 +97,6 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
 
 def write_opensim_motion(path: str | pathlib.Path, trajectory, model, name: str = "trajectory") -> pathlib.Path:
     """Write `opensim_motion` to `path` (written atomically); returns the path."""
-    from spacetime.io.results import write_file
-
     return write_file(path, opensim_motion(trajectory, model, name))
 
 

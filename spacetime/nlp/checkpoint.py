@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import os
 import pathlib
-import tempfile
 import time
 import zipfile
 from dataclasses import dataclass, field
@@ -29,6 +28,7 @@ import casadi
 import numpy as np
 
 from spacetime import _interrupts as interrupts
+from spacetime._files import check_destination, write_file
 from spacetime.errors import ResultsError
 
 CHECKPOINT_FORMAT = "spacetime-checkpoint"
@@ -89,10 +89,8 @@ class CheckpointWriter:
 def check_replaceable(path: pathlib.Path) -> None:
     """ResultsError unless a checkpoint may be written at `path`: nothing is there, or a spacetime
     checkpoint (which a new solve replaces), never another file; and, when new, it can be created."""
-    from spacetime.io.results import check_destination
-
     if not os.path.lexists(path):
-        check_destination(path, reserve=len(".XXXXXXXX.tmp") + 1)
+        check_destination(path, reserve=len(".XXXXXXXX.partial") + 1)
         return
     if path.is_symlink() or not path.is_file():
         raise ResultsError(f"{path}: exists and is not a file; a checkpoint cannot be written there")
@@ -108,23 +106,12 @@ def check_replaceable(path: pathlib.Path) -> None:
 
 def save_arrays(path: pathlib.Path, meta: dict, arrays: dict[str, np.ndarray]) -> None:
     """`meta` (as JSON) and `arrays` in the .npz at `path`, which holds the old or the new content
-    at every instant: the file is written beside it, flushed to disk, then renamed over it."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        handle = tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False)
-    except OSError as exc:
-        raise ResultsError(f"{path}: the checkpoint cannot be written ({exc.strerror or exc})") from None
-    try:
-        with handle:
-            np.savez(handle, meta=np.array(json.dumps(meta)), **arrays)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(handle.name, path)
-    except BaseException as exc:
-        pathlib.Path(handle.name).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise ResultsError(f"{path}: the checkpoint cannot be written ({exc.strerror or exc})") from None
-        raise
+    at every instant (`spacetime._files.write_file`)."""
+    def write(target: pathlib.Path) -> None:
+        with target.open("wb") as stream:  # a file object: np.savez would append .npz to the name
+            np.savez(stream, meta=np.array(json.dumps(meta)), **arrays)
+
+    write_file(path, write, what="writing the checkpoint")
 
 
 def load_checkpoint(path: str | os.PathLike) -> Checkpoint:

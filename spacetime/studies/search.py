@@ -72,7 +72,8 @@ from spacetime.walking.limit_cycle import PASSIVE_TORQUE, REPLAY_TOLERANCE, STEP
 from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.progress import Progress
 from spacetime.io.problem_file import find_problem, load_problem
-from spacetime.studies.sweep import _atomic_write, _cell, read_table
+from spacetime._files import write_file
+from spacetime.studies.sweep import _cell, read_table
 from spacetime.transcriptions.transcription import Guess
 
 SEARCH_FORMAT = "spacetime-search"
@@ -310,7 +311,7 @@ def _write_csv(path: pathlib.Path, rows: list[dict[str, Any]], columns: tuple[st
             writer.writerow({key: _cell(row.get(key)) for key in columns})
         target.write_text(text.getvalue(), encoding="utf-8")
 
-    _atomic_write(path, write)
+    write_file(path, write)
 
 
 def _start_line(done: int, total: int, row: dict[str, Any], seconds: float) -> str:
@@ -343,7 +344,9 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
     Bad input (starts < 1, an unknown problem or design, a non-empty OUT) is a one-line error
     before anything is solved or written.
     """
-    from spacetime.io.results import check_output_folder, solution_results, write_results
+    from spacetime.io.folders import check_output_folder
+    from spacetime.io.metadata import solution_results
+    from spacetime.io.results import write_results
 
     path = find_problem(problem)
     parameters = dict(parameters or {})
@@ -428,7 +431,7 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
               "duration_range": DURATION_RANGE, "tolerances": asdict(tolerances), "passive_torque": PASSIVE_TORQUE,
               "successful": len(solutions), "optima": len(optima), "engine": engine.description,
               "wall_time_s": time.perf_counter() - started, "command": command}
-    _atomic_write(out / "search.json", lambda target: target.write_text(json.dumps(record, indent=2) + "\n",
+    write_file(out / "search.json", lambda target: target.write_text(json.dumps(record, indent=2) + "\n",
                                                                          encoding="utf-8"))
     say(f"spacetime: {len(solutions)} of {len(drawn)} starts succeeded, {len(optima)} distinct optima; "
         f"tables {out / 'optima.csv'} and {out / 'starts.csv'}", flush=True)

@@ -38,7 +38,6 @@ import json
 import math
 import os
 import pathlib
-import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -46,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from spacetime._files import write_file
 from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError, ResultsError, SpacetimeError
 from spacetime.limits import MAX_SWEEP_ITEMS, check_bound
@@ -157,18 +157,6 @@ class SweepResult:
 
 
 # --- the task a worker runs -----------------------------------------------------------------------
-def _atomic_write(path: pathlib.Path, write: Callable[[pathlib.Path], None]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    os.close(handle)
-    try:
-        write(pathlib.Path(temporary))
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-
-
 def _item_folder(out: pathlib.Path, index: int, parameters: Mapping[str, float]) -> pathlib.Path:
     return out / "items" / f"{index:04d}-{item_label(parameters)}"
 
@@ -184,7 +172,8 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
     (its folder exists) is read back instead of solved again, so a rerun task costs nothing.
     Never raises for a failed solve or a bad value: the row says what happened.
     """
-    from spacetime.io.results import solution_results, write_results
+    from spacetime.io.metadata import solution_results
+    from spacetime.io.results import write_results
     from spacetime.solvers.solver import DEFAULT_IPOPT, certifies, solve
 
     out = pathlib.Path(settings["out"])
@@ -226,7 +215,7 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
         return {"row": row, "x": None, "skipped": False}
     metadata["sweep"] = {"index": index, "chain": item["chain"], "parameters": dict(parameters), "start": start,
                          "fixed": dict(settings["fixed"])}
-    _atomic_write(_warm_file(out, index), lambda path: _save_array(path, solution.x))
+    write_file(_warm_file(out, index), lambda path: _save_array(path, solution.x))
     try:
         write_results(folder, metadata, trajectory)
     except ResultsError:
@@ -266,9 +255,9 @@ def _row(metadata: dict[str, Any], folder: pathlib.Path) -> dict[str, Any]:
     largest = max(math.hypot(re, im) for re, im in multipliers) if multipliers else None
     return {"index": sweep["index"], "chain": sweep["chain"], **sweep["parameters"], "start": sweep["start"],
             "status": metadata["status"], "success": metadata["success"], "objective": metadata["objective"],
-            "period_s": metadata["period_s"], "step_length_m": metadata["step_length_m"],
+            "period_s": metadata.get("period_s"), "step_length_m": metadata.get("step_length_m"),
             "max_abs_torque": metadata["max_abs_torque"], "iterations": metadata["iterations"],
-            "solve_time_s": metadata["solve_time_s"], "stable": metadata["stable"],
+            "solve_time_s": metadata["solve_time_s"], "stable": metadata.get("stable"),
             "largest_multiplier": largest, "max_constraint_violation": metadata["max_constraint_violation"],
             "folder": str(folder), "error": None}
 
@@ -286,7 +275,7 @@ def _claim_folder(out: pathlib.Path, definition: dict[str, Any], check_only: boo
     """Create OUT with its sweep.json, or check that OUT holds this same sweep (then it resumes)."""
     manifest = out / "sweep.json"
     if not os.path.isdir(out):  # before any stat of it: a name too long raises there
-        from spacetime.io.results import check_destination
+        from spacetime._files import check_destination
         check_destination(out)
     if manifest.is_file():
         try:
@@ -304,7 +293,7 @@ def _claim_folder(out: pathlib.Path, definition: dict[str, Any], check_only: boo
     if out.exists() and any(out.iterdir()):
         raise ResultsError(f"{out}: exists, is not empty and holds no sweep.json; choose another folder")
     if not out.exists():
-        from spacetime.io.results import check_destination
+        from spacetime._files import check_destination
 
         check_destination(out)  # under a file, a name too long, a read-only file system: one line
     if check_only:
@@ -313,7 +302,7 @@ def _claim_folder(out: pathlib.Path, definition: dict[str, Any], check_only: boo
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ResultsError(f"{out}: cannot be created ({exc.strerror or exc})") from None
-    _atomic_write(manifest, lambda path: path.write_text(json.dumps(definition, indent=2) + "\n", encoding="utf-8"))
+    write_file(manifest, lambda path: path.write_text(json.dumps(definition, indent=2) + "\n", encoding="utf-8"))
 
 
 def read_definition(out: str | pathlib.Path) -> dict[str, Any]:
@@ -342,7 +331,7 @@ def _write_table(out: pathlib.Path, rows: list[dict[str, Any]], names: list[str]
             writer.writerow({key: _cell(row.get(key)) for key in columns})
         path.write_text(text.getvalue(), encoding="utf-8")
 
-    _atomic_write(table, write)
+    write_file(table, write)
     return table
 
 
@@ -360,7 +349,7 @@ def _write_parquet(out: pathlib.Path, rows: list[dict[str, Any]]) -> None:
     except ImportError:
         return
     table = pyarrow.Table.from_pylist(sorted(rows, key=lambda r: r["index"]))
-    _atomic_write(out / "sweep.parquet", lambda path: pyarrow.parquet.write_table(table, path))
+    write_file(out / "sweep.parquet", lambda path: pyarrow.parquet.write_table(table, path))
 
 
 def _progress_line(done: int, total: int, row: dict[str, Any], names: list[str], seconds: float) -> str:

@@ -19,7 +19,7 @@ PLOTS = {
     "angular_velocities": "joint angular velocities against time",
     "torques": "joint torques (forces at prismatic joints) against time",
     "phase_portrait": "phase portrait: each joint's angle against its angular velocity",
-    "floquet_multipliers": "Floquet multipliers of the passive limit cycle on the unit circle",
+    "floquet_multipliers": "Floquet multipliers of the passive limit cycle on the unit circle (walkers)",
     "base_motion": "the floating base's position and orientation against time",
     "contact_forces": "contact forces at each contact frame against time (world axes)",
 }
@@ -212,8 +212,11 @@ def _wrap(text: str, width: int) -> str:
 
 def plots_for(results) -> list[str]:
     """The names of `PLOTS` a results folder has data for: the base's motion only with a floating
-    base, the contact forces only when the motion has contacts."""
+    base, the contact forces only when the motion has contacts, the Floquet multipliers only for
+    a walker's motion (other folders have no limit cycle to analyse)."""
     skip = set()
+    if "floquet_multipliers" not in results.metadata:
+        skip.add("floquet_multipliers")
     if _base(results) is None:
         skip.add("base_motion")
     if not results.metadata.get("contact_forces"):
@@ -236,7 +239,7 @@ def png_bytes(figure) -> bytes:
 
 def write_plots(results, folder: str | pathlib.Path | None = None) -> dict[str, pathlib.Path]:
     """Save every figure as FOLDER/NAME.png (default: the results folder's plots/), each atomically."""
-    from spacetime.io.results import write_file
+    from spacetime._files import write_file
 
     folder = pathlib.Path(folder) if folder is not None else results.folder / "plots"
     folder.mkdir(parents=True, exist_ok=True)

@@ -46,15 +46,18 @@ def summary_rows(results) -> list[tuple[str, str]]:
         rows += [("heel strikes simulated", f"{m.get('steps_taken')} of {m.get('steps')}"),
                  ("message", _number(m.get("message"))), ("trajectory", _number(m.get("trajectory_source")))]
     periodic = m.get("periodic", m["kind"] != "multiphase")  # folders from before `periodic`: as they were shown
-    rows += [("period" if periodic else "duration", _number(m["period_s"], 6, "s")),
-             ("step length", _number(m["step_length_m"], 6, "m"))]
+    rows.append(("period" if periodic else "duration", _number(m.get("duration_s", m.get("period_s")), 6, "s")))
+    if "step_length_m" in m:  # a walker's (every version 1 folder has the key, null without a walker)
+        rows.append(("step length", _number(m["step_length_m"], 6, "m")))
     for phase in m.get("phases") or []:
         rows.append((f"phase {html.escape(phase['name'])}",
-                     f"from {phase['start_s']:.4g} s for {phase['period_s']:.4g} s; objective "
+                     f"from {phase['start_s']:.4g} s for {phase.get('duration_s', phase.get('period_s')):.4g} s; objective "
                      f"{_number(phase['objective'], 4)}, {_actuation(results, phase)}"))
     if m.get("slope_rad") is not None:
         rows.append(("slope", f"{m['slope_rad']:.6g} rad ({math.degrees(m['slope_rad']):.4g} deg)"))
     rows.append(("nodes", _number(m["nodes"])))
+    if "limit_cycle" not in m:  # no walker: nothing is searched, nothing to say
+        return rows
     cycle = m.get("limit_cycle") or {}
     if m["kind"] == "multiphase":
         kind = html.escape(cycle.get("kind") or "")
@@ -80,7 +83,7 @@ def summary_rows(results) -> list[tuple[str, str]]:
 def _actuation(results, phase=None) -> str:
     """"max |torque| X N m" (revolute joints), "max |force| X N" (prismatic), or both, over a phase
     or the whole motion (see `results.actuation_summary` for the end nodes of finite differences)."""
-    from spacetime.io.results import actuation_summary
+    from spacetime.io.summaries import actuation_summary
 
     m = results.metadata
     record = m if phase is None else phase
@@ -103,6 +106,13 @@ def _actuation_rows(results) -> list[tuple[str, str]]:
     return [("largest actuation", words)] if ", max |" in words else [(label + "|", value)]
 
 
+def _stability_section(results) -> str:
+    """The Floquet multipliers of a walker's limit cycle; nothing for a motion without a walker."""
+    if "floquet_multipliers" not in results.metadata:
+        return ""
+    return f"<h2>Stability</h2>{_multiplier_rows(results)}"
+
+
 def _multiplier_rows(results) -> str:
     multipliers = results.floquet_multipliers
     if multipliers is None:
@@ -117,7 +127,7 @@ def _multiplier_rows(results) -> str:
 def report_html(results, model=None, *, steps: int | None = None, plots: dict[str, bytes] | None = None) -> str:
     """The report page (standalone: the animation, the plots and the data are all inside)."""
     from spacetime.views import plots as plotting
-    from spacetime.io.results import results_model
+    from spacetime.io.models import results_model
     from spacetime.views.view import animation_page, check_steps
 
     if steps is not None:  # a request beyond the bound is the user's to fix, not a missing animation
@@ -162,7 +172,7 @@ figcaption, .caption {{font-size: 0.9em; color: #555;}}
 <h2>Summary</h2><table id="summary">{rows}</table>
 <h2>Motion</h2>{animation}
 <h2>Plots</h2><div id="plots">{figures}</div>
-<h2>Stability</h2>{_multiplier_rows(results)}
+{_stability_section(results)}
 <h2>Files</h2><ul>{files}</ul>
 <p class=caption>Written by spacetime {html.escape(str(m.get('versions', {}).get('spacetime', '')))}.</p>
 </body></html>
@@ -172,7 +182,7 @@ figcaption, .caption {{font-size: 0.9em; color: #555;}}
 def _folder_files(results) -> list[str]:
     from spacetime.io.export import MOTION_FILE
     from spacetime.views.plots import plots_for
-    from spacetime.io.results import FILES
+    from spacetime.io.folders import FILES
 
     return [*FILES, MOTION_FILE, *(f"plots/{name}.png" for name in plots_for(results))]
 
@@ -185,7 +195,8 @@ def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Pa
     """
     from spacetime.views import plots as plotting
     from spacetime.io.export import MOTION_FILE, write_opensim_motion
-    from spacetime.io.results import results_model, write_file
+    from spacetime._files import write_file
+    from spacetime.io.models import results_model
     from spacetime.walking.walker import Walker
 
     if model is None:

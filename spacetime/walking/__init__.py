@@ -7,6 +7,7 @@ from spacetime._lazy import lazy_exports
 _PUBLIC = {
     "spacetime.walking.walker": ("Walker", "slope_gravity"),
     "spacetime.walking.guesses": ("guess_from_simulation", "linear_walker_guess"),
+    "spacetime.walking.results": ("limit_cycle_summary", "simulation_results"),
     "spacetime.walking.simulate": ("Simulation", "Step", "heel_strike_report", "seed_forward_run"),
     "spacetime.walking.limit_cycle": (
         "LimitCycle", "StrideCycle", "StrideStability", "find_limit_cycle", "find_stride_cycle",

@@ -23,6 +23,7 @@ b=1)` from their published fixed point) are studied the same way.
 from __future__ import annotations
 
 import csv
+import io
 import logging
 import math
 import os
@@ -33,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spacetime._files import write_file
 from spacetime.model.generators.compass_walker import CompassWalkerParameters
 from spacetime.studies.engine import Connected, Engine
 from spacetime.errors import ProblemError, ResultsError, SolverError, SpacetimeError
@@ -347,11 +349,13 @@ def diagram_rows(branch: Sequence[BranchPoint], found: Sequence[Attractor],
 
 
 def write_csv(path: pathlib.Path, rows: Sequence[dict]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as stream:
-        writer = csv.DictWriter(stream, fieldnames=CSV_COLUMNS, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({key: ("" if row.get(key) is None else row.get(key)) for key in CSV_COLUMNS})
+    """The diagram's rows as CSV (CSV_COLUMNS), written atomically (`spacetime._files.write_file`)."""
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=CSV_COLUMNS, extrasaction="ignore", lineterminator="\r\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({key: ("" if row.get(key) is None else row.get(key)) for key in CSV_COLUMNS})
+    write_file(path, text.getvalue())
 
 
 def plot(path: pathlib.Path, rows: Sequence[dict], doubling: BranchPoint | None = None) -> None:
@@ -387,7 +391,9 @@ def plot(path: pathlib.Path, rows: Sequence[dict], doubling: BranchPoint | None 
     axes[0].legend(fontsize=8, loc="upper left")
     axes[1].set_xlabel("slope (deg)")
     axes[0].set_title("Passive compass walker: period doubling against slope")
-    figure.savefig(path, dpi=120)
+    picture = io.BytesIO()
+    figure.savefig(picture, format="png", dpi=120)
+    write_file(path, picture.getvalue())
 
 
 def optimizer_rows(result) -> list[dict]:
@@ -410,7 +416,7 @@ BIFURCATION_FILES = ("bifurcation.csv", "bifurcation.png", "optimizer")  # what 
 def _claim_folder(out: pathlib.Path) -> None:
     """Create OUT, or accept it if it is empty or holds only an earlier diagram's files (replaced;
     its optimizer sweep resumes); anything else is refused in one line naming what is not ours."""
-    from spacetime.io.results import _named, check_destination
+    from spacetime._files import check_destination, named
 
     if not os.path.lexists(out):
         check_destination(out)
@@ -419,7 +425,7 @@ def _claim_folder(out: pathlib.Path) -> None:
     else:
         foreign = sorted(p.name for p in out.iterdir() if p.name not in BIFURCATION_FILES)
         if foreign:
-            raise ResultsError(f"{out}: holds files that are not a bifurcation diagram's: {_named(foreign)}; "
+            raise ResultsError(f"{out}: holds files that are not a bifurcation diagram's: {named(foreign)}; "
                                "choose another --out")
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -39,7 +39,10 @@ from numpy.typing import ArrayLike
 from spacetime.errors import ProblemError, SolverError, SpacetimeError
 from spacetime.walking.simulate import (ATOL, MAX_STEP_TIME, RTOL, SAMPLES_PER_STEP, Step, TorqueLaw, _check_settings,
                        _check_state, _Dynamics, _step)
-from spacetime.walking.walker import Walker
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only: Walker's result hooks import this module, so no import back
+    from spacetime.walking.walker import Walker
 
 log = logging.getLogger(__name__)
 

@@ -36,7 +36,10 @@ from spacetime._seed import (SEED_STANCE_DEG, SEED_STANCE_RATE_DEG_PER_S, SEED_S
 from spacetime.errors import ModelError, ProblemError, SolverError
 from spacetime.limits import MAX_ANGLE, MAX_RATE, MAX_SIMULATION_STEPS, check_bound, check_memory
 from spacetime.model.model import numeric_forward_dynamics
-from spacetime.walking.walker import Walker
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # annotations only: Walker's result hooks import this module, so no import back
+    from spacetime.walking.walker import Walker
 
 TorqueLaw = Callable[[float, np.ndarray, np.ndarray], np.ndarray]
 """tau = torque(t, q, v), with t the time since the step began (s): the map from one heel strike to

@@ -129,6 +129,47 @@ class Walker:
         """The walker as a `spacetime.problem.system.System`: its one transition, "heel_strike"."""
         return {"heel_strike": self.heel_strike}
 
+    # --- in a results folder (the hooks spacetime.io reads; the fields: spacetime.walking.results) ---
+    def record(self) -> dict:
+        """result.json's `system` fields besides its type: the feet, the slope, the relabel map and
+        the landing model's URDF (null with interchangeable legs); `from_record` reads them."""
+        return {"stance_foot": self.stance_foot, "swing_foot": self.swing_foot, "slope_rad": self.slope,
+                "relabel": np.asarray(self.relabel).tolist(),
+                "landing_urdf": None if self.landing_urdf is None else self.landing.urdf}
+
+    @classmethod
+    def from_record(cls, record: dict, model: dict) -> Walker:
+        """The walker of result.json's `system` and `model` records (`record`, io's `model_record`)."""
+        built = cls(model["urdf"], record["stance_foot"], record["swing_foot"],
+                    np.array(record["relabel"], dtype=float), record["slope_rad"],
+                    landing_urdf=record.get("landing_urdf"))
+        built.model.package_dirs = built.floating.package_dirs = tuple(model["package_dirs"])
+        return built
+
+    def result_fields(self, solution, **options) -> dict:
+        """A solve's walking fields of result.json (`spacetime.walking.results.solve_fields`)."""
+        from spacetime.walking.results import solve_fields
+
+        return solve_fields(self, solution, **options)
+
+    # --- in a view (the hooks spacetime.views reads) ---
+    @property
+    def drawing_model(self) -> Model:
+        """The model a view draws the walker with: the floating (planar-xz) one, which walks."""
+        return self.floating
+
+    def animate(self, results, steps: int | None = None, fps: float = 60.0):
+        """The frames of `steps` consecutive steps of the results' gait (`spacetime.walking.animation`)."""
+        from spacetime.walking.animation import walking_motion
+
+        return walking_motion(results, self, steps, fps)
+
+    def stride_fields(self, solution, walkers, stability=True) -> dict:
+        """A multiphase solve's walking fields (`spacetime.walking.results.stride_fields`)."""
+        from spacetime.walking.results import stride_fields
+
+        return stride_fields(solution, walkers, stability)
+
     def _function(self, name: str, build) -> casadi.Function:
         if name not in self._functions:
             self._functions[name] = build()
