@@ -98,6 +98,28 @@ ALIASES = {
 }
 
 
+# Names that modules or namespaces of the core held (0.1's spacetime.problem and spacetime.guesses,
+# and spacetime.results) and that moved to an application, which the core does not import: their
+# old places find them here, with a DeprecationWarning, without an import in the core's code.
+MOVED_OUT = {
+    "spacetime.problem": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io",
+                          "linear_walker_guess": "spacetime.walking"},
+    "spacetime.problem.guesses": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io"},
+    "spacetime.io.results": {"simulation_results": "spacetime.walking", "limit_cycle_summary": "spacetime.walking"},
+}
+
+
+def moved_out(namespace: str, name: str):
+    """The object `namespace.name` stood for before it moved out (`MOVED_OUT`), with a
+    DeprecationWarning naming its new place; None if it is not one."""
+    home = MOVED_OUT.get(namespace, {}).get(name)
+    if home is None:
+        return None
+    warnings.warn(f"{namespace}.{name} is deprecated: use {home}.{name} (spacetime 0.2 moved it)",
+                  DeprecationWarning, stacklevel=3)
+    return getattr(importlib.import_module(home), name)
+
+
 def moved_name(name: str):
     """The object an old top-level name stood for, with a DeprecationWarning; None if it is not one."""
     home = NAME_HOME.get(name)

@@ -94,3 +94,22 @@ def test_the_core_imports_nothing_of_walking(layer):
                                                        if m == "spacetime.walking" or m.startswith("spacetime.walking."))
                  for path in (PACKAGE / layer).rglob("*.py")}
     assert not {path: names for path, names in offending.items() if names}
+
+
+@pytest.mark.parametrize("old, new", [
+    ("spacetime.problem.guess_from_simulation", "spacetime.walking.guess_from_simulation"),
+    ("spacetime.problem.guess_from_results", "spacetime.io.guess_from_results"),
+    ("spacetime.problem.linear_walker_guess", "spacetime.walking.linear_walker_guess"),
+    ("spacetime.problem.guesses.guess_from_simulation", "spacetime.walking.guess_from_simulation"),
+    ("spacetime.io.results.simulation_results", "spacetime.walking.simulation_results"),
+])
+def test_the_walking_names_that_left_the_core_are_found_at_their_old_places(old, new):
+    import importlib
+
+    def resolve(path):
+        module, _, name = path.rpartition(".")
+        return getattr(importlib.import_module(module), name)
+
+    with pytest.warns(DeprecationWarning, match=rf"{old.replace('.', '[.]')} is deprecated: use "):
+        found = resolve(old)
+    assert found is resolve(new)

@@ -332,7 +332,7 @@ def _simulate(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from spacetime.views.report import write_report
     from spacetime.io.results import load_results
-    from spacetime.views.view import open_in_browser
+    from spacetime.views.live import open_in_browser
 
     path = write_report(load_results(args.results), steps=args.steps)
     print(path)
@@ -345,7 +345,7 @@ def _view(args: argparse.Namespace) -> int:
     import time
 
     from spacetime.io.results import load_results
-    from spacetime.views.view import live_view, open_in_browser
+    from spacetime.views.live import live_view, open_in_browser
 
     results = load_results(args.results)
     live = live_view(results, zmq_url=args.zmq_url, port=args.port, steps=args.steps)

@@ -77,7 +77,7 @@ from typing import Any
 
 import numpy as np
 
-from spacetime import _files
+from spacetime import _deprecated, _files
 from spacetime.errors import ResultsError
 from spacetime.io.folders import FILES, FORMAT, check_output_folder
 from spacetime.io.schema import check_types
@@ -382,5 +382,8 @@ _HOME = {name: module for module, names in MOVED.items() for name in names}
 def __getattr__(name: str):
     home = _HOME.get(name)
     if home is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        moved = _deprecated.moved_out(__name__, name)  # a walker's, in spacetime.walking.results now
+        if moved is None:
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        return moved
     return getattr(importlib.import_module(home), name)

@@ -3,6 +3,7 @@ is a model, a transcription, constraint and objective modules (`spacetime.constr
 `spacetime.objectives`, registered by name for problem files), contacts, and initial guesses.
 """
 
+from spacetime import _deprecated
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
@@ -14,4 +15,14 @@ _PUBLIC = {
     "spacetime.problem.guesses": ("guess_from_solution", "guess_from_trajectory"),
     "spacetime.problem.system": ("System",),
 }
-__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
+_public, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
+
+
+def __getattr__(name: str):
+    try:
+        return _public(name)
+    except AttributeError:
+        moved = _deprecated.moved_out(__name__, name)  # a walker's guesses, moved out of the core
+        if moved is None:
+            raise
+        return moved

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spacetime import _deprecated
 from spacetime.errors import ProblemError
 from spacetime.transcriptions.transcription import Guess, node_fractions
 
@@ -66,3 +67,11 @@ def guess_from_solution(solution, problem) -> Guess:
     source = f"the solution of '{solution.problem}'"
     check_joints(problem, solution.joint_names, source)
     return guess_from_trajectory(problem, solution.t, solution.q, solution.v, solution.a, source=source)
+
+
+def __getattr__(name: str):
+    """0.1's guesses of this module that moved out of the core, with a DeprecationWarning."""
+    moved = _deprecated.moved_out(__name__, name)
+    if moved is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return moved

@@ -90,7 +90,7 @@ class Problem:
     def transition(self, name: str, where: str) -> casadi.Function:
         """The system's transition `name` (a casadi.Function (q-, v-) -> (q+, v+)); a ProblemError
         naming `where` and the transitions there are when the problem has no system or no such one."""
-        transitions = dict(self.system.transitions) if self.system is not None else {}
+        transitions = self.system.transitions if self.system is not None else {}
         if name not in transitions:
             have = (f"its system has {', '.join(sorted(transitions))}" if transitions else
                     "it has no system with transitions (a walker has 'heel_strike')")

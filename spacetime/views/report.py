@@ -128,7 +128,8 @@ def report_html(results, model=None, *, steps: int | None = None, plots: dict[st
     """The report page (standalone: the animation, the plots and the data are all inside)."""
     from spacetime.views import plots as plotting
     from spacetime.io.models import results_model
-    from spacetime.views.view import animation_page, check_steps
+    from spacetime.views.motion import check_steps
+    from spacetime.views.page import animation_page
 
     if steps is not None:  # a request beyond the bound is the user's to fix, not a missing animation
         check_steps(steps)
@@ -197,7 +198,7 @@ def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Pa
     from spacetime.io.export import MOTION_FILE, write_opensim_motion
     from spacetime._files import write_file
     from spacetime.io.models import results_model
-    from spacetime.walking.walker import Walker
+    from spacetime.model.model import Model
 
     if model is None:
         try:
@@ -205,7 +206,7 @@ def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Pa
         except SpacetimeError:
             model = None  # report_html says why
     if model is not None:
-        stance = model.model if isinstance(model, Walker) else model  # the trajectory's coordinates
+        stance = model if isinstance(model, Model) else model.model  # a system's model: the trajectory's coordinates
         write_opensim_motion(results.folder / MOTION_FILE, results.trajectory, stance)
     folder = results.folder / "plots"
     folder.mkdir(exist_ok=True)

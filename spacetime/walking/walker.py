@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import casadi
@@ -36,6 +37,27 @@ from spacetime.model.generators.five_link_biped import HEEL_STRIKE_RELABEL, Five
 from spacetime.model.model import Model
 
 STANDARD_GRAVITY = 9.81  # m/s^2, as in the compass-gait literature
+
+
+class _Transitions(Mapping):
+    """A walker's transitions by name, each built only when read: a Problem checks that its system
+    has transitions without building the heel strike, whose checks belong to the modules using it."""
+
+    NAMES = ("heel_strike",)
+
+    def __init__(self, walker: Walker):
+        self._walker = walker
+
+    def __getitem__(self, name: str) -> casadi.Function:
+        if name not in self.NAMES:
+            raise KeyError(name)
+        return getattr(self._walker, name)
+
+    def __iter__(self):
+        return iter(self.NAMES)
+
+    def __len__(self) -> int:
+        return len(self.NAMES)
 
 
 # The heel strike of a two-angle walker (stance, hip): floating (x, z, pitch, hip) -> the next
@@ -125,9 +147,10 @@ class Walker:
         return self.model.nq
 
     @property
-    def transitions(self) -> dict[str, casadi.Function]:
-        """The walker as a `spacetime.problem.system.System`: its one transition, "heel_strike"."""
-        return {"heel_strike": self.heel_strike}
+    def transitions(self) -> Mapping[str, casadi.Function]:
+        """The walker as a `spacetime.problem.system.System`: its one transition, "heel_strike",
+        built when first read (building it checks the legs, see `impact`)."""
+        return _Transitions(self)
 
     # --- in a results folder (the hooks spacetime.io reads; the fields: spacetime.walking.results) ---
     def record(self) -> dict:
