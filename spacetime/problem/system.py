@@ -15,6 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import casadi
 
+from spacetime.errors import ProblemError
 from spacetime.model.model import Model
 
 
@@ -36,8 +37,6 @@ class System(Protocol):
 
 def check_system(system, where: str) -> None:
     """ProblemError unless `system` has what the protocol asks (a Model and a mapping of transitions)."""
-    from spacetime.errors import ProblemError
-
     if not isinstance(system, System):
         raise ProblemError(f"{where}: system {type(system).__name__} is not a spacetime system: it needs a "
                            "`model` (spacetime Model) and `transitions` (name -> casadi.Function (q, v) -> (q, v)),"

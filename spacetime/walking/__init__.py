@@ -1,5 +1,8 @@
 """Walking, one application on the generic core: the walker system (a biped on a slope with its
-heel strike), hybrid forward simulation, limit cycles and Floquet multipliers, the bifurcation diagram.
+heel strike; a `spacetime.problem.system.System`), its guesses, hybrid forward simulation, limit
+cycles and Floquet multipliers, the bifurcation diagram, and its parts of results folders
+(`results`: the walking fields of result.json, simulations) and of views (`animation`: steps
+down the slope), which io and views reach through the walker's hooks, never by importing walking.
 """
 
 from spacetime._lazy import lazy_exports
