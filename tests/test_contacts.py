@@ -241,6 +241,9 @@ def test_five_link_on_both_feet_holds_its_weight_at_rest(five_link, tmp_path):
     st.write_results(tmp_path / "stand", *st.io.solution_results(solution))
     results = st.load_results(tmp_path / "stand")
     assert results["contact_forces"]["swing_foot"]["axes"] == "xz"
+    from spacetime.walking.results import REQUIRED_KEYS as WALKING_KEYS
+
+    assert not set(WALKING_KEYS) & set(results.metadata) and results["system"] is None  # no walker, no walking fields
     np.testing.assert_allclose(results["contact_forces"]["swing_foot"]["N"], solution.forces["swing_foot"])
     with open(tmp_path / "stand" / "trajectory.csv") as stream:
         header, first = stream.readline().split(","), stream.readline().split(",")

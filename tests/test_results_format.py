@@ -155,3 +155,26 @@ def test_a_folder_without_a_walker_shows_no_stability(tmp_path):
     assert rows["duration"] == "1 s" and not {"period", "step length", "passive limit cycle"} & set(rows)
     assert "floquet_multipliers" not in plots_for(results)
     assert math.isclose(results["duration_s"], 1.0)
+
+
+def _imports(path: pathlib.Path) -> set[str]:
+    """Every module a file imports, at its top or inside functions."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            names.add(node.module)
+    return names
+
+
+# The results format and the views: generic, a walker's parts reached through its hooks. (The
+# problem-file loaders, io/problem_file.py and io/multiphase_file.py, still build walkers.)
+GENERIC = ["_files.py", *(f"io/{name}.py" for name in ("results", "metadata", "models", "folders", "schema",
+                                                      "summaries", "guesses", "export")),
+           *(str(path.relative_to(PACKAGE)) for path in (PACKAGE / "views").glob("*.py"))]
+
+
+@pytest.mark.parametrize("path", GENERIC)
+def test_results_and_views_import_nothing_of_walking(path):
+    assert not {m for m in _imports(PACKAGE / path) if m.split(".")[:2] == ["spacetime", "walking"]}
