@@ -15,6 +15,7 @@ from spacetime.cli import main
 from spacetime.io.folders import PLOT_NAMES
 from spacetime.io.models import results_model
 from spacetime.io.results import REQUIRED_KEYS, REQUIRED_SOLVE_KEYS, load_results
+from spacetime.views.motion import motion
 from spacetime.views.plots import PLOTS, plots_for
 from spacetime.views.report import summary_rows
 from spacetime.walking.results import REQUIRED_KEYS as WALKING_KEYS
@@ -178,3 +179,27 @@ GENERIC = ["_files.py", *(f"io/{name}.py" for name in ("results", "metadata", "m
 @pytest.mark.parametrize("path", GENERIC)
 def test_results_and_views_import_nothing_of_walking(path):
     assert not {m for m in _imports(PACKAGE / path) if m.split(".")[:2] == ["spacetime", "walking"]}
+
+
+# A folder spacetime 0.1 wrote (`spacetime solve downhill-walk --nodes 20 --no-report`, format
+# version 1, at the layout commit 204bd9e), kept as it was written
+V1_FOLDER = pathlib.Path(__file__).resolve().parent / "data" / "results-v1" / "downhill-walk"
+
+
+def test_a_folder_written_by_spacetime_0_1_is_read_drawn_and_reported(tmp_path, passive):
+    import shutil
+
+    folder = shutil.copytree(V1_FOLDER, tmp_path / "old")
+    results = load_results(folder)
+    assert results.version == 1 and results["nodes"] == 20 and results.q.shape == (20, 2)
+    # its passive limit cycle is the simulator's (conftest's `passive`), to Newton's tolerance
+    assert results["limit_cycle"]["period_s"] == pytest.approx(passive.period, abs=1e-9)
+    walker = results_model(results)
+    assert isinstance(walker, st.walking.Walker) and walker.slope == 0.0525
+    played = motion(results, steps=2)  # a walker's walk: two steps down the slope
+    assert played.steps == 2 and played.step_length == pytest.approx(results["step_length_m"], rel=1e-12)
+    report = st.write_report(results)
+    text = report.read_text()
+    assert "passive limit cycle" in text and "Floquet" in text
+    guess = st.io.guess_from_results(folder, st.load_problem("downhill-walk", nodes=20).problem)
+    np.testing.assert_allclose(guess.q.T, results.q, atol=1e-12)  # the same 20 nodes: the same angles
