@@ -19,9 +19,9 @@ MOVED_NAMES = {
         "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition", "HeelStrike",
         "JointRange", "JointVelocityRange", "LengtheningVelocityLimit", "MirrorSymmetric", "Periodicity", "Rest",
         "SegmentAngleRange", "SegmentAngularVelocityRange", "SwingFootClearance", "TorqueRange", "UrdfJointLimits"),
-    "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems",
+    "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems", "guess_from_results",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
-        "simulation_results", "solution_results", "write_opensim_motion"),
+        "solution_results", "write_opensim_motion"),
     "spacetime.jump": ("JointAccelerationSquared", "JumperParameters", "jump_problem", "jumper_urdf", "solve_jump",
         "write_jumper"),
     "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "LifterParameters", "MirrorMap",
@@ -29,8 +29,8 @@ MOVED_NAMES = {
         "mirrored_names", "write_compass_walker", "write_five_link_biped", "write_lifter"),
     "spacetime.objectives": ("CenterOfMass", "FrameTracking", "MechanicalWork", "MinimumTime", "TorqueRate",
         "TorqueSquared", "Tracking", "piecewise_linear", "read_reference"),
-    "spacetime.problem": ("centroidal_angular_momentum", "contact_axes", "contact_impulse", "guess_from_results",
-        "guess_from_simulation", "guess_from_solution", "guess_from_trajectory", "impact", "impact_transition",
+    "spacetime.problem": ("centroidal_angular_momentum", "contact_axes", "contact_impulse",
+        "guess_from_solution", "guess_from_trajectory", "impact", "impact_transition",
         "linear_configuration_guess"),
     "spacetime.solvers": ("Checkpoint", "MeshRefinement", "MultiphaseMeshRefinement", "load_checkpoint",
         "refine_mesh", "refine_multiphase_mesh", "solve_continuation", "with_weights"),
@@ -41,8 +41,9 @@ MOVED_NAMES = {
     "spacetime.views": ("LiveView", "animation_html", "live_view", "report_html"),
     "spacetime.walking": ("LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability", "Walker",
         "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
+        "guess_from_simulation",
         "heel_strike_report", "linear_walker_guess", "period_doubling_slope", "period_one_branch", "poincare_map",
-        "seed_forward_run", "slope_gravity", "stride_stability"),
+        "seed_forward_run", "simulation_results", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
 
@@ -95,6 +96,28 @@ ALIASES = {
     "spacetime.constraints": "spacetime.problem.constraints",
     "spacetime.objectives": "spacetime.problem.objectives",
 }
+
+
+# Names that modules or namespaces of the core held (0.1's spacetime.problem and spacetime.guesses,
+# and spacetime.results) and that moved to an application, which the core does not import: their
+# old places find them here, with a DeprecationWarning, without an import in the core's code.
+MOVED_OUT = {
+    "spacetime.problem": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io",
+                          "linear_walker_guess": "spacetime.walking"},
+    "spacetime.problem.guesses": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io"},
+    "spacetime.io.results": {"simulation_results": "spacetime.walking", "limit_cycle_summary": "spacetime.walking"},
+}
+
+
+def moved_out(namespace: str, name: str):
+    """The object `namespace.name` stood for before it moved out (`MOVED_OUT`), with a
+    DeprecationWarning naming its new place; None if it is not one."""
+    home = MOVED_OUT.get(namespace, {}).get(name)
+    if home is None:
+        return None
+    warnings.warn(f"{namespace}.{name} is deprecated: use {home}.{name} (spacetime 0.2 moved it)",
+                  DeprecationWarning, stacklevel=3)
+    return getattr(importlib.import_module(home), name)
 
 
 def moved_name(name: str):

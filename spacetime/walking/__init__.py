@@ -1,12 +1,16 @@
 """Walking, one application on the generic core: the walker system (a biped on a slope with its
-heel strike), hybrid forward simulation, limit cycles and Floquet multipliers, the bifurcation diagram.
+heel strike; a `spacetime.problem.system.System`), its guesses, hybrid forward simulation, limit
+cycles and Floquet multipliers, the bifurcation diagram, and its parts of results folders
+(`results`: the walking fields of result.json, simulations) and of views (`animation`: steps
+down the slope), which io and views reach through the walker's hooks, never by importing walking.
 """
 
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
     "spacetime.walking.walker": ("Walker", "slope_gravity"),
-    "spacetime.problem.problem": ("linear_walker_guess",),
+    "spacetime.walking.guesses": ("guess_from_simulation", "linear_walker_guess"),
+    "spacetime.walking.results": ("limit_cycle_summary", "simulation_results"),
     "spacetime.walking.simulate": ("Simulation", "Step", "heel_strike_report", "seed_forward_run"),
     "spacetime.walking.limit_cycle": (
         "LimitCycle", "StrideCycle", "StrideStability", "find_limit_cycle", "find_stride_cycle",
