@@ -30,7 +30,8 @@ _PUBLIC = {
     "spacetime.problem.modules": ("Constraint", "Module", "Objective", "register"),
     "spacetime.problem.contacts": ("Contact",),
     "spacetime.problem.multiphase": ("MultiphaseProblem", "MultiphaseSolution", "Phase", "solve_multiphase"),
-    "spacetime.transcriptions.transcription": ("Guess",),
+    "spacetime.transcriptions.base": ("Guess",),
+    "spacetime.transcriptions.registry": ("register_transcription",),
     "spacetime.solvers.solver": ("Solution", "solve", "solve_multistart"),
     "spacetime.io.problem_file": ("load_problem",),
     "spacetime.io.results": ("load_results", "write_results"),
@@ -62,7 +63,7 @@ def __getattr__(name: str):
         if value is None:
             if f"{__name__}.{name}" in _deprecated.MOVED_MODULES:
                 return importlib.import_module(f"{__name__}.{name}")  # warns; the import binds it
-            raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+            raise _deprecated.removed_name(name) or AttributeError(f"module {__name__!r} has no attribute {name!r}")
         return value  # not cached, so that each use of an old name warns
     globals()[name] = value  # later look-ups are plain attribute reads
     return value

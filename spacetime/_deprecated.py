@@ -22,13 +22,12 @@ MOVED_NAMES = {
     "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
         "simulation_results", "solution_results", "write_opensim_motion"),
-    "spacetime.jump": ("JointAccelerationSquared", "JumperParameters", "jump_problem", "jumper_urdf", "solve_jump",
-        "write_jumper"),
-    "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "LifterParameters", "MirrorMap",
-        "ROOTS", "compass_walker_urdf", "five_link_biped_urdf", "lifter_urdf", "mirror_map", "mirror_transition",
-        "mirrored_names", "write_compass_walker", "write_five_link_biped", "write_lifter"),
-    "spacetime.objectives": ("CenterOfMass", "FrameTracking", "MechanicalWork", "MinimumTime", "TorqueRate",
-        "TorqueSquared", "Tracking", "piecewise_linear", "read_reference"),
+    "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "JumperParameters", "LifterParameters",
+        "MirrorMap", "ROOTS", "compass_walker_urdf", "five_link_biped_urdf", "jumper_urdf", "lifter_urdf", "mirror_map",
+        "mirror_transition", "mirrored_names", "write_compass_walker", "write_five_link_biped", "write_jumper",
+        "write_lifter"),
+    "spacetime.objectives": ("CenterOfMass", "FrameTracking", "JointAccelerationSquared", "MechanicalWork",
+        "MinimumTime", "TorqueRate", "TorqueSquared", "Tracking", "piecewise_linear", "read_reference"),
     "spacetime.problem": ("centroidal_angular_momentum", "contact_axes", "contact_impulse", "guess_from_results",
         "guess_from_simulation", "guess_from_solution", "guess_from_trajectory", "impact", "impact_transition",
         "linear_configuration_guess"),
@@ -45,6 +44,18 @@ MOVED_NAMES = {
         "seed_forward_run", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
+
+# 0.1's names and modules that are no longer in the package (they were an example living in it),
+# -> where they are now. Reading one raises an AttributeError (importing one, an ImportError) that says so.
+REMOVED_NAMES = {
+    "jump": "examples/jump/jump.py; the jumper's URDF and crouch are in spacetime.model.generators.jumper",
+    "jump_problem": "examples/jump/jump.py (jump_problem), outside the package",
+    "solve_jump": "examples/jump/jump.py (solve_jump), outside the package",
+}
+REMOVED_MODULES = {
+    "spacetime.jump": "examples/jump/jump.py (the jump), spacetime.model.generators.jumper (the jumper's URDF) "
+                      "and spacetime.objectives.JointAccelerationSquared",
+}
 
 # 0.1's modules -> where their code is now. spacetime.model, spacetime.problem and spacetime.cli are
 # packages now, with the old modules' public names.
@@ -81,7 +92,7 @@ MOVED_MODULES = {
     "spacetime.solver_options": "spacetime.solvers.options",
     "spacetime.sweep": "spacetime.studies.sweep",
     "spacetime.symbolic": "spacetime.model.symbolic",
-    "spacetime.transcription": "spacetime.transcriptions.transcription",
+    "spacetime.transcription": "spacetime.transcriptions",
     "spacetime.urdf": "spacetime.model.urdf",
     "spacetime.urdf_writer": "spacetime.model.urdf_writer",
     "spacetime.view": "spacetime.views.view",
@@ -107,10 +118,21 @@ def moved_name(name: str):
     return getattr(importlib.import_module(home), name)
 
 
+def removed_name(name: str) -> AttributeError | None:
+    """The error for a name of 0.1 that spacetime 0.2 removed, naming what to use; None if it is not one."""
+    if name not in REMOVED_NAMES:
+        return None
+    return AttributeError(f"spacetime.{name} was removed in spacetime 0.2: it is an example now, "
+                          f"{REMOVED_NAMES[name]}; put that folder on sys.path and import it from there")
+
+
 class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Imports an old module path as the module that now holds its code (the same module object)."""
 
     def find_spec(self, fullname, path=None, target=None):
+        if fullname in REMOVED_MODULES:
+            raise ModuleNotFoundError(f"the module {fullname} was removed in spacetime 0.2: it is an example "
+                                      f"now, see {REMOVED_MODULES[fullname]}", name=fullname)
         if fullname not in MOVED_MODULES and fullname not in ALIASES:
             return None
         return importlib.util.spec_from_loader(fullname, self)

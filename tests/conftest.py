@@ -1,14 +1,17 @@
 """Shared fixtures: models are built once per session, since their symbolic functions cost seconds."""
 
+import importlib
 import os
 import pathlib
 import signal
+import sys
 
 import pytest
 
 import spacetime as st
 
 MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
+EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples"  # outside the package: not in a wheel
 
 # Python processes the tests start (solves killed mid-way, Dask schedulers and workers, meshcat
 # servers) import the spacetime under test, not the source folder they happen to start in: the
@@ -21,6 +24,14 @@ os.environ["PYTHONSAFEPATH"] = "1"
 if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 PACKAGE_PARENT = str(pathlib.Path(st.__file__).resolve().parent.parent)
+
+
+def import_example(folder: str, module: str):
+    """A module of examples/<folder>, imported as a user would: with that folder on sys.path."""
+    path = str(EXAMPLES / folder)
+    if path not in sys.path:
+        sys.path.insert(0, path)
+    return importlib.import_module(module)
 
 
 def subprocess_environment(**extra: str) -> dict[str, str]:

@@ -19,7 +19,7 @@ from spacetime.errors import ProblemError
 from spacetime.problem.modules import create
 from spacetime.io.problem_file import load_problem
 from spacetime.solvers.solver import solve
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions import Guess
 
 NODES = 40
 ACTIVE = 1e-7  # IPOPT tol 1e-10 and constraint tolerance 1e-10: an active bound is met to far better

@@ -34,6 +34,10 @@ solution_results solve solve_continuation solve_jump solve_multiphase solve_mult
 with_weights write_compass_walker write_five_link_biped write_jumper write_lifter write_opensim_motion
 write_report write_results""".split()
 
+# 0.1's names that 0.2 removed (they were an example living in the package, now examples/jump), each
+# with the example that replaces it: marked here by hand too, so that a name dropped silently fails
+REMOVED = {"jump_problem": "examples/jump/jump.py", "solve_jump": "examples/jump/jump.py"}
+
 OLD_MODULES = """bifurcation bspline checkpoint codegen compass_walker contacts continuation discretisation
 engine export five_link_biped flight guesses lifting limit_cycle mesh mirror modules multiphase multiphase_file
 plots problem_file report results robots search simulate solve solver_options sweep symbolic
@@ -42,6 +46,9 @@ transcription urdf urdf_writer view walker witkin_kass""".split()
 
 @pytest.mark.parametrize("name", OLD_ALL)
 def test_every_name_of_0_1_gives_the_same_object(name):
+    if name in REMOVED:  # test_the_removed_names_say_which_example_replaces_them
+        assert name not in _deprecated.NAME_HOME and name not in st.__all__
+        return
     home = _deprecated.NAME_HOME.get(name)
     if home is None:  # still at the top level: no warning
         assert name in st.__all__
@@ -49,6 +56,28 @@ def test_every_name_of_0_1_gives_the_same_object(name):
     with pytest.warns(DeprecationWarning, match=rf"spacetime\.{name} is deprecated: use {home}\.{name}"):
         old = getattr(st, name)
     assert old is getattr(importlib.import_module(home), name)
+
+
+@pytest.mark.parametrize("name", sorted(REMOVED))
+def test_the_removed_names_say_which_example_replaces_them(name):
+    """A removed name is an AttributeError (as for any missing attribute, so hasattr stays False)
+    whose message names the example to use instead."""
+    with pytest.raises(AttributeError, match=rf"spacetime\.{name} was removed in spacetime 0\.2: it is an example "
+                                             rf"now, {REMOVED[name]} \({name}\)"):
+        getattr(st, name)
+    assert not hasattr(st, name)
+
+
+def test_the_jump_module_says_where_it_went():
+    """0.1's spacetime.jump, an example that lived in the package: its attribute and its import
+    both name the example and the jumper's new home."""
+    with pytest.raises(AttributeError, match=r"spacetime\.jump was removed in spacetime 0\.2: it is an example now, "
+                                             r"examples/jump/jump\.py; the jumper's URDF and crouch are in "
+                                             r"spacetime\.model\.generators\.jumper"):
+        st.jump
+    with pytest.raises(ModuleNotFoundError, match=r"spacetime\.jump was removed in spacetime 0\.2: it is an example "
+                                                  r"now, see examples/jump/jump\.py"):
+        importlib.import_module("spacetime.jump")
 
 
 def test_the_old_module_paths_import_the_new_modules():

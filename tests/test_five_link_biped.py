@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.transcriptions.transcription import node_fractions
+from spacetime.transcriptions import node_fractions
 from spacetime.model.generators.five_link_biped import FiveLinkBipedParameters
 
 P = FiveLinkBipedParameters()

@@ -10,10 +10,11 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
+from spacetime.model.generators.jumper import crouch
 from spacetime.problem import flight
 from spacetime.problem.modules import create
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Nodes
+from spacetime.transcriptions import Nodes
 
 MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
 G = 9.81
@@ -45,7 +46,7 @@ def _rigid_flight(leg, t, com0, com_velocity0, theta0, omega, alpha=0.0, g=G):
     model, data = leg.pinocchio, leg.pinocchio.createData()
     qs, vs = [], []
     for tk in t:
-        q = st.jump.crouch(leg)
+        q = crouch(leg)
         q[0] = q[1] = 0.0
         q[2] = theta0 + omega * tk + alpha * tk ** 2 / 2
         offset = pin.centerOfMass(model, data, q).copy()
@@ -107,7 +108,7 @@ def test_modules_are_registered_and_refuse_contact_phases(leg):
     problem = st.Problem(model=leg, transcription=st.transcriptions.HermiteSimpson(nodes=4), contacts=[st.Contact("heel")],
                          constraints=[flight.ConservedAngularMomentum()], objectives=[st.objectives.TorqueSquared()],
                          name="stance")
-    guess = st.Guess(q=np.repeat(st.jump.crouch(leg)[:, None], 7, axis=1), dt=0.05)
+    guess = st.Guess(q=np.repeat(crouch(leg)[:, None], 7, axis=1), dt=0.05)
     with pytest.raises(st.ProblemError, match="conserved_angular_momentum holds only in flight, and this phase has "
                                               "contacts \\(heel\\)"):
         problem.build(guess)

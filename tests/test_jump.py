@@ -1,5 +1,6 @@
-"""The Witkin & Kass jump of a planar three-link leg (spacetime.jump), checked with Pinocchio's
-numeric algorithms and closed-form ballistics written here."""
+"""The Witkin & Kass jump of a planar three-link leg (examples/jump/jump.py, on the jumper of
+spacetime.model.generators.jumper), checked with Pinocchio's numeric algorithms and closed-form
+ballistics written here."""
 
 import math
 import pathlib
@@ -11,7 +12,9 @@ import pinocchio as pin
 import pytest
 
 import spacetime as st
-from spacetime import jump
+from conftest import import_example
+
+jump = import_example("jump", "jump")  # examples/jump/jump.py: an example outside the package
 
 MODELS = pathlib.Path(__file__).resolve().parent.parent / "models"
 G = 9.81
@@ -36,8 +39,8 @@ def _frame(model, q, frame):
 def test_model_file_is_the_generator_and_its_geometry(leg):
     """models/jumper.urdf is what jumper_urdf() writes; its total mass is the parameters' sum;
     standing straight the heel, toe and hip are where the parameters put them (exact numbers)."""
-    assert (MODELS / "jumper.urdf").read_text(encoding="utf-8") == jump.jumper_urdf()
-    p = jump.JumperParameters()
+    assert (MODELS / "jumper.urdf").read_text(encoding="utf-8") == st.model.jumper_urdf()
+    p = st.model.JumperParameters()
     total = p.foot_mass + p.toe_mass + p.shank_mass + p.thigh_mass + p.body_mass
     assert pin.computeTotalMass(leg.pinocchio) == pytest.approx(total, abs=1e-12)
     q = np.zeros(leg.nq)
@@ -205,13 +208,13 @@ def test_errors_before_solving(leg):
     with pytest.raises(st.ProblemError, match="distance must be a finite number"):
         jump.jump_problem(leg, math.nan)
     with pytest.raises(st.ModelError, match="jumper: shank_length must be positive"):
-        jump.jumper_urdf(jump.JumperParameters(shank_length=0.0))
+        st.model.jumper_urdf(st.model.JumperParameters(shank_length=0.0))
     with pytest.raises(st.ModelError, match="toe's tip"):
-        jump.jumper_urdf(jump.JumperParameters(ball=0.2, toe=0.1))
+        st.model.jumper_urdf(st.model.JumperParameters(ball=0.2, toe=0.1))
     with pytest.raises(st.ProblemError, match="frame_above_ground: give the frame"):
-        jump.FrameAboveGround()
+        st.constraints.FrameAboveGround()
     with pytest.raises(st.ProblemError, match="joint_acceleration_squared: weight must be a non-negative"):
-        jump.JointAccelerationSquared(weight=-1.0)
+        st.objectives.JointAccelerationSquared(weight=-1.0)
     motion, _ = jump.jump_problem(leg, 0.2, **FLAT)
     with pytest.raises(st.ProblemError, match="mesh refinement: tolerance must be a positive number \\(rad\\), got 0"):
         st.solvers.refine_multiphase_mesh(motion, None, tolerance=0)

@@ -19,7 +19,7 @@ from spacetime.cli import main
 from spacetime.io.problem_file import find_problem
 from spacetime.problem.problem import linear_configuration_guess, linear_walker_guess
 from spacetime.walking.simulate import simulate
-from spacetime.transcriptions.transcription import Guess, difference_matrices
+from spacetime.transcriptions import Guess, difference_matrices
 
 LIFT = "set SPACETIME_NO_LIMITS=1 to go past it deliberately"
 

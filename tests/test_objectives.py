@@ -15,7 +15,7 @@ import pytest
 
 import spacetime as st
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Nodes
+from spacetime.transcriptions import Nodes
 
 SLOPE = 0.0525
 # Compass walker (Goswami et al.): hip 10 kg at 1 m, two 5 kg legs with their masses at 0.5 m.

@@ -11,7 +11,7 @@ from spacetime.problem.constraints import Duration, FixedState, JointRange, Peri
 from spacetime.problem.objectives import TorqueSquared
 from spacetime.problem.problem import Problem, linear_walker_guess
 from spacetime.solvers.solver import solve
-from spacetime.transcriptions.transcription import FiniteDifferences, Guess, difference_matrices
+from spacetime.transcriptions import FiniteDifferences, Guess, difference_matrices
 from spacetime.walking.walker import Walker
 
 

@@ -26,7 +26,7 @@ from spacetime.io.problem_file import load_problem
 from spacetime.studies.search import (GroupingTolerances, draw_starts, load_optima, perturbation_generator, search_optima,
                               start_guess)
 from spacetime.walking.simulate import seed_initial_state, simulate_step
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions import Guess
 from spacetime.walking.walker import Walker
 
 NODES = 30

@@ -230,7 +230,7 @@ def test_followed_mimic_survives_results_and_transcriptions():
     import casadi
 
     from spacetime.io.results import _from_record, model_record
-    from spacetime.transcriptions.transcription import Guess
+    from spacetime.transcriptions import Guess
 
     model = load_quietly(mimic_chain(), mimic=True)
     assert _from_record(model_record(model)).nv == 1

@@ -24,6 +24,7 @@ import spacetime as st
 from spacetime.views import plots
 from spacetime.views import view
 from spacetime.cli import main
+from conftest import import_example
 from spacetime.views.report import summary_rows
 
 JUMPER = pathlib.Path(__file__).resolve().parent.parent / "models" / "jumper.urdf"
@@ -40,7 +41,7 @@ def squat(tmp_path_factory):
 def take_off(tmp_path_factory):
     """The README's stance + flight of the jumper, written as one multiphase results folder."""
     leg = st.Model.from_urdf(JUMPER, root="planar-xz")
-    motion, guesses = st.jump_problem(leg, 0.3, take_off="flat", touch_down="flat")
+    motion, guesses = import_example("jump", "jump").jump_problem(leg, 0.3, take_off="flat", touch_down="flat")
     problem = st.MultiphaseProblem([motion.phases[0], st.Phase(motion.phases[1].problem, "identity")])
     solution = st.solve_multiphase(problem, guesses[:2], progress=False, check_discretisation=False)
     assert solution.success, solution.status

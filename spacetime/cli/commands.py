@@ -588,7 +588,8 @@ def build_parser() -> argparse.ArgumentParser:
     solving.add_argument("--out", help="results folder to create (default: results/NAME-TIMESTAMP)")
     _slope_options(solving, "the problem file's")
     solving.add_argument("--transcription", help="the transcription, replacing the file's: finite-differences, "
-                         "trapezoidal, hermite-simpson or multiple-shooting")
+                         "trapezoidal, hermite-simpson, multiple-shooting, b-spline, an installed "
+                         "`spacetime.transcriptions` entry point or 'MODULE:Class' (with --allow-module)")
     solving.add_argument("--nodes", type=int, help="number of nodes of the transcription (>= 4)")
     solving.add_argument("--guess-amplitude-deg", type=float, help="initial guess: leg angles from -A to +A")
     solving.add_argument("--guess-rate-deg-per-s", type=float, help="initial guess: leg angular speed")

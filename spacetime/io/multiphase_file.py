@@ -61,7 +61,7 @@ from typing import Any, NamedTuple
 from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, MultiphaseSolution, Phase
 from spacetime.io.problem_file import REQUIRED_SECTIONS, SECTIONS, _kind, _Reader
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 MULTIPHASE_SECTIONS = {**SECTIONS, "periodic": "true or false", "phases": "an array of tables ([[phases]])"}
 PHASE_TABLES = ("model", "walker", "transcription", "guess")  # a phase's own replaces the shared one

@@ -113,8 +113,8 @@ from spacetime.problem.guesses import guess_from_results, guess_from_simulation
 from spacetime.problem.problem import Problem, linear_configuration_guess, linear_walker_guess
 from spacetime.solvers.options import check_problem_file
 from spacetime._paths import PACKAGE_FOLDER  # shipped problems and models are found from it
-from spacetime.transcriptions.registry import TRANSCRIPTIONS
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.registry import TRANSCRIPTIONS, resolve_transcription
+from spacetime.transcriptions.base import Guess
 from spacetime.walking.walker import LEGS_SWAP, Walker
 
 if TYPE_CHECKING:
@@ -648,10 +648,10 @@ class _Reader:
     def transcription(self):
         table = self.table("transcription", None)
         name = self.string(table, "transcription", "name")
-        if name not in TRANSCRIPTIONS:
-            raise self.error("transcription.name", f"unknown transcription '{name}'; known: "
-                                                   f"{', '.join(sorted(TRANSCRIPTIONS))}")
-        cls = TRANSCRIPTIONS[name]
+        try:
+            cls = resolve_transcription(name, self.allow_modules)
+        except ProblemError as exc:
+            raise self.error("transcription.name", str(exc)) from None
         parameters = {key: value for key, value in table.items() if key != "name"}
         accepted = _parameters(cls)
         types = modules.field_types(cls) if dataclasses.is_dataclass(cls) else {}

@@ -15,5 +15,6 @@ _PUBLIC = {
         "FiveLinkBipedParameters", "five_link_biped_urdf", "write_five_link_biped",
     ),
     "spacetime.model.generators.lifter": ("LifterParameters", "lifter_urdf", "write_lifter"),
+    "spacetime.model.generators.jumper": ("JumperParameters", "jumper_urdf", "write_jumper"),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

@@ -33,7 +33,8 @@ import pinocchio as pin
 
 from spacetime.errors import ModelError, ProblemError
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Nodes
+from spacetime.transcriptions.base import Nodes
+from spacetime.transcriptions.registry import TRANSCRIPTIONS
 
 FRICTION_MODELS = ("pyramid", "cone")
 VERTICAL = 2  # index of z among the world axes
@@ -102,9 +103,10 @@ def check_contacts(problem) -> None:
         if contact.frame in frames:
             raise ProblemError(f"{problem.name}: contact frame '{contact.frame}' is listed twice")
         frames.append(contact.frame)
-    if problem.contacts and problem.transcription.name == "multiple-shooting":
+    if problem.contacts and not problem.transcription.supports_contacts:
+        fitting = sorted(name for name, cls in TRANSCRIPTIONS.items() if cls.supports_contacts)
         raise ProblemError(f"{problem.name}: contacts need a transcription with inverse dynamics "
-                           "(finite-differences, trapezoidal, hermite-simpson), not multiple-shooting")
+                           f"({', '.join(fitting)}), not {problem.transcription.name}")
 
 
 def add_contacts(problem, nodes: Nodes, nlp: NLP) -> Nodes:

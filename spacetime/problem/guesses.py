@@ -15,7 +15,7 @@ import pathlib
 import numpy as np
 
 from spacetime.errors import ProblemError
-from spacetime.transcriptions.transcription import Guess, node_fractions
+from spacetime.transcriptions.base import Guess, node_fractions
 
 
 def guess_from_trajectory(problem, t, q, v=None, a=None, *, source: str = "trajectory") -> Guess:

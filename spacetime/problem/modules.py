@@ -3,7 +3,7 @@
 A module is a dataclass with `add(problem, nodes, nlp)`, which reads node-wise quantities and adds
 constraint blocks or objective terms to the NLP. Problem files name modules by their registered
 name. Reading a file imports no code of its own accord: a module from outside spacetime comes
-from an installed distribution's `spacetime.problem.modules` entry point (its entry-point name is the
+from an installed distribution's `spacetime.modules` entry point (its entry-point name is the
 module's name in files; "package.module:Class" naming the entry point's object works too), or is
 named "package.module:Class" and its module allowed explicitly (`create(..., allow_modules=)`,
 `load_problem(..., allow_modules=)`, `spacetime solve --allow-module`). User code may also
@@ -18,7 +18,6 @@ an integer is not a float, an array has the declared length; an angle may be giv
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import sys
 import typing
@@ -26,6 +25,7 @@ from collections.abc import Collection
 from typing import Any, ClassVar
 
 from spacetime.errors import ProblemError
+from spacetime.registry import Registry, describe_value
 
 REGISTRY: dict[str, type[Module]] = {}
 
@@ -71,85 +71,7 @@ def register(cls: type[Module]) -> type[Module]:
     """Class decorator: make a module available by its `name` in problem files."""
     if not cls.name or cls.kind not in KINDS:
         raise ProblemError(f"module class {cls.__name__} needs a name and kind 'constraint' or 'objective'")
-    REGISTRY[cls.name] = cls
-    return cls
-
-
-def _entry_points() -> dict[str, Any]:
-    """name -> entry point of the installed distributions' `spacetime.problem.modules` group (not loaded)."""
-    from importlib.metadata import entry_points
-
-    return {point.name: point for point in entry_points(group=ENTRY_POINT_GROUP)}
-
-
-def _known() -> str:
-    names = sorted(set(REGISTRY) | set(_entry_points()))
-    return ", ".join(names)
-
-
-def _dotted(text: str) -> bool:
-    return bool(text) and all(part.isidentifier() for part in text.split("."))
-
-
-def _allowed(module_path: str, allow_modules: Collection[str]) -> bool:
-    """Whether `module_path` is one of the allowed modules or inside an allowed package."""
-    if isinstance(allow_modules, str):  # one module given as a plain string, not its letters
-        allow_modules = (allow_modules,)
-    return any(module_path == allowed or module_path.startswith(allowed + ".") for allowed in allow_modules)
-
-
-def _resolve(name: Any, allow_modules: Collection[str] = ()) -> type[Module]:
-    """The module class a problem file names: registered, an entry point, or an allowed import.
-
-    Nothing is imported unless the name is an installed entry point's or its module is allowed;
-    the check comes before any import."""
-    if not isinstance(name, str) or not name.strip():
-        raise ProblemError(f"a module name must be a non-empty string, got "
-                           f"{_kind(name) if not isinstance(name, str) else repr(name[:40])}; known modules: {_known()}")
-    if name in REGISTRY:
-        return REGISTRY[name]
-    points = _entry_points()
-    if ":" not in name:
-        if name in points:
-            return _checked(name, _load_entry_point(name, points[name]))
-        raise ProblemError(f"unknown module '{name}'; known modules: {_known()} (a module of your own: "
-                           "a `spacetime.problem.modules` entry point of an installed package, or "
-                           "'package.module:Class' with its module allowed)")
-    module_path, _, attribute = name.partition(":")
-    module_path, attribute = module_path.strip(), attribute.strip()
-    if not _dotted(module_path) or not attribute.isidentifier():
-        raise ProblemError(f"module '{name}': expected 'package.module:Class', an absolute module path "
-                           "(no leading dot), a colon and a class name")
-    point = next((p for p in points.values() if f"{p.module}:{p.attr}" == f"{module_path}:{attribute}"), None)
-    if point is not None:
-        return _checked(name, _load_entry_point(name, point))
-    if not _allowed(module_path, allow_modules):
-        raise ProblemError(f"module '{name}' would import '{module_path}', and a problem file imports code only "
-                           f"when allowed: install it as a `{ENTRY_POINT_GROUP}` entry point of a package, or allow "
-                           f"it (`spacetime solve FILE --allow-module {module_path}`, in Python "
-                           f"load_problem(..., allow_modules=['{module_path}'])); registered modules: {_known()}")
-    try:
-        cls = getattr(importlib.import_module(module_path), attribute)
-    except ProblemError:
-        raise
-    except Exception as exc:  # the user's module, allowed: any failure of its import is reported
-        raise ProblemError(f"module '{name}' cannot be imported: {type(exc).__name__}: {_one_line(exc)}") from None
-    return _checked(name, cls)
-
-
-def _load_entry_point(name: str, point) -> Any:
-    try:
-        return point.load()
-    except ProblemError:
-        raise
-    except Exception as exc:
-        raise ProblemError(f"module '{name}': the entry point {point.name} = {point.value!r} "
-                           f"({ENTRY_POINT_GROUP}) cannot be loaded: {type(exc).__name__}: {_one_line(exc)}") from None
-
-
-def _one_line(exc: BaseException) -> str:
-    """An exception's message on one line (a user module's import error may span several)."""
-    return " ".join(str(exc).split())
+    return MODULES.register(cls.name, cls)
 
 
 def _checked(name: str, cls: Any) -> type[Module]:
@@ -159,8 +81,18 @@ def _checked(name: str, cls: Any) -> type[Module]:
     if not cls.name or cls.kind not in KINDS or not dataclasses.is_dataclass(cls):
         raise ProblemError(f"'{name}' is not a usable module: a module is a dataclass subclass of "
                            f"spacetime.Module with a name and kind 'constraint' or 'objective' (got "
-                           f"name {cls.name!r}, kind {cls.kind!r}); known modules: {_known()}")
+                           f"name {cls.name!r}, kind {cls.kind!r}); known modules: {MODULES.known()}")
     return cls
+
+
+# How problem files find a module by name (spacetime.registry): REGISTRY, the installed
+# distributions' `spacetime.modules` entry points, or an allowed "package.module:Class".
+MODULES = Registry(REGISTRY, "module", ENTRY_POINT_GROUP, _checked)
+
+
+def _resolve(name: Any, allow_modules: Collection[str] = ()) -> type[Module]:
+    """The module class a problem file names (`MODULES.resolve`)."""
+    return MODULES.resolve(name, allow_modules)
 
 
 def create(spec: dict, kind: str, where: str = "problem", allow_modules: Collection[str] = ()) -> Module:
@@ -350,18 +282,4 @@ def describe(hint: Any, plural: bool = False) -> str:
     return "values" if plural else "a value"
 
 
-def _kind(value: Any) -> str:
-    """A TOML value's type, in TOML's words, for error messages."""
-    if isinstance(value, bool):
-        return f"a boolean ({str(value).lower()})"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return f"an array of {len(value)}"
-    if isinstance(value, str):
-        return f"a string ({value!r})"
-    if isinstance(value, int) and abs(value) >= 10**20:
-        return f"an integer of {len(str(abs(value)))} digits"
-    if isinstance(value, (int, float)):
-        return f"{type(value).__name__} {value!r}"
-    return type(value).__name__
+_kind = describe_value  # a TOML value's type, in TOML's words, for error messages

@@ -29,7 +29,7 @@ from spacetime.nlp.nlp import NLP
 from spacetime.problem.problem import Problem
 from spacetime.solvers.solver import (COMPILE_FROM_DOF, DEFAULT_IPOPT, _SOLVERS, Solution, _solution, objective_and_violations,
                     refused_options, reported_iterations, run_nlpsol, with_discretisation_error)
-from spacetime.transcriptions.transcription import Guess, Nodes
+from spacetime.transcriptions.base import Guess, Nodes
 
 TRANSITIONS = ("heel_strike", "identity", "mirror")
 

@@ -13,7 +13,7 @@ import pinocchio as pin
 from spacetime.errors import ProblemError, ResultsError
 from spacetime.io.export import read_opensim_motion
 from spacetime.problem.modules import Module, register
-from spacetime.transcriptions.transcription import node_shares
+from spacetime.transcriptions.helpers import node_shares
 
 
 @register
@@ -402,3 +402,7 @@ class FrameTracking(_Tracking):
         rows = ["xyz".index(a) for a in self.axes]
         path = casadi.Function("frame_path", [q], [position[rows]]).map(nodes.n)
         self._minimize(nlp, nodes, path(nodes.q))
+
+
+# The joint-acceleration regularisation lives in a file of its own (registered on import).
+from spacetime.problem.joint_acceleration_squared import JointAccelerationSquared  # noqa: E402,F401

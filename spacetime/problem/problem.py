@@ -16,9 +16,8 @@ from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, MAX_RATE, ch
 from spacetime.model.model import Model
 from spacetime.problem.modules import Module
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.bspline import BSpline
-from spacetime.transcriptions.transcription import (FiniteDifferences, Guess, HermiteSimpson, MultipleShooting, Nodes,
-                            Trapezoidal, node_fractions)
+from spacetime.transcriptions.base import Guess, Nodes, Transcription, node_fractions
+from spacetime.transcriptions.finite_differences import FiniteDifferences
 from spacetime.walking.walker import Walker
 
 # dt is positive; a step is not a fraction of a millisecond. Upper bounds come from modules.
@@ -31,8 +30,7 @@ class Problem:
 
     constraints: list[Module] = field(default_factory=list)
     objectives: list[Module] = field(default_factory=list)
-    transcription: FiniteDifferences | Trapezoidal | HermiteSimpson | MultipleShooting | BSpline = field(
-        default_factory=FiniteDifferences)
+    transcription: Transcription = field(default_factory=FiniteDifferences)
     walker: Walker | None = None
     model: Model | None = None
     actuated: list[str] | None = None  # one-DoF joints with a motor; default all of them
@@ -99,7 +97,7 @@ class Problem:
         one call node: its derivatives are generated once, and the NLP builds in a time that
         hardly grows with the node count. With SX every node's operations are inlined.
         """
-        ready = [getattr(self.transcription, "mx_ready", False)]
+        ready = [self.transcription.mx_ready]
         ready += [module.mx_ready for module in self.constraints + self.objectives]
         return casadi.MX if all(ready) else casadi.SX
 

@@ -14,7 +14,7 @@ import dataclasses
 from spacetime.errors import ProblemError
 from spacetime.problem.problem import Problem
 from spacetime.solvers.solver import Solution, certifies, solve, solve_multistart
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 
 def with_weights(problem: Problem, weights: dict[str, float]) -> Problem:

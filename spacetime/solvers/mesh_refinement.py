@@ -45,7 +45,7 @@ def refined_mesh(knots: np.ndarray, errors: np.ndarray, tolerance: float, order:
 
 
 def _refined_transcription(transcription, errors: np.ndarray, tolerance: float, max_split: int):
-    order = getattr(transcription, "order", 2)
+    order = transcription.order
     if any(field.name == "mesh" for field in dataclasses.fields(transcription)):
         knots = np.linspace(0.0, 1.0, transcription.nodes) if transcription.mesh is None \
             else np.asarray(transcription.mesh)

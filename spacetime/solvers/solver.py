@@ -27,7 +27,7 @@ from spacetime.nlp.nlp import NLP
 from spacetime.problem.problem import Problem
 from spacetime.solvers.options import check_ipopt
 from spacetime.progress import Progress
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 log = logging.getLogger(__name__)
 

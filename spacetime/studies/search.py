@@ -73,7 +73,7 @@ from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.progress import Progress
 from spacetime.io.problem_file import find_problem, load_problem
 from spacetime.studies.sweep import _atomic_write, _cell, read_table
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 SEARCH_FORMAT = "spacetime-search"
 DESIGNS = ("random", "grid", "perturbed")

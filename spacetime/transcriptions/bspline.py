@@ -1,7 +1,5 @@
 """A reduced parameterisation: each coordinate's trajectory a B-spline over the phase (Winzell
 1998; Liu & Popovic 2002), so that a smooth motion needs far fewer decisions than one per node.
-
-Registered in spacetime.transcriptions.registry.TRANSCRIPTIONS as "b-spline".
 """
 
 from __future__ import annotations
@@ -14,7 +12,8 @@ import numpy as np
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_NODES, check_bound, check_memory
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Guess, Nodes, check_nlp_size
+from spacetime.transcriptions.base import Guess, Nodes, Transcription
+from spacetime.transcriptions.helpers import check_count, check_nlp_size, require_vector_space
 
 
 def bspline_basis(control_points: int, degree: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -29,7 +28,7 @@ def bspline_basis(control_points: int, degree: int, s: np.ndarray) -> tuple[np.n
 
 
 @dataclass(frozen=True)
-class BSpline:
+class BSpline(Transcription):
     """Trajectories as B-spline control points; Newton's laws at the nodes (collocation points).
 
     Decisions are the duration T and, per coordinate, `control_points` coefficients of a clamped
@@ -38,20 +37,22 @@ class BSpline:
     derivatives of the spline, so the motion is kinematically consistent at every iterate), and
     tau = RNEA(q, v, a) at every node. The end nodes are the instants just after and just before
     the impacts. With fewer control points than nodes the motion is smoother than the grid, and
-    a motion the spline cannot represent (the passive gait, exactly) costs some torque.
+    a motion the spline cannot represent (the passive gait, exactly) costs some torque. q' = v (no
+    free-flyer quaternion). `order` is the base's 2: the error is set by the control points
+    rather than the nodes, and mesh refinement doubles the nodes.
     """
 
     nodes: int = 100
     control_points: int = 20
     degree: int = 5
     name = "b-spline"
+    min_nodes = 3
 
     def __post_init__(self):
-        for key in ("nodes", "control_points", "degree"):
-            value = getattr(self, key)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ProblemError(f"b-spline: {key} must be a positive integer, got {value!r}")
-            check_bound(self.name, key, value, MAX_NODES)
+        super().__post_init__()
+        for key in ("control_points", "degree"):
+            check_count(self.name, key, getattr(self, key), 1)
+            check_bound(self.name, key, getattr(self, key), MAX_NODES)
         if self.degree < 2:
             raise ProblemError(f"b-spline: degree must be at least 2 (accelerations), got {self.degree}")
         if self.control_points < self.degree + 1:
@@ -65,6 +66,7 @@ class BSpline:
                      6 * 8.0 * self.nodes * self.control_points)
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
+        require_vector_space(model, self.name)
         n = self.nodes
         if guess.q.shape != (model.nq, n):
             raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")
@@ -79,4 +81,4 @@ class BSpline:
         v = casadi.mtimes(control, casadi.DM(B1.T)) / duration
         a = casadi.mtimes(control, casadi.DM(B2.T)) / duration**2
         tau = model.inverse_dynamics.map(n)(q, v, a)
-        return Nodes(q=q, v=v, a=a, tau=tau, dt=duration / (n - 1), n=n, dynamics_nodes=tuple(range(n)))
+        return self.assemble(q, v, a, tau, duration / (n - 1))

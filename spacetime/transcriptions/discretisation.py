@@ -49,14 +49,6 @@ class DiscretisationError:
                 "v_rad_s": self.v.tolist(), "intervals": [[nodes[0], nodes[-1]] for nodes in self.intervals]}
 
 
-def intervals(transcription, n: int) -> list[tuple[int, ...]]:
-    """The nodes of each interval of a transcription with n nodes: its `intervals()` if it has one
-    (Hermite-Simpson: mesh point, midpoint, mesh point), else consecutive pairs."""
-    if hasattr(transcription, "intervals"):
-        return [tuple(nodes) for nodes in transcription.intervals()]
-    return [(k, k + 1) for k in range(n - 1)]
-
-
 def _lagrange(times: np.ndarray, values: np.ndarray):
     """t -> the polynomial through (times[j], values[j]) (values: (len(times), size))."""
     def at(t: float) -> np.ndarray:
@@ -86,7 +78,7 @@ def _interval_runs(problem, solution, rtol: float, atol: float, accumulate: bool
     tau = np.zeros((n, nv))
     tau[:, [model.velocity_index(joint) for joint in solution.actuated]] = solution.tau
     y = np.concatenate([solution.q[0], solution.v[0]])
-    for index, nodes in enumerate(intervals(problem.transcription, n)):
+    for index, nodes in enumerate(problem.transcription.intervals()):  # Hermite-Simpson: (mesh point, midpoint, mesh point)
         nodes = list(nodes)
         times = solution.t[nodes]
         torque = _lagrange(times, tau[nodes])

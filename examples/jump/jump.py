@@ -27,149 +27,47 @@ sits above the sole, so the four stopping conditions of heel and toe are indepen
 of one rigid flat sole would give four conditions for three velocities, a singular KKT system).
 
 `solve_jump` solves the jump and refines the flight's mesh until the flight is the motion its
-torques produce (`spacetime.problem.flight` has its invariants; `spacetime.transcriptions.discretisation.reintegrate`
+torques produce (`spacetime.problem.flight` has its invariants; `spacetime.transcriptions.reintegrate`
 the check).
+
+An example built on spacetime's public API, not part of the package: import it with this folder on
+sys.path (`sys.path.insert(0, "examples/jump")`, then `import jump`), or run it,
+`python examples/jump/jump.py [DISTANCE] [--out FOLDER]`, to solve the three-phase jump and write
+its results folder (`spacetime report FOLDER` animates it). The jumper itself (its URDF, its
+parameters, the crouch) is `spacetime.model.generators.jumper`.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import math
 import pathlib
-from dataclasses import dataclass
 
 import casadi
 import numpy as np
 import pinocchio as pin
-from spacetime._lazy import lazy_module
-yourdfpy = lazy_module("yourdfpy")  # imported when a URDF is written
 
-from spacetime.model import urdf_writer as parts
-from spacetime.problem.constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
-                          SegmentAngleRange, UrdfJointLimits)
-from spacetime.problem.contacts import Contact, impact_transition
-from spacetime.errors import ModelError, ProblemError, SolverError
-from spacetime.problem.guesses import guess_from_trajectory
-from spacetime.solvers.mesh_refinement import MultiphaseMeshRefinement, refine_multiphase_mesh
-from spacetime.model.model import Model
-from spacetime.problem.modules import register
-from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
-from spacetime.problem.objectives import TorqueSquared, _Objective
-from spacetime.problem.problem import Problem
-from spacetime.transcriptions.transcription import Guess, HermiteSimpson
+import spacetime as st
+from spacetime import (Contact, Guess, Model, MultiphaseProblem, Phase, Problem, ProblemError, SolverError,
+                       solve_multiphase)
+from spacetime.constraints import (Duration, FixedState, FrameAboveGround, FramePosition, JointVelocityRange, Rest,
+                                   SegmentAngleRange, UrdfJointLimits)
+from spacetime.model.generators.jumper import crouch
+from spacetime.objectives import JointAccelerationSquared, TorqueSquared
+from spacetime.problem import guess_from_trajectory, impact_transition
+from spacetime.solvers import MultiphaseMeshRefinement, refine_multiphase_mesh
+from spacetime.transcriptions import HermiteSimpson, Transcription
 
-JOINTS = ("ankle", "knee")
 # solve_jump builds with SX: solve_jump(leg, 0.3, 1e-3) took 26 s with SX against 51 s with MX (same
 # optimum, 858.9; MX took more iterations, 178 + 193 + 69 + 61 against 118 + 61 + 50 + 56), on 2 loaded cores
 SYMBOLS = casadi.SX
 FEET = ("heel", "toe")
 
 
-@dataclass(frozen=True)
-class JumperParameters:
-    """Masses (kg), lengths (m) and moments of inertia about each link's centre of mass (kg m^2)."""
-
-    foot_mass: float = 1.0
-    foot_inertia: float = 0.005
-    heel: float = 0.08  # behind the ankle, on the sole
-    ball: float = 0.1  # the toe joint, ahead of the ankle, at the ankle's height
-    toe: float = 0.16  # the toe's tip, ahead of the ankle
-    toe_mass: float = 0.3
-    toe_inertia: float = 2e-3
-    ankle_height: float = 0.05  # above the sole
-    shank_mass: float = 1.0
-    shank_inertia: float = 0.015  # about its middle (a 0.4 m rod: m l^2 / 12 = 0.013)
-    shank_length: float = 0.4
-    thigh_mass: float = 1.0
-    thigh_inertia: float = 0.015
-    thigh_length: float = 0.4
-    body_mass: float = 4.0  # a point mass at the thigh's top (the lamp's head, the body on the hip)
-
-    def check(self) -> None:
-        for name in ("foot_mass", "shank_mass", "thigh_mass", "toe_mass", "heel", "ball", "shank_length",
-                     "thigh_length", "ankle_height"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ModelError(f"jumper: {name} must be positive and finite, got {value}")
-        for name in ("foot_inertia", "shank_inertia", "thigh_inertia", "toe_inertia", "body_mass"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ModelError(f"jumper: {name} must be non-negative and finite, got {value}")
-        if not self.toe > self.ball:
-            raise ModelError(f"jumper: the toe's tip ({self.toe} m) must be ahead of the ball ({self.ball} m)")
-
-
-def jumper_urdf(parameters: JumperParameters = JumperParameters()) -> str:
-    """URDF text of the three-link jumper with these parameters."""
-    parameters.check()
-    p = parameters
-    colour, mass = parts.material("leg", (0.9, 0.6, 0.1)), parts.material("mass", (0.15, 0.15, 0.15))
-    foot = yourdfpy.Link(name="foot", inertial=parts.inertial(p.foot_mass, p.ankle_height / 2, p.foot_inertia),
-                         visuals=[parts.rod("foot_rod", 0.0, p.ankle_height, colour, radius=p.heel)])
-    shank = yourdfpy.Link(name="shank", inertial=parts.inertial(p.shank_mass, p.shank_length / 2, p.shank_inertia),
-                          visuals=[parts.rod("shank_rod", 0.0, p.shank_length, colour)])
-    # The thigh carries the body: its centre of mass and inertia about it combine rod and point mass.
-    thigh_total = p.thigh_mass + p.body_mass
-    rod_com = p.thigh_length / 2
-    com = (p.thigh_mass * rod_com + p.body_mass * p.thigh_length) / thigh_total
-    inertia = p.thigh_inertia + p.thigh_mass * (rod_com - com) ** 2 + p.body_mass * (p.thigh_length - com) ** 2
-    thigh = yourdfpy.Link(name="thigh", inertial=parts.inertial(thigh_total, com, inertia),
-                          visuals=[parts.rod("thigh_rod", 0.0, p.thigh_length, colour),
-                                   parts.ball("body_mass", max(p.body_mass, 1e-3), p.thigh_length, mass)])
-    # The toe segment hinges on the foot at the ball, above the sole: two points of one rigid sole
-    # would give four holding conditions (and impact conditions) for its three coordinates.
-    toe = yourdfpy.Link(name="toe_segment", inertial=yourdfpy.Inertial(
-        origin=_at((p.toe - p.ball) / 2, -p.ankle_height / 2), mass=p.toe_mass,
-        inertia=np.diag([p.toe_inertia, p.toe_inertia, 0.0])))
-    marks = [yourdfpy.Link(name=name) for name in ("heel", "toe", "hip")]
-    joints = [yourdfpy.Joint(name="heel_mount", type="fixed", parent="foot", child="heel", origin=_at(-p.heel, 0.0)),
-              parts.pitch_joint("ankle", "foot", "shank", p.ankle_height, -1.5, 1.5),
-              parts.pitch_joint("knee", "shank", "thigh", p.shank_length, -2.8, 0.0),
-              parts.fixed("hip_mount", "thigh", "hip", p.thigh_length),
-              yourdfpy.Joint(name="toe_joint", type="revolute", parent="foot", child="toe_segment",
-                             origin=_at(p.ball, p.ankle_height), axis=np.array([0.0, 1.0, 0.0]),
-                             limit=yourdfpy.Limit(lower=-0.8, upper=0.8, effort=1000.0, velocity=100.0)),
-              yourdfpy.Joint(name="toe_mount", type="fixed", parent="toe_segment", child="toe",
-                             origin=_at(p.toe - p.ball, -p.ankle_height))]
-    robot = yourdfpy.Robot(name="jumper", links=[foot, shank, thigh, toe, *marks], joints=joints,
-                           materials=[colour, mass])
-    return parts.urdf_text(robot, f"jumper_urdf({parameters})")
-
-
-def _at(x: float, z: float) -> np.ndarray:
-    transform = np.eye(4)
-    transform[0, 3], transform[2, 3] = x, z
-    return transform
-
-
-def write_jumper(path: str | pathlib.Path, parameters: JumperParameters = JumperParameters()) -> pathlib.Path:
-    """Write the jumper's URDF file and return its path."""
-    path = pathlib.Path(path)
-    path.write_text(jumper_urdf(parameters), encoding="utf-8")
-    return path
-
-
-@register
-@dataclass(frozen=True)
-class JointAccelerationSquared(_Objective):
-    """weight * time integral of the joints' squared accelerations (rad^2 s^-3), the floating
-    base's left out: a regularisation against motions the grid does not resolve (`jump_problem`)."""
-
-    name = "joint_acceleration_squared"
-
-    def add(self, problem, nodes, nlp):
-        rows = [problem.model.velocity_index(joint) for joint in problem.actuated]
-        squared = nodes.a[rows, list(nodes.dynamics_nodes)] ** 2
-        nlp.minimize(self.name, self.weight * casadi.sum1(nodes.integral(squared)))
-
-
-def crouch(model: Model, depth: float = 0.6, x: float = 0.0) -> np.ndarray:
-    """A crouched posture with the sole flat on the ground at x: the shank leaning forward by
-    `depth` (rad) and the knee bent by twice that, so that the hip is above the ankle."""
-    q = np.zeros(model.nq)
-    q[0] = x
-    q[model.configuration_index("ankle")], q[model.configuration_index("knee")] = depth, -2 * depth
-    return q
+def jumper() -> Model:
+    """The jumper of `spacetime.model.jumper_urdf()` (the file models/jumper.urdf holds), planar in x-z."""
+    return Model.from_urdf(st.model.jumper_urdf(), root="planar-xz")
 
 
 TAKE_OFFS = ("flat", "toe")  # the sole leaves the ground flat, or the heel first and the toe last
@@ -323,10 +221,9 @@ def _rolling_guess(model: Model, start: np.ndarray, distance: float, names: list
     return guesses
 
 
-def _instants(transcription) -> int:
+def _instants(transcription: Transcription) -> int:
     """The number of instants of a transcription's phase (Hermite-Simpson adds the midpoints)."""
-    fractions = getattr(transcription, "fractions", None)
-    return np.size(fractions()) if callable(fractions) else transcription.nodes
+    return int(transcription.fractions().size)
 
 
 def jump_guess(model: Model, start: np.ndarray, distance: float, instants: tuple[int, int, int],
@@ -408,3 +305,24 @@ def _continued(motion: MultiphaseProblem, start: MultiphaseMeshRefinement,
             q[:, 0] += new_end - old_end
         guesses.append(guess_from_trajectory(phase.problem, solution.t, q, v))
     return motion, guesses
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Solve the three-phase jump (the sole leaves and lands flat) and write its results folder."""
+    parser = argparse.ArgumentParser(description="the Witkin & Kass jump of a planar three-link leg")
+    parser.add_argument("distance", nargs="?", type=float, default=0.3, help="forward distance (m)")
+    parser.add_argument("--out", default="jump", help="the results folder to write (default: jump)")
+    parser.add_argument("--tolerance", type=float, default=1e-3,
+                        help="the flight's largest discretisation error after mesh refinement (rad)")
+    args = parser.parse_args(argv)
+    leg = jumper()
+    refined = solve_jump(leg, args.distance, args.tolerance, take_off="flat", touch_down="flat")
+    metadata, trajectory = st.io.multiphase_results(refined.solution, model=leg)
+    folder = st.write_results(pathlib.Path(args.out), metadata, trajectory)
+    phases = ", ".join(f"{p.name} {p.period:.3f} s" for p in refined.solution.phases)
+    print(f"{refined.problem.name}: {phases}; cost {refined.solution.objective:.4g}; written to {folder}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
