@@ -213,7 +213,9 @@ class Model:
         of q (a quaternion, the (cos, sin) of an unbounded revolute joint) are numbers, "1"."""
         data = self.pinocchio.createData()
         jacobian = pin.computeJointJacobians(self.pinocchio, data, self.neutral())
-        turns = np.linalg.norm(np.asarray(jacobian)[3:], axis=0) > 0 if self.nv else np.zeros(0, dtype=bool)
+        # reshaped: Pinocchio gives a one-velocity model's 6 x 1 Jacobian as a vector of 6
+        jacobian = np.asarray(jacobian).reshape(6, self.nv)
+        turns = np.linalg.norm(jacobian[3:], axis=0) > 0 if self.nv else np.zeros(0, dtype=bool)
         units: dict[str, list[str]] = {"q": [], "v": [], "a": [], "tau": []}
         for joint in self.pinocchio.joints[1:]:
             rows = turns[joint.idx_v: joint.idx_v + joint.nv]

@@ -10,7 +10,8 @@ how they were obtained. A scheme is a frozen dataclass deriving from `Transcript
 - declared class attributes: `name` (the name problem files give), `order` (of the state's local
   error in the interval length, which mesh refinement uses), `mx_ready` (it works on casadi.MX
   decisions as well as SX), `supports_contacts` (its tau is inverse dynamics, so that contact
-  forces can enter it: not a scheme whose torques are controls);
+  forces can enter it: not a scheme whose torques are controls), `lie_group` (it transcribes a
+  configuration that is not a vector space, nq != nv: a free-flyer's quaternion);
 - `transcribe(model, nlp, guess, dt_bounds) -> Nodes`, and, where the defaults do not fit, the
   hooks `fractions()` (the node instants), `dynamics_nodes()` (where Newton's laws hold),
   `intervals()` (the nodes of each interval, for the discretisation error) and `quadrature()`
@@ -100,6 +101,7 @@ class Transcription:
     order: ClassVar[int] = 2  # of the state's local error in the interval length h: O(h^(order + 1))
     mx_ready: ClassVar[bool] = False  # works on casadi.MX decisions too (spacetime.problem.modules.Module.mx_ready)
     supports_contacts: ClassVar[bool] = True  # tau is inverse dynamics, so contact forces can enter it
+    lie_group: ClassVar[bool] = False  # works on a configuration that is not a vector space (nq != nv)
     min_nodes: ClassVar[int] = 2
     # The mesh points as fractions of the duration, None: even. A scheme that takes an uneven mesh
     # declares it as a dataclass field, `mesh: tuple[float, ...] | None = None`; the base checks it.
@@ -108,6 +110,11 @@ class Transcription:
     def __post_init__(self):
         check_count(self.name, "nodes", self.nodes, self.min_nodes)
         check_mesh(self)
+
+    def check_model(self, model) -> None:
+        """Refuse a model the scheme cannot transcribe: nq != nv without `lie_group`."""
+        if not self.lie_group:
+            require_vector_space(model, self.name)
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
         """Add this scheme's decisions and constraints for `model` to `nlp`, starting from `guess`
@@ -164,16 +171,14 @@ class ImplicitCollocation(Transcription):
     at the solution a is the forward dynamics of (q, v, tau)). The velocities are decisions, so
     the end nodes are the states just after and just before an impact.
 
-    A scheme gives `defects`; `lie_group` True when its defects hold on the configuration's Lie
-    group (nq != nv), else such a model is refused.
+    A scheme gives `defects`, and declares `lie_group` when they hold on the configuration's Lie
+    group (nq != nv); otherwise such a model is refused.
     """
 
     mx_ready = True
-    lie_group: ClassVar[bool] = False
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
-        if not self.lie_group:
-            require_vector_space(model, self.name)
+        self.check_model(model)
         n = self.fractions().size
         dt, q, guess_dt = duration_and_q(model, nlp, guess, dt_bounds, n, self.name)
         v_guess, a_guess = rates_guess(model, guess, guess_dt, self.node_mesh())

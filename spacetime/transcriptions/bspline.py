@@ -13,7 +13,7 @@ from spacetime.errors import ProblemError
 from spacetime.limits import MAX_NODES, check_bound, check_memory
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.base import Guess, Nodes, Transcription
-from spacetime.transcriptions.helpers import check_count, check_nlp_size, require_vector_space
+from spacetime.transcriptions.helpers import check_count, check_nlp_size
 
 
 def bspline_basis(control_points: int, degree: int, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -66,7 +66,7 @@ class BSpline(Transcription):
                      6 * 8.0 * self.nodes * self.control_points)
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
-        require_vector_space(model, self.name)
+        self.check_model(model)
         n = self.nodes
         if guess.q.shape != (model.nq, n):
             raise ProblemError(f"initial guess q has shape {guess.q.shape}, expected ({model.nq}, {n})")

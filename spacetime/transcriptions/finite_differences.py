@@ -11,7 +11,7 @@ import numpy as np
 from spacetime.errors import ProblemError
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.base import Guess, Nodes, Transcription
-from spacetime.transcriptions.helpers import duration_and_q, require_vector_space
+from spacetime.transcriptions.helpers import duration_and_q
 
 
 def difference_matrices(n: int) -> tuple["scipy.sparse.csr_array", "scipy.sparse.csr_array"]:
@@ -67,7 +67,7 @@ class FiniteDifferences(Transcription):
         return tuple(range(1, self.nodes - 1))
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
-        require_vector_space(model, self.name)
+        self.check_model(model)
         n = self.nodes
         dt, q, _ = duration_and_q(model, nlp, guess, dt_bounds, n, self.name)
         # Sparse: with MX symbols a dense constant matrix would make every node depend on every other.

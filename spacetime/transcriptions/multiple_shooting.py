@@ -11,8 +11,7 @@ import numpy as np
 from spacetime.limits import MAX_SUBSTEPS, check_bound
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.base import Guess, Nodes, Transcription
-from spacetime.transcriptions.helpers import (check_count, duration_and_q, interval_lengths, rates_guess,
-                                              require_vector_space)
+from spacetime.transcriptions.helpers import check_count, duration_and_q, interval_lengths, rates_guess
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class MultipleShooting(Transcription):
         check_bound(self.name, "substeps", self.substeps, MAX_SUBSTEPS)
 
     def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
-        require_vector_space(model, self.name)
+        self.check_model(model)
         n = self.nodes
         dt, q, guess_dt = duration_and_q(model, nlp, guess, dt_bounds, n, self.name)
         v_guess, a_guess = rates_guess(model, guess, guess_dt, self.node_mesh())
