@@ -50,6 +50,11 @@ def test_model_file_is_the_generator_and_its_geometry(leg):
     # the crouch keeps the sole flat and the hip above the ankle
     crouch = jump.crouch(leg)
     assert _frame(leg, crouch, "hip")[0] == pytest.approx(0, abs=1e-12)
+    # the example's jumper() needs no file of the source tree: the generator's text, the same body
+    generated = jump.jumper()
+    assert (generated.nq, generated.nv, generated.joint_names) == (leg.nq, leg.nv, leg.joint_names)
+    for frame in ("heel", "toe", "hip"):
+        assert _frame(generated, crouch, frame) == pytest.approx(_frame(leg, crouch, frame), abs=1e-15)
 
 
 def test_flat_landing_impact_is_regular_and_stops_heel_and_toe(leg):

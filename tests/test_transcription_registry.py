@@ -15,6 +15,7 @@ from conftest import EXAMPLES
 from spacetime.transcriptions import TRANSCRIPTIONS, register_transcription
 
 SCHEMES = sorted(TRANSCRIPTIONS)
+SLIDER = EXAMPLES / "extension" / "slider.urdf"  # a 1 kg cart on a rail: small, fast problems
 
 
 def small(cls):
@@ -109,6 +110,15 @@ def test_contacts_need_a_scheme_that_declares_them(monkeypatch):
                        objectives=[st.objectives.TorqueSquared()])
 
 
+def test_a_problem_refuses_what_is_not_a_transcription():
+    """0.1 found a transcription's hooks by getattr; an object that is not a Transcription is now
+    refused where the problem is made, in one line, not deep in the build."""
+    model = st.Model.from_urdf(SLIDER, root="fixed")
+    with pytest.raises(st.ProblemError, match=r"^problem: 'trapezoidal' is not a transcription \(a subclass of "
+                                              r"spacetime.transcriptions.Transcription\)$"):
+        st.Problem(model=model, transcription="trapezoidal", objectives=[st.objectives.TorqueSquared()])
+
+
 @pytest.mark.parametrize("make, message", [
     (lambda: type("Plain", (), {"name": "plain"}), r"^'Plain' is not a usable transcription: a transcription is a "
                                                    r"dataclass subclass of spacetime.transcriptions.Transcription "
@@ -142,9 +152,6 @@ def test_a_registered_scheme_is_named_in_problem_files(tmp_path):
             st.load_problem(_walk_file(tmp_path, 'name = "coarse-trapezoidal"\nnodes = 9.5'), check=False)
     finally:
         TRANSCRIPTIONS.pop("coarse-trapezoidal")
-
-
-SLIDER = EXAMPLES / "extension" / "slider.urdf"  # a 1 kg cart on a rail: small, fast problems
 
 
 def _walk_file(tmp_path, transcription: str):

@@ -319,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     refined = solve_jump(leg, args.distance, args.tolerance, take_off="flat", touch_down="flat")
     metadata, trajectory = st.io.multiphase_results(refined.solution, model=leg)
     folder = st.write_results(pathlib.Path(args.out), metadata, trajectory)
-    phases = ", ".join(f"{p.name} {p.period:.3f} s" for p in refined.solution.phases)
+    phases = ", ".join(f"{name} {phase.period:.3f} s" for name, phase in zip(refined.solution.phase_names,
+                                                                           refined.solution.phases))
     print(f"{refined.problem.name}: {phases}; cost {refined.solution.objective:.4g}; written to {folder}")
     return 0
 

@@ -52,6 +52,9 @@ class Problem:
         for module, kind in [(m, "constraint") for m in self.constraints] + [(m, "objective") for m in self.objectives]:
             if not isinstance(module, Module) or module.kind != kind:
                 raise ProblemError(f"{self.name}: {module!r} is not a {kind} module")
+        if not isinstance(self.transcription, Transcription):
+            raise ProblemError(f"{self.name}: {self.transcription!r} is not a transcription (a subclass of "
+                               "spacetime.transcriptions.Transcription)")
         check_contacts(self)
         if not self.objectives:
             raise ProblemError(f"{self.name}: no objective; add one, for example TorqueSquared()")
