@@ -12,7 +12,7 @@ from spacetime.problem.objectives import TorqueSquared
 from spacetime.problem.problem import Problem
 from spacetime.walking.guesses import linear_walker_guess
 from spacetime.solvers.solver import solve
-from spacetime.transcriptions.transcription import FiniteDifferences, Guess, difference_matrices
+from spacetime.transcriptions import FiniteDifferences, Guess, difference_matrices
 from spacetime.walking.walker import Walker
 
 

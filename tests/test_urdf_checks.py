@@ -230,7 +230,7 @@ def test_followed_mimic_survives_results_and_transcriptions():
     import casadi
 
     from spacetime.io.models import from_records, model_record
-    from spacetime.transcriptions.transcription import Guess
+    from spacetime.transcriptions import Guess
 
     model = load_quietly(mimic_chain(), mimic=True)
     assert from_records(model_record(model), None, "test").nv == 1

@@ -7,7 +7,7 @@ import pathlib
 from spacetime.errors import ProblemError
 from spacetime.io.results import Results, load_results
 from spacetime.problem.guesses import check_joints, guess_from_trajectory
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 
 def guess_from_results(results, problem) -> Guess:

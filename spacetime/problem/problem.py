@@ -19,9 +19,8 @@ from spacetime.model.model import Model
 from spacetime.problem.modules import Module
 from spacetime.problem.system import System, check_system
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.bspline import BSpline
-from spacetime.transcriptions.transcription import (FiniteDifferences, Guess, HermiteSimpson, MultipleShooting, Nodes,
-                            Trapezoidal, node_fractions)
+from spacetime.transcriptions.base import Guess, Nodes, Transcription, node_fractions
+from spacetime.transcriptions.finite_differences import FiniteDifferences
 
 # dt is positive; a step is not a fraction of a millisecond. Upper bounds come from modules.
 MIN_TIME_STEP = 1e-5
@@ -38,8 +37,7 @@ class Problem:
 
     constraints: list[Module] = field(default_factory=list)
     objectives: list[Module] = field(default_factory=list)
-    transcription: FiniteDifferences | Trapezoidal | HermiteSimpson | MultipleShooting | BSpline = field(
-        default_factory=FiniteDifferences)
+    transcription: Transcription = field(default_factory=FiniteDifferences)
     walker: InitVar[System | None] = None  # deprecated: system=; the property `walker` below reads it
     model: Model | None = None
     actuated: list[str] | None = None  # one-DoF joints with a motor; default all of them
@@ -70,6 +68,9 @@ class Problem:
         for module, kind in [(m, "constraint") for m in self.constraints] + [(m, "objective") for m in self.objectives]:
             if not isinstance(module, Module) or module.kind != kind:
                 raise ProblemError(f"{self.name}: {module!r} is not a {kind} module")
+        if not isinstance(self.transcription, Transcription):
+            raise ProblemError(f"{self.name}: {self.transcription!r} is not a transcription (a subclass of "
+                               "spacetime.transcriptions.Transcription)")
         check_contacts(self)
         if not self.objectives:
             raise ProblemError(f"{self.name}: no objective; add one, for example TorqueSquared()")
@@ -128,7 +129,7 @@ class Problem:
         one call node: its derivatives are generated once, and the NLP builds in a time that
         hardly grows with the node count. With SX every node's operations are inlined.
         """
-        ready = [getattr(self.transcription, "mx_ready", False)]
+        ready = [self.transcription.mx_ready]
         ready += [module.mx_ready for module in self.constraints + self.objectives]
         return casadi.MX if all(ready) else casadi.SX
 

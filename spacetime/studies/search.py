@@ -74,7 +74,7 @@ from spacetime.progress import Progress
 from spacetime.io.problem_file import find_problem, load_problem
 from spacetime._files import write_file
 from spacetime.studies.sweep import _cell, read_table
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions.base import Guess
 
 SEARCH_FORMAT = "spacetime-search"
 DESIGNS = ("random", "grid", "perturbed")

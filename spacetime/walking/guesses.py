@@ -8,7 +8,7 @@ import numpy as np
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_ANGLE, MAX_DURATION, MAX_RATE, check_bound
 from spacetime.problem.guesses import guess_from_trajectory
-from spacetime.transcriptions.transcription import Guess, node_fractions
+from spacetime.transcriptions.base import Guess, node_fractions
 from spacetime.walking.simulate import Simulation
 
 
