@@ -33,15 +33,16 @@ MOVED_NAMES = {
         "linear_configuration_guess"),
     "spacetime.solvers": ("Checkpoint", "MeshRefinement", "MultiphaseMeshRefinement", "load_checkpoint",
         "refine_mesh", "refine_multiphase_mesh", "solve_continuation", "with_weights"),
-    "spacetime.studies": ("Engine", "GroupingTolerances", "SearchResult", "SweepResult", "load_optima", "load_sweep",
+    "spacetime.studies": ("Engine", "GroupingTolerances", "attractor", "bifurcation_diagram", "period_doubling_slope",
+        "period_one_branch", "SearchResult", "SweepResult", "load_optima", "load_sweep",
         "search_optima"),
     "spacetime.transcriptions": ("BSpline", "DiscretisationError", "FiniteDifferences", "HermiteSimpson",
         "MultipleShooting", "Nodes", "Trapezoidal", "discretisation_error", "node_fractions", "reintegrate"),
     "spacetime.views": ("LiveView", "animation_html", "live_view", "report_html"),
     "spacetime.walking": ("LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability", "Walker",
-        "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
+        "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
         "guess_from_simulation",
-        "heel_strike_report", "linear_walker_guess", "period_doubling_slope", "period_one_branch", "poincare_map",
+        "heel_strike_report", "linear_walker_guess", "poincare_map",
         "seed_forward_run", "simulation_results", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
@@ -62,7 +63,7 @@ REMOVED_MODULES = {
 # packages now, with the old modules' public names.
 MOVED_MODULES = {
     "spacetime._meshcat_server": "spacetime.views.meshcat_server",
-    "spacetime.bifurcation": "spacetime.walking.bifurcation",
+    "spacetime.bifurcation": "spacetime.studies.bifurcation",
     "spacetime.bspline": "spacetime.transcriptions.bspline",
     "spacetime.checkpoint": "spacetime.nlp.checkpoint",
     "spacetime.codegen": "spacetime.nlp.codegen",

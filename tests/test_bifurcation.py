@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from spacetime.walking.bifurcation import (attractor, bifurcation_diagram, period_doubling_slope, period_one_branch,
+from spacetime.studies.bifurcation import (attractor, bifurcation_diagram, period_doubling_slope, period_one_branch,
                                    period_order)
 from spacetime.cli import main
 from spacetime.model.generators.compass_walker import CompassWalkerParameters

@@ -286,7 +286,7 @@ def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
     against the simulator measured at 20 / 30 / 40 intervals per step is 1.4e-6 / 2.7e-7 / 8.9e-8 s
     (15 times smaller for half the step: fourth order), so 1e-6 s at 30. (From this guess at 10 or
     15 intervals IPOPT ends on the period-one gait, also a zero-torque two-step solution.)"""
-    from spacetime.walking.bifurcation import attractor, period_one_branch
+    from spacetime.studies.bifurcation import attractor, period_one_branch
     from spacetime.walking.simulate import simulate_step
 
     slope = math.radians(4.6)

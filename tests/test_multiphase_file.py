@@ -214,7 +214,7 @@ def test_period_two_stride_is_the_simulators_stable_attractor():
     one-step Jacobians at the orbit's two states from `poincare_jacobian`. Tolerance: each side is
     central differences (~1e-8 per entry, on entries up to ~10 here), multiplied or composed
     differently: measured 1.5e-6, so 1e-5."""
-    from spacetime.walking.bifurcation import attractor, period_one_branch
+    from spacetime.studies.bifurcation import attractor, period_one_branch
     from spacetime.walking.simulate import simulate_step
 
     slope = math.radians(4.6)

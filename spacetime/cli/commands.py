@@ -481,7 +481,7 @@ def _engine_options(command: argparse.ArgumentParser) -> None:
 
 
 def _bifurcation(args: argparse.Namespace) -> int:
-    from spacetime.walking.bifurcation import bifurcation_diagram
+    from spacetime.studies.bifurcation import bifurcation_diagram
     from spacetime.studies.sweep import parse_values
 
     slopes = [math.radians(value) for value in parse_values(args.slopes_deg, "--slopes-deg")]

@@ -73,7 +73,7 @@ from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.progress import Progress
 from spacetime.io.problem_file import find_problem, load_problem
 from spacetime._files import write_file
-from spacetime.studies.sweep import _cell, read_table
+from spacetime.studies.sweep import table_cell, read_table
 from spacetime.transcriptions.base import Guess
 
 SEARCH_FORMAT = "spacetime-search"
@@ -308,7 +308,7 @@ def _write_csv(path: pathlib.Path, rows: list[dict[str, Any]], columns: tuple[st
         writer = csv.DictWriter(text, fieldnames=list(columns), extrasaction="ignore")
         writer.writeheader()
         for row in rows:
-            writer.writerow({key: _cell(row.get(key)) for key in columns})
+            writer.writerow({key: table_cell(row.get(key)) for key in columns})
         target.write_text(text.getvalue(), encoding="utf-8")
 
     write_file(path, write)

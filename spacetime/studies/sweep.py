@@ -328,14 +328,15 @@ def _write_table(out: pathlib.Path, rows: list[dict[str, Any]], names: list[str]
         writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
         writer.writeheader()
         for row in sorted(rows, key=lambda r: r["index"]):
-            writer.writerow({key: _cell(row.get(key)) for key in columns})
+            writer.writerow({key: table_cell(row.get(key)) for key in columns})
         path.write_text(text.getvalue(), encoding="utf-8")
 
     write_file(table, write)
     return table
 
 
-def _cell(value: Any) -> Any:
+def table_cell(value: Any) -> Any:
+    """A value as a CSV cell: empty for None and non-finite numbers, floats by their repr (exact)."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
     return repr(value) if isinstance(value, float) else value

@@ -1,8 +1,9 @@
 """Walking, one application on the generic core: the walker system (a biped on a slope with its
 heel strike; a `spacetime.problem.system.System`), its guesses, hybrid forward simulation, limit
-cycles and Floquet multipliers, the bifurcation diagram, and its parts of results folders
+cycles and Floquet multipliers, and its parts of results folders
 (`results`: the walking fields of result.json, simulations) and of views (`animation`: steps
 down the slope), which io and views reach through the walker's hooks, never by importing walking.
+The bifurcation diagram over slopes is a study: `spacetime.studies.bifurcation_diagram`.
 """
 
 from spacetime._lazy import lazy_exports
@@ -15,9 +16,6 @@ _PUBLIC = {
     "spacetime.walking.limit_cycle": (
         "LimitCycle", "StrideCycle", "StrideStability", "find_limit_cycle", "find_stride_cycle",
         "floquet_multipliers", "poincare_map", "stride_stability",
-    ),
-    "spacetime.walking.bifurcation": (
-        "attractor", "bifurcation_diagram", "period_doubling_slope", "period_one_branch",
     ),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

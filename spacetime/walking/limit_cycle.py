@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from spacetime.errors import ProblemError, SolverError, SpacetimeError
-from spacetime.walking.simulate import (ATOL, MAX_STEP_TIME, RTOL, SAMPLES_PER_STEP, Step, TorqueLaw, _check_settings,
-                       _check_state, _Dynamics, _step)
+from spacetime.walking.simulate import (ATOL, MAX_STEP_TIME, RTOL, SAMPLES_PER_STEP, Step, TorqueLaw, check_settings,
+                       check_state, StanceDynamics, step_from)
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only: Walker's result hooks import this module, so no import back
@@ -92,12 +92,12 @@ class _StepToStepMap:
 
     def __init__(self, walker: Walker, torque: TorqueLaw | None, max_step_time: float, samples: int,
                  rtol: float, atol: float):
-        self.dynamics = _Dynamics(walker, torque)
+        self.dynamics = StanceDynamics(walker, torque)
         self.n = self.dynamics.n
         self.settings = (max_step_time, samples, 0.0, rtol, atol)
 
     def step(self, x: np.ndarray) -> Step:
-        return _step(self.dynamics, x[: self.n], x[self.n:], *self.settings)
+        return step_from(self.dynamics, x[: self.n], x[self.n:], *self.settings)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         return self.step(x).state_after_strike
@@ -157,8 +157,8 @@ def poincare_map(walker: Walker, q: ArrayLike, v: ArrayLike, torque: TorqueLaw |
                  max_step_time: float = MAX_STEP_TIME, rtol: float = RTOL,
                  atol: float = ATOL) -> tuple[np.ndarray, np.ndarray]:
     """The state just after the next heel strike, from (q, v); SolverError if the step fails."""
-    q, v = _check_state(walker, q, v)
-    _check_settings(max_step_time, 2, rtol, atol)
+    q, v = check_state(walker, q, v)
+    check_settings(max_step_time, 2, rtol, atol)
     x = _StepToStepMap(walker, torque, max_step_time, 2, rtol, atol)(np.concatenate([q, v]))
     return x[: q.size], x[q.size:]
 
@@ -171,8 +171,8 @@ def poincare_jacobian(walker: Walker, q: ArrayLike, v: ArrayLike, torque: Torque
 
     Entry i is perturbed by finite_difference_step * max(1, |x_i|).
     """
-    q, v = _check_state(walker, q, v)
-    _check_settings(max_step_time, 2, rtol, atol)
+    q, v = check_state(walker, q, v)
+    check_settings(max_step_time, 2, rtol, atol)
     _check_difference_step(finite_difference_step)
     step_map = _StepToStepMap(walker, torque, max_step_time, 2, rtol, atol)
     return step_map.jacobian(np.concatenate([q, v]), finite_difference_step)
@@ -195,8 +195,8 @@ def find_limit_cycle(walker: Walker, q0: ArrayLike, v0: ArrayLike, torque: Torqu
     raise the residual is halved (up to six times). SolverError when the guess cannot take a step
     or Newton does not reach `tolerance` within `max_iterations`.
     """
-    q0, v0 = _check_state(walker, q0, v0)
-    _check_settings(max_step_time, samples, rtol, atol)
+    q0, v0 = check_state(walker, q0, v0)
+    check_settings(max_step_time, samples, rtol, atol)
     step_map = _StepToStepMap(walker, torque, max_step_time, int(samples), rtol, atol)
     x, residual, iterations, jacobian, multipliers = _shoot(
         step_map, np.concatenate([q0, v0]), tolerance, max_iterations, finite_difference_step,
@@ -252,9 +252,9 @@ def find_stride_cycle(walkers: Sequence[Walker], q0: ArrayLike, v0: ArrayLike,
     if len(sizes) != 1:
         raise ProblemError(f"find_stride_cycle: the walkers' states differ in size ({sorted(sizes)}); the heel "
                            "strike of each must land in the next one's coordinates")
-    q0, v0 = _check_state(walkers[0], q0, v0)
+    q0, v0 = check_state(walkers[0], q0, v0)
     for limit in limits:
-        _check_settings(limit, samples, rtol, atol)
+        check_settings(limit, samples, rtol, atol)
     stride_map = _StrideMap(walkers, torques, limits, int(samples), rtol, atol)
     x, residual, iterations, jacobian, multipliers = _shoot(
         stride_map, np.concatenate([q0, v0]), tolerance, max_iterations, finite_difference_step,

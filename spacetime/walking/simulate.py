@@ -132,7 +132,7 @@ class _StepFailed(SolverError):
         self.status = status
 
 
-class _Dynamics:
+class StanceDynamics:
     """Numeric single-stance dynamics and the kinematics the events need, for one walker."""
 
     def __init__(self, walker: Walker, torque: TorqueLaw | None):
@@ -199,7 +199,8 @@ def _event(function: Callable[[np.ndarray], float], direction: float, t0: float,
     return event
 
 
-def _check_state(walker: Walker, q: ArrayLike, v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def check_state(walker: Walker, q: ArrayLike, v: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """(q, v) as flat float arrays of the walker's sizes, finite and within bounds; ProblemError if not."""
     q = np.asarray(q, dtype=float).ravel()
     v = np.asarray(v, dtype=float).ravel()
     if q.shape != (walker.model.nq,) or v.shape != (walker.model.nv,):
@@ -220,7 +221,8 @@ def _whole(value) -> bool:
         return False
 
 
-def _check_settings(max_step_time: float, samples: int, rtol: float, atol: float) -> None:
+def check_settings(max_step_time: float, samples: int, rtol: float, atol: float) -> None:
+    """Refuse integration settings that cannot work (a non-positive duration or tolerance, < 2 samples)."""
     if not (math.isfinite(max_step_time) and max_step_time > 0):
         raise ProblemError(f"max_step_time must be a positive duration in s, got {max_step_time}")
     if not _whole(samples) or samples < 2:
@@ -234,7 +236,7 @@ def _degrees(values: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:.3f}" for x in np.degrees(values)) + "]"
 
 
-def _integrate_step(dynamics: _Dynamics, q: np.ndarray, v: np.ndarray, max_step_time: float,
+def _integrate_step(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float,
                     rtol: float, atol: float):
     """Integrate from (q, v) to the next heel strike; returns (segments, strike time, pre-impact y)."""
     from scipy.integrate import solve_ivp  # SciPy imported where used: `import spacetime` stays fast
@@ -298,13 +300,14 @@ def simulate_step(walker: Walker, q: ArrayLike, v: ArrayLike, torque: TorqueLaw 
     The error message says how (a fall, no heel strike within `max_step_time`, no lift-off of the
     trailing foot, or the integrator giving up) and where.
     """
-    q, v = _check_state(walker, q, v)
-    _check_settings(max_step_time, samples, rtol, atol)
-    return _step(_Dynamics(walker, torque), q, v, max_step_time, int(samples), start_time, rtol, atol)
+    q, v = check_state(walker, q, v)
+    check_settings(max_step_time, samples, rtol, atol)
+    return step_from(StanceDynamics(walker, torque), q, v, max_step_time, int(samples), start_time, rtol, atol)
 
 
-def _step(dynamics: _Dynamics, q: np.ndarray, v: np.ndarray, max_step_time: float, samples: int,
-          start_time: float, rtol: float, atol: float) -> Step:
+def step_from(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float, samples: int,
+              start_time: float, rtol: float, atol: float) -> Step:
+    """One step of checked (q, v) under prepared dynamics (`simulate_step` checks and prepares them)."""
     n = dynamics.n
     segments, period, y_strike = _integrate_step(dynamics, q, v, max_step_time, rtol, atol)
     q_before, v_before = y_strike[:n].copy(), y_strike[n:].copy()
@@ -339,21 +342,21 @@ def simulate(walker: Walker, q0: ArrayLike, v0: ArrayLike, steps: int, torque: T
     torques (N m), t being the time since the step began; None: a passive walker. The result never
     raises for a fall: check `status` (or call `raise_for_status()`).
     """
-    q0, v0 = _check_state(walker, q0, v0)
+    q0, v0 = check_state(walker, q0, v0)
     if not _whole(steps) or steps < 1:
         raise ProblemError(f"steps must be a positive integer, got {steps}")
     check_bound("simulate", "steps", steps, MAX_SIMULATION_STEPS)
-    _check_settings(max_step_time, samples, rtol, atol)
+    check_settings(max_step_time, samples, rtol, atol)
     # Each step keeps its samples of t, q and v (and the dense output while it is integrated).
     check_memory("simulate", f"{int(steps)} steps of {int(samples)} samples",
                  4 * 8.0 * int(steps) * int(samples) * (1 + 2 * walker.model.nv))
-    dynamics = _Dynamics(walker, torque)
+    dynamics = StanceDynamics(walker, torque)
     taken: list[Step] = []
     q, v, t = q0, v0, 0.0
     status, message = Status.COMPLETED, f"{int(steps)} steps taken"
     for index in range(int(steps)):
         try:
-            step = _step(dynamics, q, v, max_step_time, int(samples), t, rtol, atol)
+            step = step_from(dynamics, q, v, max_step_time, int(samples), t, rtol, atol)
         except _StepFailed as failure:
             status, message = failure.status, f"step {index + 1} of {int(steps)}: {failure}"
             break
