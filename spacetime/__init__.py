@@ -38,7 +38,7 @@ _PUBLIC = {
 }
 # attribute -> the module or package it names: the vocabulary of the layout
 NAMESPACES = {
-    "model": "spacetime.model", "problem": "spacetime.problem", "constraints": "spacetime.problem.constraints",
+    "model": "spacetime.model", "problem": "spacetime.problem", "constraints": "spacetime.constraints",
     "objectives": "spacetime.problem.objectives", "transcriptions": "spacetime.transcriptions",
     "nlp": "spacetime.nlp", "solvers": "spacetime.solvers", "io": "spacetime.io", "views": "spacetime.views",
     "walking": "spacetime.walking", "studies": "spacetime.studies", "cli": "spacetime.cli",

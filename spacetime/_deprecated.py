@@ -11,14 +11,15 @@ import importlib
 import importlib.abc
 import importlib.util
 import sys
+import types
 import warnings
 
 # namespace -> the names of 0.1's top level that now live there (and not at the top any more)
 MOVED_NAMES = {
     "spacetime.constraints": ("BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum",
-        "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition", "HeelStrike",
+        "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition",
         "JointRange", "JointVelocityRange", "LengtheningVelocityLimit", "MirrorSymmetric", "Periodicity", "Rest",
-        "SegmentAngleRange", "SegmentAngularVelocityRange", "SwingFootClearance", "TorqueRange", "UrdfJointLimits"),
+        "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits"),
     "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
         "simulation_results", "solution_results", "write_opensim_motion"),
@@ -39,10 +40,10 @@ MOVED_NAMES = {
     "spacetime.transcriptions": ("BSpline", "DiscretisationError", "FiniteDifferences", "HermiteSimpson",
         "MultipleShooting", "Nodes", "Trapezoidal", "discretisation_error", "node_fractions", "reintegrate"),
     "spacetime.views": ("LiveView", "animation_html", "live_view", "report_html"),
-    "spacetime.walking": ("LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability", "Walker",
-        "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
-        "heel_strike_report", "linear_walker_guess", "period_doubling_slope", "period_one_branch", "poincare_map",
-        "seed_forward_run", "slope_gravity", "stride_stability"),
+    "spacetime.walking": ("HeelStrike", "LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability",
+        "SwingFootClearance", "Walker", "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle",
+        "floquet_multipliers", "heel_strike_report", "linear_walker_guess", "period_doubling_slope",
+        "period_one_branch", "poincare_map", "seed_forward_run", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
 
@@ -96,6 +97,32 @@ ALIASES = {
     "spacetime.objectives": "spacetime.problem.objectives",
 }
 
+# Names that moved out of a namespace (not deprecated itself) into another, still read from the old
+# one for this release with a DeprecationWarning: the walker's constraints went to spacetime.walking.
+MOVED_OUT = {
+    "spacetime.constraints": {"HeelStrike": "spacetime.walking", "SwingFootClearance": "spacetime.walking"},
+}
+
+
+class _Namespace(types.ModuleType):
+    """A namespace path (`spacetime.constraints`) standing for its package (every attribute is the
+    package's), plus the names that moved out of it (MOVED_OUT), each with a DeprecationWarning."""
+
+    def __init__(self, name: str, package: types.ModuleType, moved: dict[str, str]):
+        super().__init__(name, package.__doc__)
+        self.__dict__["_package"], self.__dict__["_moved"] = package, moved
+
+    def __getattr__(self, attribute: str):
+        home = self._moved.get(attribute)
+        if home is None:
+            return getattr(self._package, attribute)
+        warnings.warn(f"{self.__name__}.{attribute} is deprecated: use {home}.{attribute} (spacetime 0.2 moved it)",
+                      DeprecationWarning, stacklevel=2)
+        return getattr(importlib.import_module(home), attribute)
+
+    def __dir__(self) -> list[str]:
+        return sorted({*dir(self._package), *self._moved})
+
 
 def moved_name(name: str):
     """The object an old top-level name stood for, with a DeprecationWarning; None if it is not one."""
@@ -117,7 +144,9 @@ class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def create_module(self, spec):
         if spec.name in ALIASES:
-            return importlib.import_module(ALIASES[spec.name])
+            package = importlib.import_module(ALIASES[spec.name])
+            moved = MOVED_OUT.get(spec.name)
+            return _Namespace(spec.name, package, moved) if moved else package
         new = MOVED_MODULES[spec.name]
         warnings.warn(f"the module {spec.name} is deprecated: use {new} (spacetime 0.2 moved it)",
                       DeprecationWarning, stacklevel=2)

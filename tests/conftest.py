@@ -68,7 +68,7 @@ def small_walk(walker):
     """transcription -> the periodic downhill walk with the fewest modules that pin the gait down."""
     def build(transcription) -> st.Problem:
         return st.Problem(walker=walker, transcription=transcription, name="walk",
-                          constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity(), st.constraints.HeelStrike(),
-                                       st.constraints.SwingFootClearance()],
+                          constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.walking.HeelStrike(),
+                                       st.walking.SwingFootClearance()],
                           objectives=[st.objectives.TorqueSquared()])
     return build

@@ -36,8 +36,8 @@ def downhill_walk(walker, transcription, actuated=None):
         walker=walker, transcription=transcription, actuated=actuated, name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
-                     st.constraints.SwingFootClearance()],
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.walking.HeelStrike(0.05),
+                     st.walking.SwingFootClearance()],
         objectives=[st.objectives.TorqueSquared()])
 
 
@@ -147,8 +147,8 @@ def test_an_infeasible_problem_names_its_violated_constraints(walker):
     0.17 m at most): IPOPT fails and the solution lists the violated blocks by module and node."""
     problem = st.Problem(
         walker=walker, transcription=st.transcriptions.Trapezoidal(20), name="cramped",
-        constraints=[st.constraints.JointRange("hip_joint", math.radians(-10), math.radians(10)), st.constraints.Periodicity(),
-                     st.constraints.HeelStrike(min_step_length=0.5)],
+        constraints=[st.constraints.JointRange("hip_joint", math.radians(-10), math.radians(10)), st.constraints.Periodicity("heel_strike"),
+                     st.walking.HeelStrike(min_step_length=0.5)],
         objectives=[st.objectives.TorqueSquared()])
     solution = st.solve(problem, seed_guess(problem, 5, 15), progress=False)
     assert not solution.success

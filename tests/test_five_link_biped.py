@@ -214,7 +214,7 @@ def spacetime_step(nodes: int, transcription=None):
     joints = ["stance_knee", "stance_hip", "swing_hip", "swing_knee"]
     links = ["stance_shank", "stance_thigh", "torso", "swing_thigh", "swing_shank"]
     constraints = [st.constraints.Duration(STEP_TIME, STEP_TIME), st.constraints.Periodicity("heel_strike"),
-                   st.constraints.HeelStrike(step_length=STEP_LENGTH),
+                   st.walking.HeelStrike(step_length=STEP_LENGTH),
                    st.constraints.JointRange("stance_knee", upper=0.0), st.constraints.JointRange("swing_knee", lower=0.0)]
     constraints += [st.constraints.SegmentAngleRange(link, -np.pi / 2, np.pi / 2) for link in links]
     constraints += [st.constraints.SegmentAngularVelocityRange(link, -RATE_LIMIT, RATE_LIMIT) for link in links]

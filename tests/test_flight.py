@@ -83,11 +83,11 @@ def test_invariants_hold_on_a_rigid_free_flight_and_measure_departures(leg):
     t = np.linspace(0, duration, n)
     start = (np.array([0.1, 0.0, 0.6]), np.array([1.2, 0.0, 2.0]), 0.3, -1.5)
     q, v = _rigid_flight(leg, t, *start)
-    assert np.abs(_residual(leg, flight.BallisticCenterOfMass(), q, v, duration)).max() < 1e-9
-    assert np.abs(_residual(leg, flight.ConservedAngularMomentum(), q, v, duration)).max() < 1e-9
+    assert np.abs(_residual(leg, st.constraints.BallisticCenterOfMass(), q, v, duration)).max() < 1e-9
+    assert np.abs(_residual(leg, st.constraints.ConservedAngularMomentum(), q, v, duration)).max() < 1e-9
 
     q, v = _rigid_flight(leg, t, *start, g=0.9 * G)
-    rows = _residual(leg, flight.BallisticCenterOfMass(), q, v, duration).reshape(n - 1, 4)  # x, z, x', z'
+    rows = _residual(leg, st.constraints.BallisticCenterOfMass(), q, v, duration).reshape(n - 1, 4)  # x, z, x', z'
     np.testing.assert_allclose(rows[:, 1], 0.1 * G * t[1:] ** 2 / 2, atol=1e-9)
     np.testing.assert_allclose(rows[:, 3], 0.1 * G * t[1:], atol=1e-9)
     np.testing.assert_allclose(rows[:, [0, 2]], 0, atol=1e-9)
@@ -96,16 +96,16 @@ def test_invariants_hold_on_a_rigid_free_flight_and_measure_departures(leg):
     q, v = _rigid_flight(leg, t, *start, alpha=alpha)
     data = leg.pinocchio.createData()
     inertia = pin.ccrba(leg.pinocchio, data, q[:, 0], np.zeros(leg.nv))[4, 2]  # about y, per unit pitch rate
-    rows = _residual(leg, flight.ConservedAngularMomentum(), q, v, duration)
+    rows = _residual(leg, st.constraints.ConservedAngularMomentum(), q, v, duration)
     np.testing.assert_allclose(rows, inertia * alpha * t[1:], rtol=1e-9)
 
 
 def test_modules_are_registered_and_refuse_contact_phases(leg):
     """Both modules are named in problem files; in a phase with contacts they say why not."""
-    assert isinstance(create({"module": "ballistic_center_of_mass"}, "constraint"), flight.BallisticCenterOfMass)
-    assert isinstance(create({"module": "conserved_angular_momentum"}, "constraint"), flight.ConservedAngularMomentum)
+    assert isinstance(create({"module": "ballistic_center_of_mass"}, "constraint"), st.constraints.BallisticCenterOfMass)
+    assert isinstance(create({"module": "conserved_angular_momentum"}, "constraint"), st.constraints.ConservedAngularMomentum)
     problem = st.Problem(model=leg, transcription=st.transcriptions.HermiteSimpson(nodes=4), contacts=[st.Contact("heel")],
-                         constraints=[flight.ConservedAngularMomentum()], objectives=[st.objectives.TorqueSquared()],
+                         constraints=[st.constraints.ConservedAngularMomentum()], objectives=[st.objectives.TorqueSquared()],
                          name="stance")
     guess = st.Guess(q=np.repeat(st.jump.crouch(leg)[:, None], 7, axis=1), dt=0.05)
     with pytest.raises(st.ProblemError, match="conserved_angular_momentum holds only in flight, and this phase has "

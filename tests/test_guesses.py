@@ -32,6 +32,7 @@ PROBLEM = textwrap.dedent("""\
 
     [[constraints]]
     module = "periodicity"
+    transition = "heel_strike"
 
     [[constraints]]
     module = "heel_strike"

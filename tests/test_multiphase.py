@@ -30,9 +30,9 @@ SHORT = 0.97  # the left leg's length (m) in the discrepancy tests; the right le
 def walk_phase(walker, name, retraction=0.0, nodes=NODES, periodic=False):
     """One step of the seed's walk (Hermite-Simpson, integral of squared torques)."""
     constraints = [st.constraints.JointRange("root_joint", -1.5, 1.5), st.constraints.JointRange("hip_joint", -1.5, 1.5),
-                   st.constraints.Duration(0.1, 1.0), st.constraints.HeelStrike(0.05), st.constraints.SwingFootClearance(retraction)]
+                   st.constraints.Duration(0.1, 1.0), st.walking.HeelStrike(0.05), st.walking.SwingFootClearance(retraction)]
     if periodic:
-        constraints.append(st.constraints.Periodicity())
+        constraints.append(st.constraints.Periodicity("heel_strike"))
     return st.Problem(constraints=constraints, objectives=[st.objectives.TorqueSquared(integral=True)],
                       transcription=st.transcriptions.HermiteSimpson(nodes), walker=walker, name=name)
 
@@ -337,4 +337,4 @@ def test_errors_before_solving():
         problem.build([st.walking.linear_walker_guess(problem.phases[0].problem, 0.3, 1.0),
                        st.Guess(q=np.zeros((2, 5)), dt=0.1)])
     with pytest.raises(ProblemError, match="swing_foot_clearance: retraction must be a non-negative length"):
-        st.constraints.SwingFootClearance(-0.01)
+        st.walking.SwingFootClearance(-0.01)

@@ -35,11 +35,11 @@ def python_stride():
     the left leg 3% short, the short stance's swing foot allowed 0.03 m below the slope."""
     def step(walker, name, retraction=0.0):
         return st.Problem(walker=walker, name=name, transcription=st.transcriptions.HermiteSimpson(15),
-                          constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.HeelStrike(0.05), st.constraints.SwingFootClearance(retraction)],
+                          constraints=[st.constraints.Duration(0.1, 1.0), st.walking.HeelStrike(0.05), st.walking.SwingFootClearance(retraction)],
                           objectives=[st.objectives.TorqueSquared(integral=True)])
 
     one = step(st.walking.Walker.compass(), "one-step")
-    one.constraints.append(st.constraints.Periodicity())
+    one.constraints.append(st.constraints.Periodicity("heel_strike"))
     passive = st.solve_multistart(one, st.walking.linear_walker_guess(one, math.radians(30), math.radians(90)), progress=False)
     walkers = st.walking.Walker.compass_pair(discrepancy())
     stride = MultiphaseProblem([Phase(step(walkers[0], "left", retraction=0.03)), Phase(step(walkers[1], "right"))],
@@ -290,6 +290,7 @@ def test_solution_guess_is_another_files_solution_on_this_mesh(tmp_path):
 
         [[constraints]]
         module = "periodicity"
+        transition = "heel_strike"
 
         [[constraints]]
         module = "heel_strike"

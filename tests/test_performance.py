@@ -49,8 +49,8 @@ def downhill_walk(transcription):
         walker=st.walking.Walker.compass(slope=0.0525), transcription=transcription, name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -math.pi / 2, math.pi / 2),
                      st.constraints.JointRange("hip_joint", -math.pi / 2, math.pi / 2),
-                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
-                     st.constraints.SwingFootClearance()],
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.walking.HeelStrike(0.05),
+                     st.walking.SwingFootClearance()],
         objectives=[st.objectives.TorqueSquared()])
 
 

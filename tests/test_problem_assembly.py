@@ -66,7 +66,8 @@ def test_unknown_joint_in_a_module_names_the_joints():
     walker = Walker.compass()
     problem = Problem(walker=walker, constraints=[JointRange("knee", -1, 1)], objectives=[TorqueSquared()],
                       transcription=FiniteDifferences(10))
-    with pytest.raises(st.ModelError, match="no joint 'knee'; joints: root_joint, hip_joint"):
+    # a ProblemError naming the module, with the model's own words for what it has
+    with pytest.raises(st.ProblemError, match="^joint_range: .*no joint 'knee'; joints: root_joint, hip_joint$"):
         problem.build(linear_walker_guess(problem, 0.3, 1.0))
 
 

@@ -26,8 +26,8 @@ def python_downhill_walk(nodes: int, slope: float = 0.0525) -> tuple[st.Problem,
         walker=walker, transcription=st.transcriptions.Trapezoidal(nodes), name="downhill-walk",
         constraints=[st.constraints.JointRange("root_joint", -degrees(90), degrees(90)),
                      st.constraints.JointRange("hip_joint", -degrees(90), degrees(90)),
-                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
-                     st.constraints.SwingFootClearance()],
+                     st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.walking.HeelStrike(0.05),
+                     st.walking.SwingFootClearance()],
         objectives=[st.objectives.TorqueSquared()])
     return problem, st.walking.linear_walker_guess(problem, degrees(30), degrees(90))
 

@@ -147,8 +147,8 @@ def test_a_broken_entry_point_is_one_line(tmp_path, monkeypatch):
     ('"pkg:"', ["pkg"], r"module 'pkg:': expected 'package.module:Class'"),
     ('"spacetime.problem.modules:Module"', (), r"would import 'spacetime.problem.modules'"),
     ('"spacetime.problem.modules:Module"', ["spacetime"], r"'spacetime.problem.modules:Module' is not a usable module: a module is a "
-                                                  r"dataclass subclass of spacetime.Module with a name and kind"),
-    ('"spacetime.problem.constraints:_JointQuantityRange"', ["spacetime"], r"is not a usable module"),
+                                                  r"dataclass subclass of spacetime.Constraint or spacetime.Objective with a name"),
+    ('"spacetime.problem.constraints.base:JointQuantityRange"', ["spacetime"], r"is not a usable module"),
     ('"os:path"', ["os"], r"'os:path' is not a spacetime Module subclass"),
     ('"no_such_module_xyz:Effort"', ["no_such_module_xyz"], r"cannot be imported: ModuleNotFoundError"),
     ('"broken_syntax_xyz:Effort"', ["broken_syntax_xyz"], r"cannot be imported: SyntaxError: "),

@@ -22,8 +22,8 @@ def walker():
 
 def small_walk(walker, objectives=None):
     return st.Problem(walker=walker, transcription=st.transcriptions.Trapezoidal(20), name="small-walk",
-                      constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.constraints.HeelStrike(0.05),
-                                   st.constraints.SwingFootClearance()],
+                      constraints=[st.constraints.Duration(0.1, 1.0), st.constraints.Periodicity("heel_strike"), st.walking.HeelStrike(0.05),
+                                   st.walking.SwingFootClearance()],
                       objectives=objectives or [st.objectives.TorqueSquared()])
 
 

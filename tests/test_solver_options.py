@@ -55,6 +55,7 @@ SMALL = textwrap.dedent(f"""
 
     [[constraints]]
     module = "periodicity"
+    transition = "heel_strike"
 
     [[objectives]]
     module = "torque_squared"

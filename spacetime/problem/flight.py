@@ -1,13 +1,14 @@
-"""The invariants of a flight phase, as constraints: what the continuous dynamics keep exactly.
+"""The invariants of a flight phase: what the continuous dynamics keep exactly.
 
 With no contact, gravity is the only external force: the whole body's centre of mass follows the
 ballistic parabola c(t) = c0 + c'0 t + g t^2 / 2 and the angular momentum about it is constant.
 A transcription imposes Newton's laws only at its nodes (the floating base's rows of the torque
 are zero there, so c'' = g and L' = 0 at every node), and an optimizer can move the joints so
 violently between the nodes that the transcription's error there lends the body momentum it
-cannot have (a longer flight for a cheaper take-off). These modules impose the invariants
-themselves at every node, in closed form from the phase's first node, which removes that loophole
-without biasing the answer: every motion of the continuous dynamics satisfies them.
+cannot have (a longer flight for a cheaper take-off). The constraints `ballistic_center_of_mass`
+and `conserved_angular_momentum` (spacetime.constraints) impose the invariants themselves at every
+node, in closed form from the phase's first node, which removes that loophole without biasing the
+answer: every motion of the continuous dynamics satisfies them. This file holds what they compute.
 
 `centroidal_angular_momentum(model)`: (q, v) -> the angular momentum about the centre of mass
 (world axes), written from each joint's body (Pinocchio's per-joint inertias, their placements
@@ -16,14 +17,11 @@ and velocities), checked against `pinocchio.computeCentroidalMomentum` in the te
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi
 import numpy as np
 import pinocchio as pin
 
 from spacetime.errors import ProblemError
-from spacetime.problem.modules import Module, register
 
 
 def centroidal_angular_momentum(model) -> casadi.Function:
@@ -47,7 +45,7 @@ def centroidal_angular_momentum(model) -> casadi.Function:
     return casadi.Function("centroidal_angular_momentum", [q, v], [total], ["q", "v"], ["L"])
 
 
-def _moving_rows(function: casadi.Function, model, label: str) -> list[int]:
+def moving_rows(function: casadi.Function, model, label: str) -> list[int]:
     """The rows of function(q, v) that are not identically zero (a planar model's momentum about x
     and z, its centre of mass along y): constraining 0 = 0 would make the Jacobian rank-deficient."""
     rng = np.random.default_rng(3)
@@ -58,56 +56,11 @@ def _moving_rows(function: casadi.Function, model, label: str) -> list[int]:
     return rows
 
 
-def _check_floating(problem, label: str) -> None:
+def check_flight(problem, label: str) -> None:
+    """ProblemError if the problem's phase has contacts: a flight invariant holds only without them."""
     if getattr(problem, "contacts", None):
         raise ProblemError(f"{problem.name}: {label} holds only in flight, and this phase has contacts "
                            f"({', '.join(c.frame for c in problem.contacts)})")
-
-
-@register
-@dataclass(frozen=True)
-class BallisticCenterOfMass(Module):
-    """In flight, the centre of mass at every node is where the parabola from the first node puts
-    it: c(t) = c0 + c'0 t + g t^2 / 2 and c'(t) = c'0 + g t (g the model's gravity vector)."""
-
-    name = "ballistic_center_of_mass"
-    kind = "constraint"
-    mx_ready = True
-
-    def add(self, problem, nodes, nlp):
-        _check_floating(problem, self.name)
-        model = problem.model
-        q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
-        state = casadi.Function("com_state", [q, v], [casadi.vertcat(*model.center_of_mass(q, v))])
-        positions = [r for r in _moving_rows(state, model, self.name) if r < 3]
-        rows = positions + [3 + r for r in positions]  # each moving coordinate and its velocity
-        com = state.map(nodes.n)(nodes.q, nodes.v)
-        t = nodes.time - nodes.time[0]  # (1, n)
-        g = casadi.DM(model.gravity)
-        c0, c0_velocity = com[0:3, 0], com[3:6, 0]
-        ones = np.ones((1, nodes.n))
-        expected = casadi.vertcat(c0 @ ones + c0_velocity @ t + g @ (t ** 2) / 2, c0_velocity @ ones + g @ t)
-        gap = com - expected
-        nlp.constrain(self.name, casadi.vertcat(*[gap[r, 1:] for r in rows]), nodes=range(1, nodes.n))
-
-
-@register
-@dataclass(frozen=True)
-class ConservedAngularMomentum(Module):
-    """In flight, the angular momentum about the centre of mass at every node equals the first
-    node's (`centroidal_angular_momentum`; a planar model's only moving row is about y)."""
-
-    name = "conserved_angular_momentum"
-    kind = "constraint"
-    mx_ready = True
-
-    def add(self, problem, nodes, nlp):
-        _check_floating(problem, self.name)
-        momentum = centroidal_angular_momentum(problem.model)
-        rows = _moving_rows(momentum, problem.model, self.name)
-        L = momentum.map(nodes.n)(nodes.q, nodes.v)
-        gap = L[:, 1:] - L[:, 0] @ np.ones((1, nodes.n - 1))
-        nlp.constrain(self.name, casadi.vertcat(*[gap[r, :] for r in rows]), nodes=range(1, nodes.n))
 
 
 def pinocchio_flight_invariants(model, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -17,15 +17,22 @@ an integer is not a float, an array has the declared length; an angle may be giv
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 import importlib
 import math
 import sys
 import typing
+import warnings
 from collections.abc import Collection
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from spacetime._lazy import lazy_module
+
 from spacetime.errors import ProblemError
+
+casadi = lazy_module("casadi")  # for the objectives' integrals; reading a problem file does not need it
 
 REGISTRY: dict[str, type[Module]] = {}
 
@@ -36,11 +43,41 @@ ENTRY_POINT_GROUP = "spacetime.modules"  # installed distributions' modules, usa
 KINDS = ("constraint", "objective")
 
 
-class Module:
-    """Base of constraint and objective modules."""
+class _ModuleType(abc.ABCMeta):
+    """The type of module classes: gives them `kind`, read-only and derived from the base."""
+
+    @property
+    def kind(cls) -> str:
+        """"constraint" or "objective", from the base the class derives from ("" for neither)."""
+        if issubclass(cls, Constraint):
+            return "constraint"
+        if issubclass(cls, Objective):
+            return "objective"
+        return ""
+
+
+# What a module may need of a problem (`Module.needs`), with the words a skipped case prints: the
+# factory test (tests/test_factory.py) picks a model and parameters that fit, or says why it skips.
+NEEDS = {
+    "walker": "a walker system (ground, feet, heel strike)",
+    "joint": "a one-DoF joint, its parameter `joint`",
+    "frame": "a frame of the model, its parameter `frame` (or `link`)",
+    "floating_base": "a floating base (free-flyer or planar root)",
+    "flight": "a phase without contacts",
+    "mirror": "a model that is its own left/right mirror image",
+}
+
+
+class Module(metaclass=_ModuleType):
+    """Common base of the constraint and objective modules: derive from `Constraint` or
+    `Objective`, which say what the module adds (its `kind`).
+
+    A module is a frozen dataclass with a registered `name` and `add(problem, nodes, nlp)`. 0.1's
+    modules derived from Module and set `kind = "constraint"` or `"objective"` themselves; they
+    still work for this release (they count as a Constraint or an Objective) with a
+    DeprecationWarning."""
 
     name: ClassVar[str] = ""
-    kind: ClassVar[str] = ""  # "constraint" or "objective"
     # True when `add` works on casadi.MX node quantities as well as SX (no casadi.SX(...)
     # constructors, no derivatives with respect to slices of decisions, sparse constant matrices):
     # then the problem can be built with MX, whose per-node functions are differentiated once.
@@ -50,27 +87,139 @@ class Module:
     # reaches the problem's bound (`Problem.lower_bound`, `spacetime.solvers.solver.solve_multistart`): a
     # certified global optimum. None (the default): unknown, and every start runs.
     lower_bound: ClassVar = None
+    # What the module needs of a problem, keys of `NEEDS` ("walker", "joint", "frame", ...).
+    needs: ClassVar[tuple[str, ...]] = ()
+
+    def __init_subclass__(cls, **options):
+        super().__init_subclass__(**options)
+        declared = cls.__dict__.get("kind")
+        if declared is None:
+            return
+        base = {"constraint": globals().get("Constraint"), "objective": globals().get("Objective")}.get(declared)
+        if base is None or not isinstance(declared, str):
+            return  # not a kind; `register` names the problem
+        if type(cls).kind not in ("", declared):
+            raise ProblemError(f"module class {cls.__name__} derives from {type(cls).kind.title()} and "
+                               f"declares kind {declared!r}; drop the kind (the base says it)")
+        if type(cls).kind == "":  # 0.1's way: a Module that says its kind
+            warnings.warn(f"module class {cls.__name__}: setting kind = {declared!r} on a Module subclass "
+                          f"is deprecated; derive from spacetime.{base.__name__} instead (spacetime 0.2)",
+                          DeprecationWarning, stacklevel=3)
+            base.register(cls)
+
+    @property
+    def kind(self) -> str:
+        """"constraint" or "objective" (read-only: the module's base says it)."""
+        return type(self).kind
 
     def add(self, problem, nodes, nlp) -> None:  # pragma: no cover - interface
         raise NotImplementedError
 
 
 class Constraint(Module):
-    """Base of constraint modules: `add` puts constraint blocks (equalities or bounds) into the NLP."""
+    """Base of constraint modules: `add` puts constraint blocks (equalities or bounds) into the NLP
+    with `nlp.constrain(label, expression, lower, upper, nodes=...)`, each block labelled by the
+    module (its `name`, and what it applies to: "joint_range(hip)") and its nodes."""
 
-    kind: ClassVar[str] = "constraint"
 
-
+@dataclass(frozen=True)
 class Objective(Module):
-    """Base of objective modules: `add` puts weighted terms into the NLP's objective."""
+    """Base of objective modules: a term of the cost, `weight` times a quantity.
 
-    kind: ClassVar[str] = "objective"
+    A term that is a time integral gives its integrand, `integrand(problem, nodes)`, rows by
+    dynamics nodes (`integrand_nodes = "all"`: by every node, for a quantity known at every node);
+    `add` integrates it by the transcription's quadrature (`Nodes.integral`, or
+    `motion_integral`), sums its rows and puts `weight` times that into the NLP, labelled
+    `label()`. A term that is not an integral (a duration, an endpoint value) overrides `add`.
+
+    `weight` is keyword-only, after each module's own parameters, so that positional arguments
+    stay the module's; it is checked non-negative on construction (`check_weight`)."""
+
+    weight: float = field(default=1.0, kw_only=True)
+    integrand_nodes: ClassVar[str] = "dynamics"  # or "all"
+
+    def __post_init__(self):
+        check_weight(self.name, self.weight)
+
+    def label(self) -> str:
+        """The term's name in the NLP: the module's name, with what it applies to where that helps."""
+        return self.name
+
+    def integrand(self, problem, nodes):  # pragma: no cover - interface
+        """The quantity integrated over time: (rows, dynamics nodes), or (rows, every node) with
+        `integrand_nodes = "all"`; its rows are summed."""
+        raise NotImplementedError(f"objective {self.name}: give `integrand` or override `add`")
+
+    def add(self, problem, nodes, nlp) -> None:
+        values = self.integrand(problem, nodes)
+        integral = nodes.integral(values) if self.integrand_nodes == "dynamics" else motion_integral(nodes, values)
+        nlp.minimize(self.label(), self.weight * casadi.sum1(integral))
+
+
+# --- helpers modules share ----------------------------------------------------------------------------
+def check_weight(module: str, weight) -> None:
+    """ProblemError unless `weight` is a finite non-negative number (an objective's weight)."""
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)) or not weight >= 0 or not math.isfinite(weight):
+        raise ProblemError(f"{module}: weight must be a non-negative number, got {weight!r}")
+
+
+def check_range(module: str, lower: float, upper: float) -> None:
+    """ProblemError unless lower and upper are numbers with lower <= upper (a range's bounds)."""
+    if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in (lower, upper)):
+        raise ProblemError(f"{module}: lower and upper must be numbers, got {lower!r} and {upper!r}")
+    if math.isnan(lower) or math.isnan(upper) or lower > upper:
+        raise ProblemError(f"{module}: lower {lower} must not be above upper {upper}")
+
+
+END_NODES = ("initial", "final")
+
+
+def check_end_node(module: str, node: str) -> None:
+    """ProblemError unless `node` is "initial" or "final" (a module that acts at one end)."""
+    if node not in END_NODES:
+        raise ProblemError(f"{module}: node must be 'initial' or 'final', got {node!r}")
+
+
+def end_node(nodes, node: str) -> int:
+    """The index of the first ("initial") or last ("final") node."""
+    return 0 if node == "initial" else nodes.n - 1
+
+
+def joint_rows(module: str, problem, joints, of: str = "actuated") -> list[int]:
+    """Velocity indices of the named joints (None: every actuated one), refusing joints that are not
+    actuated (`of="actuated"`) or not one-DoF joints of the model (`of="model"`), naming the choices."""
+    model = problem.model
+    choices = list(problem.actuated) if of == "actuated" else [
+        j for j in model.joint_names if model.pinocchio.joints[model.joint_id(j)].nv == 1]
+    chosen = list(choices if joints is None else joints)
+    unknown = [j for j in chosen if j not in choices]
+    if unknown:
+        which = "actuated joints" if of == "actuated" else "one-DoF joints of the model"
+        raise ProblemError(f"{module}: {unknown} are not {which}; choose among {', '.join(choices)}")
+    return [model.velocity_index(j) for j in chosen]
+
+
+def motion_integral(nodes, values):
+    """The time integral of a quantity known at every node, (rows, n) -> (rows, 1): the
+    transcription's own quadrature when Newton's laws hold at every node (Simpson's for
+    Hermite-Simpson), else the trapezoidal rule over all the nodes (finite differences, whose
+    dynamics nodes leave out the two ends)."""
+    # imported here: modules.py is read by problem files, before (and without) any transcription
+    from spacetime.transcriptions.transcription import node_shares
+
+    if len(nodes.dynamics_nodes) == nodes.n:
+        return nodes.integral(values)
+    return nodes.duration * casadi.mtimes(values, casadi.DM(node_shares(nodes.fractions)))
 
 
 def register(cls: type[Module]) -> type[Module]:
     """Class decorator: make a module available by its `name` in problem files."""
     if not cls.name or cls.kind not in KINDS:
-        raise ProblemError(f"module class {cls.__name__} needs a name and kind 'constraint' or 'objective'")
+        raise ProblemError(f"module class {cls.__name__} needs a name and to derive from spacetime.Constraint "
+                           "or spacetime.Objective")
+    unknown = [need for need in cls.needs if need not in NEEDS]
+    if unknown:
+        raise ProblemError(f"module class {cls.__name__}: unknown needs {unknown}; known: {', '.join(NEEDS)}")
     REGISTRY[cls.name] = cls
     return cls
 
@@ -158,8 +307,8 @@ def _checked(name: str, cls: Any) -> type[Module]:
         raise ProblemError(f"'{name}' is not a spacetime Module subclass")
     if not cls.name or cls.kind not in KINDS or not dataclasses.is_dataclass(cls):
         raise ProblemError(f"'{name}' is not a usable module: a module is a dataclass subclass of "
-                           f"spacetime.Module with a name and kind 'constraint' or 'objective' (got "
-                           f"name {cls.name!r}, kind {cls.kind!r}); known modules: {_known()}")
+                           f"spacetime.Constraint or spacetime.Objective with a name (got name {cls.name!r}, "
+                           f"kind {cls.kind!r}); known modules: {_known()}")
     return cls
 
 

@@ -14,7 +14,7 @@ from spacetime.problem.contacts import Contact, add_contacts, check_contacts
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, MAX_RATE, check_bound
 from spacetime.model.model import Model
-from spacetime.problem.modules import Module
+from spacetime.problem.modules import Constraint, Module, Objective
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.bspline import BSpline
 from spacetime.transcriptions.transcription import (FiniteDifferences, Guess, HermiteSimpson, MultipleShooting, Nodes,
@@ -51,9 +51,10 @@ class Problem:
             if joint not in one_dof:
                 raise ProblemError(f"{self.name}: actuated joint '{joint}' is not a one-DoF joint of the "
                                    f"model; joints: {', '.join(one_dof)}")
-        for module, kind in [(m, "constraint") for m in self.constraints] + [(m, "objective") for m in self.objectives]:
-            if not isinstance(module, Module) or module.kind != kind:
-                raise ProblemError(f"{self.name}: {module!r} is not a {kind} module")
+        for module, base in [(m, Constraint) for m in self.constraints] + [(m, Objective) for m in self.objectives]:
+            if not isinstance(module, base):
+                raise ProblemError(f"{self.name}: {module!r} is not a {base.__name__.lower()} module "
+                                   f"(a spacetime.{base.__name__})")
         check_contacts(self)
         if not self.objectives:
             raise ProblemError(f"{self.name}: no objective; add one, for example TorqueSquared()")

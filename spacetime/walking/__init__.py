@@ -1,11 +1,18 @@
 """Walking, one application on the generic core: the walker system (a biped on a slope with its
-heel strike), hybrid forward simulation, limit cycles and Floquet multipliers, the bifurcation diagram.
+heel strike), its constraint modules (`HeelStrike`, `SwingFootClearance`), hybrid forward
+simulation, limit cycles and Floquet multipliers, the bifurcation diagram.
 """
 
 from spacetime._lazy import lazy_exports
 
+# The walker's constraint modules register their names (heel_strike, swing_foot_clearance) for
+# problem files whenever walking is used; they are small and import only casadi.
+from spacetime.walking import heel_strike as _heel_strike, swing_foot_clearance as _swing_foot_clearance  # noqa: F401
+
 _PUBLIC = {
     "spacetime.walking.walker": ("Walker", "slope_gravity"),
+    "spacetime.walking.heel_strike": ("HeelStrike", "swing_foot_height_rate"),
+    "spacetime.walking.swing_foot_clearance": ("SwingFootClearance",),
     "spacetime.problem.problem": ("linear_walker_guess",),
     "spacetime.walking.simulate": ("Simulation", "Step", "heel_strike_report", "seed_forward_run"),
     "spacetime.walking.limit_cycle": (

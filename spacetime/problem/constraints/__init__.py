@@ -1,0 +1,33 @@
+"""The built-in constraint modules, one per file, each registered by its name for problem files.
+
+`from spacetime.constraints import JointRange` (or `st.constraints.JointRange`). What several
+of them share (a joint's or a segment's quantity within a range, placing a frame, the mirror map)
+is public in `spacetime.problem.constraints.base`, for modules written outside spacetime too. The
+walker's constraints (`HeelStrike`, `SwingFootClearance`) are in `spacetime.walking`.
+"""
+
+from spacetime.problem.constraints.ballistic_center_of_mass import BallisticCenterOfMass
+from spacetime.problem.constraints.center_of_mass_position import CenterOfMassPosition
+from spacetime.problem.constraints.conserved_angular_momentum import ConservedAngularMomentum
+from spacetime.problem.constraints.duration import Duration
+from spacetime.problem.constraints.fixed_state import FixedState
+from spacetime.problem.constraints.frame_above_ground import FrameAboveGround
+from spacetime.problem.constraints.frame_orientation import FrameOrientation
+from spacetime.problem.constraints.frame_position import FramePosition
+from spacetime.problem.constraints.joint_range import JointRange
+from spacetime.problem.constraints.joint_velocity_range import JointVelocityRange
+from spacetime.problem.constraints.lengthening_velocity_limit import LengtheningVelocityLimit
+from spacetime.problem.constraints.mirror_symmetric import MirrorSymmetric
+from spacetime.problem.constraints.periodicity import PERIODICITY_TRANSITIONS, Periodicity
+from spacetime.problem.constraints.rest import Rest
+from spacetime.problem.constraints.segment_angle_range import SegmentAngleRange
+from spacetime.problem.constraints.segment_angular_velocity_range import SegmentAngularVelocityRange
+from spacetime.problem.constraints.torque_range import TorqueRange
+from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
+
+__all__ = [
+    "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "Duration", "FixedState",
+    "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
+    "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
+    "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits",
+]

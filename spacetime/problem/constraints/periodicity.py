@@ -1,0 +1,59 @@
+"""Periodicity: the motion ends where it starts, through a transition map (identity, mirror, impact)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi
+
+from spacetime.errors import ProblemError
+from spacetime.model.mirror import TOLERANCE as MIRROR_TOLERANCE
+from spacetime.problem.constraints.base import model_mirror
+from spacetime.problem.modules import Constraint, register
+
+PERIODICITY_TRANSITIONS = ("heel_strike", "identity", "mirror")
+
+
+@register
+@dataclass(frozen=True)
+class Periodicity(Constraint):
+    """The last state, carried through a transition map, is the first state.
+
+    transition "identity" (the default): plain periodicity; "mirror": the model's left/right
+    mirror image (`spacetime.model.mirror_map`), moved back by `forward` (m) along x: a
+    half-stride, periodic modulo the mirror and a forward step; "heel_strike": the problem's
+    walker's impact and leg relabelling (no final state is given, only that it maps onto the
+    initial one; the problem needs a walker). Until 0.1 the default was "heel_strike": a walker's
+    problem says it now.
+    """
+
+    transition: str = "identity"
+    forward: float = 0.0  # m; "mirror" only
+    mirror_tolerance: float = MIRROR_TOLERANCE  # "mirror" only: the model's asymmetry allowed (see mirror_map)
+    name = "periodicity"
+    mx_ready = True
+
+    def __post_init__(self):
+        if self.transition not in PERIODICITY_TRANSITIONS:
+            raise ProblemError(f"{self.name}: transition must be one of {', '.join(PERIODICITY_TRANSITIONS)}, "
+                               f"got {self.transition!r}")
+        if isinstance(self.forward, bool) or not isinstance(self.forward, (int, float)) or not math.isfinite(self.forward):
+            raise ProblemError(f"{self.name}: forward must be a finite number (m), got {self.forward!r}")
+        if self.forward and self.transition != "mirror":
+            raise ProblemError(f"{self.name}: a forward step goes with transition 'mirror', not '{self.transition}'")
+
+    def add(self, problem, nodes, nlp):
+        q_end, v_end = nodes.q[:, -1], nodes.v[:, -1]
+        if self.transition == "heel_strike":
+            q_end, v_end = problem.require_walker(self.name).heel_strike(q_end, v_end)
+        elif self.transition == "mirror":
+            mirror = model_mirror(self.name, problem.model, self.mirror_tolerance)
+            q_end, v_end = mirror.transition(self.forward)(q_end, v_end)
+        gap_q = q_end - nodes.q[:, 0]
+        if problem.model.nq != problem.model.nv:
+            # On the Lie group (a free-flyer's quaternion): nv rows, none repeating the transcription's
+            # unit-norm row.
+            gap_q = problem.model.difference(nodes.q[:, 0], q_end)
+        gap = casadi.vertcat(gap_q, v_end - nodes.v[:, 0])
+        nlp.constrain(f"{self.name}({self.transition})", gap, nodes=[0])
