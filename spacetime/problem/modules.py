@@ -1,7 +1,12 @@
 """Constraint and objective modules: small objects with one job each, registered by name.
 
-A module is a dataclass with `add(problem, nodes, nlp)`, which reads node-wise quantities and adds
-constraint blocks or objective terms to the NLP. Problem files name modules by their registered
+A module is a frozen dataclass deriving from `Constraint` or `Objective`, with `add(problem,
+nodes, nlp)`, which reads node-wise quantities (`Nodes`) and adds constraint blocks or objective
+terms to the NLP. An objective that is a time integral gives only its integrand and the base
+integrates it (`Objective`). A module declares what it needs of a problem (`needs`: a walker, a
+joint, a frame, ...; see NEEDS). The built-ins are in `spacetime.constraints`,
+`spacetime.objectives` (one file each, in spacetime/problem/constraints/ and objectives/) and
+`spacetime.walking` (the walker's). Problem files name modules by their registered
 name. Reading a file imports no code of its own accord: a module from outside spacetime comes
 from an installed distribution's `spacetime.problem.modules` entry point (its entry-point name is the
 module's name in files; "package.module:Class" naming the entry point's object works too), or is
@@ -93,15 +98,16 @@ class Module(metaclass=_ModuleType):
     def __init_subclass__(cls, **options):
         super().__init_subclass__(**options)
         declared = cls.__dict__.get("kind")
-        if declared is None:
-            return
+        if not isinstance(declared, str):
+            return  # none declared (the base says it), or not a kind (`register` names the problem)
         base = {"constraint": globals().get("Constraint"), "objective": globals().get("Objective")}.get(declared)
-        if base is None or not isinstance(declared, str):
-            return  # not a kind; `register` names the problem
-        if type(cls).kind not in ("", declared):
-            raise ProblemError(f"module class {cls.__name__} derives from {type(cls).kind.title()} and "
+        if base is None:
+            return
+        derived = cls.kind  # the metaclass property, not the class attribute just declared
+        if derived not in ("", declared):
+            raise ProblemError(f"module class {cls.__name__} derives from {derived.title()} and "
                                f"declares kind {declared!r}; drop the kind (the base says it)")
-        if type(cls).kind == "":  # 0.1's way: a Module that says its kind
+        if derived == "":  # 0.1's way: a Module that says its kind
             warnings.warn(f"module class {cls.__name__}: setting kind = {declared!r} on a Module subclass "
                           f"is deprecated; derive from spacetime.{base.__name__} instead (spacetime 0.2)",
                           DeprecationWarning, stacklevel=3)
