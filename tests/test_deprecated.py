@@ -86,3 +86,23 @@ def test_constraints_and_objectives_are_module_paths_without_a_warning():
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
                          env=subprocess_environment())
     assert run.returncode == 0, run.stderr
+
+
+def test_the_walker_s_constraints_moved_to_walking_and_are_still_read_from_constraints():
+    # in a fresh interpreter, so that the warning is not swallowed by an earlier import
+    code = ("import warnings\nimport spacetime as st\n"
+            "with warnings.catch_warnings(record=True) as caught:\n"
+            "    warnings.simplefilter('always')\n"
+            "    from spacetime.constraints import HeelStrike\n"
+            "    clearance = st.constraints.SwingFootClearance\n"
+            "assert HeelStrike is st.walking.HeelStrike and clearance is st.walking.SwingFootClearance\n"
+            "messages = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]\n"
+            "assert any('spacetime.constraints.HeelStrike is deprecated: use spacetime.walking.HeelStrike' in m "
+            "for m in messages), messages\n"
+            "assert any('use spacetime.walking.SwingFootClearance' in m for m in messages), messages\n"
+            "from spacetime.problem.modules import REGISTRY\n"
+            "assert REGISTRY['heel_strike'] is HeelStrike and REGISTRY['swing_foot_clearance'] is clearance\n"
+            "assert 'HeelStrike' not in st.constraints.__all__ and 'HeelStrike' in dir(st.constraints)\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env=subprocess_environment())
+    assert run.returncode == 0, run.stderr

@@ -2,6 +2,7 @@
 
 import math
 
+import casadi
 import numpy as np
 import pytest
 
@@ -121,3 +122,23 @@ def test_two_point_boundary_value_problem_obeys_newton():
     for k in solution.dynamics_nodes:
         a = np.array(model.forward_dynamics(solution.q[k], solution.v[k], solution.tau[k])).ravel()
         np.testing.assert_allclose(a, solution.a[k], atol=1e-7)
+
+
+def test_periodicity_is_the_identity_unless_a_transition_is_given():
+    """Periodicity() closes the motion onto its start with no map (0.1's default was the walker's
+    heel strike): it needs no walker, and its rows are q(T) - q(0) and v(T) - v(0)."""
+    walker = Walker.compass()
+    problem = Problem(model=walker.model, constraints=[st.constraints.Periodicity()], objectives=[TorqueSquared()],
+                      transcription=FiniteDifferences(6))
+    nlp, nodes = problem.build(st.problem.linear_configuration_guess(problem, [0.2, -0.4], [0.1, -0.2], 0.5))
+    block, = [b for b in nlp.blocks if b.module.startswith("periodicity")]
+    assert block.module == "periodicity(identity)" and block.nodes == (0,) and block.rows == 4
+    rows = nlp.g[block.start:block.start + block.rows]
+    x = np.random.default_rng(1).standard_normal(nlp.x.numel())
+    gap = casadi.Function("gap", [nlp.x], [rows, casadi.vertcat(nodes.q[:, -1] - nodes.q[:, 0],
+                                                                nodes.v[:, -1] - nodes.v[:, 0])])(x)
+    np.testing.assert_allclose(np.array(gap[0]), np.array(gap[1]), rtol=0, atol=1e-15)  # the same expressions
+    with pytest.raises(st.ProblemError, match="module 'periodicity' needs a walker"):
+        Problem(model=walker.model, constraints=[st.constraints.Periodicity("heel_strike")],
+                objectives=[TorqueSquared()], transcription=FiniteDifferences(6)).build(
+            st.problem.linear_configuration_guess(problem, [0.2, -0.4], [0.1, -0.2], 0.5))
