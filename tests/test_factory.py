@@ -15,7 +15,10 @@ and a new one missing there fails with a message saying so.
 from __future__ import annotations
 
 import dataclasses
-import math
+import pathlib
+import subprocess
+import sys
+import tomllib
 import typing
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -25,6 +28,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
+from conftest import subprocess_environment
 import spacetime.problem.constraints  # noqa: F401  (registers the built-in constraints)
 import spacetime.problem.objectives  # noqa: F401  (and objectives)
 import spacetime.walking  # noqa: F401  (and the walker's constraints)
@@ -372,3 +376,28 @@ def test_an_unknown_joint_or_frame_is_a_one_line_error_naming_the_module_and_the
     _one_line_naming(message, name)
     assert "'no_such_part'" in message, message  # what was wrong
     assert case.joint in message or case.frame in message, message  # and what the model has
+
+
+def test_the_walker_s_modules_are_found_by_name_through_the_entry_points_spacetime_declares(tmp_path):
+    """Installed, spacetime declares its walker's constraints as `spacetime.modules` entry points
+    (pyproject.toml), so that a problem file names them without the core importing walking. Here
+    a .dist-info holding pyproject's table stands for the installed package, in a fresh interpreter
+    that has not imported spacetime.walking."""
+    pyproject = pathlib.Path(__file__).resolve().parents[1] / "pyproject.toml"
+    points = tomllib.loads(pyproject.read_text())["project"]["entry-points"]["spacetime.modules"]
+    assert set(points) == {"heel_strike", "swing_foot_clearance"}
+    info = tmp_path / "spacetime_points-1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: spacetime-points\nVersion: 1.0\n")
+    (info / "entry_points.txt").write_text("[spacetime.modules]\n" + "".join(f"{k} = {v}\n" for k, v in points.items()))
+    code = (f"import sys\nsys.path.insert(0, {str(tmp_path)!r})\n"
+            "from spacetime.problem.modules import create\n"
+            "assert 'spacetime.walking' not in sys.modules\n"
+            "module = create({'module': 'heel_strike', 'min_step_length': 0.1}, 'constraint')\n"
+            "clearance = create({'module': 'swing_foot_clearance'}, 'constraint')\n"
+            "import spacetime as st\n"
+            "assert type(module) is st.walking.HeelStrike and module.min_step_length == 0.1\n"
+            "assert type(clearance) is st.walking.SwingFootClearance\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env=subprocess_environment())
+    assert run.returncode == 0, run.stderr
