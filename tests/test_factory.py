@@ -37,6 +37,7 @@ from spacetime.transcriptions.registry import TRANSCRIPTIONS
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.transcription import Guess, Nodes, node_fractions
 
+TOLERANCE = 1e-12  # SX against MX, relative to each output's largest entry (see the test's docstring)
 NODES = 5  # the fewest nodes every transcription takes with room for interior nodes
 
 
@@ -262,10 +263,11 @@ def test_sx_and_mx_give_the_same_nlp_values_and_derivatives(transcription, case_
     each pair of builds costs one transcription), evaluated at a random point near the guess.
 
     The tolerance: both builds evaluate the same expressions in double precision and differ only
-    in the order of operations (MX keeps a per-node function as one call, SX inlines it), so each
-    entry agrees to a few hundred units in the last place of the largest magnitude involved;
-    1e-9 relative to the largest entry of each output (at least 1) is far above that and far
-    below any modelling difference (a missing term, a wrong sign, a row from the wrong node).
+    in the order of operations (MX keeps a per-node function as one call, SX inlines it): measured,
+    f and g agree exactly and the Jacobian and the Hessian of the Lagrangian to 3e-16 of their
+    largest entry, on both models. 1e-12 relative to the largest entry of each output (at least 1)
+    leaves three orders of magnitude for longer sums and stays far below any modelling difference
+    (a missing term, a wrong sign, a row from the wrong node).
     Solo's (18 degrees of freedom, every module that fits at once) takes tens of seconds: slow."""
     case = CASES[case_name]()
     cls = TRANSCRIPTIONS[transcription]
@@ -299,11 +301,11 @@ def test_sx_and_mx_give_the_same_nlp_values_and_derivatives(transcription, case_
     for key in a:
         scale = max(1.0, float(np.abs(a[key]).max(initial=0.0)))
         difference = np.abs(a[key] - b[key])
-        if key == "g" and difference.size and difference.max() > 1e-9 * scale:
+        if key == "g" and difference.size and difference.max() > TOLERANCE * scale:
             worst = int(np.argmax(difference))
             block = next(bl for bl in sx.blocks if bl.start <= worst < bl.start + bl.rows * len(bl.nodes))
             pytest.fail(f"{case.name}, {transcription}: g of {block.module} differs by {difference.max():.3g}")
-        assert difference.max(initial=0.0) <= 1e-9 * scale, f"{case.name}, {transcription}: {key} differs by " \
+        assert difference.max(initial=0.0) <= TOLERANCE * scale, f"{case.name}, {transcription}: {key} differs by " \
                                                            f"{difference.max():.3g} (scale {scale:.3g})"
 
 
