@@ -45,11 +45,10 @@ def test_the_iteration_limit_is_reported_with_the_violated_constraints(walker):
 
 
 @dataclass(frozen=True)
-class SquareRootOfNegative(st.Module):
+class SquareRootOfNegative(st.Objective):
     """An objective that is NaN wherever the stance angle is below 10 rad: everywhere sensible."""
 
     name = "square_root_of_negative"
-    kind = "objective"
 
     def add(self, problem, nodes, nlp):
         nlp.minimize(self.name, casadi.sqrt(nodes.q[0, 0] - 10.0))
