@@ -11,7 +11,6 @@ import importlib
 import importlib.abc
 import importlib.util
 import sys
-import types
 import warnings
 
 # namespace -> the names of 0.1's top level that now live there (and not at the top any more)
@@ -20,18 +19,17 @@ MOVED_NAMES = {
         "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition",
         "JointRange", "JointVelocityRange", "LengtheningVelocityLimit", "MirrorSymmetric", "Periodicity", "Rest",
         "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits"),
-    "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems",
+    "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems", "guess_from_results",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
-        "simulation_results", "solution_results", "write_opensim_motion"),
-    "spacetime.jump": ("JointAccelerationSquared", "JumperParameters", "jump_problem", "jumper_urdf", "solve_jump",
-        "write_jumper"),
-    "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "LifterParameters", "MirrorMap",
-        "ROOTS", "compass_walker_urdf", "five_link_biped_urdf", "lifter_urdf", "mirror_map", "mirror_transition",
-        "mirrored_names", "write_compass_walker", "write_five_link_biped", "write_lifter"),
-    "spacetime.objectives": ("CenterOfMass", "FrameTracking", "MechanicalWork", "MinimumTime", "TorqueRate",
-        "TorqueSquared", "Tracking", "piecewise_linear", "read_reference"),
-    "spacetime.problem": ("centroidal_angular_momentum", "contact_axes", "contact_impulse", "guess_from_results",
-        "guess_from_simulation", "guess_from_solution", "guess_from_trajectory", "impact", "impact_transition",
+        "solution_results", "write_opensim_motion"),
+    "spacetime.model": ("CompassWalkerParameters", "FiveLinkBipedParameters", "JumperParameters", "LifterParameters",
+        "MirrorMap", "ROOTS", "compass_walker_urdf", "five_link_biped_urdf", "jumper_urdf", "lifter_urdf", "mirror_map",
+        "mirror_transition", "mirrored_names", "write_compass_walker", "write_five_link_biped", "write_jumper",
+        "write_lifter"),
+    "spacetime.objectives": ("CenterOfMass", "FrameTracking", "JointAccelerationSquared", "MechanicalWork",
+        "MinimumTime", "TorqueRate", "TorqueSquared", "Tracking", "piecewise_linear", "read_reference"),
+    "spacetime.problem": ("centroidal_angular_momentum", "contact_axes", "contact_impulse",
+        "guess_from_solution", "guess_from_trajectory", "impact", "impact_transition",
         "linear_configuration_guess"),
     "spacetime.solvers": ("Checkpoint", "MeshRefinement", "MultiphaseMeshRefinement", "load_checkpoint",
         "refine_mesh", "refine_multiphase_mesh", "solve_continuation", "with_weights"),
@@ -41,11 +39,25 @@ MOVED_NAMES = {
         "MultipleShooting", "Nodes", "Trapezoidal", "discretisation_error", "node_fractions", "reintegrate"),
     "spacetime.views": ("LiveView", "animation_html", "live_view", "report_html"),
     "spacetime.walking": ("HeelStrike", "LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability",
-        "SwingFootClearance", "Walker", "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle",
-        "floquet_multipliers", "heel_strike_report", "linear_walker_guess", "period_doubling_slope",
-        "period_one_branch", "poincare_map", "seed_forward_run", "slope_gravity", "stride_stability"),
+        "SwingFootClearance", "Walker",
+        "attractor", "bifurcation_diagram", "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
+        "guess_from_simulation",
+        "heel_strike_report", "linear_walker_guess", "period_doubling_slope", "period_one_branch", "poincare_map",
+        "seed_forward_run", "simulation_results", "slope_gravity", "stride_stability"),
 }
 NAME_HOME = {name: home for home, names in MOVED_NAMES.items() for name in names}
+
+# 0.1's names and modules that are no longer in the package (they were an example living in it),
+# -> where they are now. Reading one raises an AttributeError (importing one, an ImportError) that says so.
+REMOVED_NAMES = {
+    "jump": "examples/jump/jump.py; the jumper's URDF and crouch are in spacetime.model.generators.jumper",
+    "jump_problem": "examples/jump/jump.py (jump_problem), outside the package",
+    "solve_jump": "examples/jump/jump.py (solve_jump), outside the package",
+}
+REMOVED_MODULES = {
+    "spacetime.jump": "examples/jump/jump.py (the jump), spacetime.model.generators.jumper (the jumper's URDF) "
+                      "and spacetime.objectives.JointAccelerationSquared",
+}
 
 # 0.1's modules -> where their code is now. spacetime.model, spacetime.problem and spacetime.cli are
 # packages now, with the old modules' public names.
@@ -82,7 +94,7 @@ MOVED_MODULES = {
     "spacetime.solver_options": "spacetime.solvers.options",
     "spacetime.sweep": "spacetime.studies.sweep",
     "spacetime.symbolic": "spacetime.model.symbolic",
-    "spacetime.transcription": "spacetime.transcriptions.transcription",
+    "spacetime.transcription": "spacetime.transcriptions",
     "spacetime.urdf": "spacetime.model.urdf",
     "spacetime.urdf_writer": "spacetime.model.urdf_writer",
     "spacetime.view": "spacetime.views.view",
@@ -97,31 +109,29 @@ ALIASES = {
     "spacetime.objectives": "spacetime.problem.objectives",
 }
 
-# Names that moved out of a namespace (not deprecated itself) into another, still read from the old
-# one for this release with a DeprecationWarning: the walker's constraints went to spacetime.walking.
+
+# Names that modules or namespaces of the core held (0.1's spacetime.problem and spacetime.guesses,
+# and spacetime.results) and that moved to an application, which the core does not import: their
+# old places find them here, with a DeprecationWarning, without an import in the core's code.
 MOVED_OUT = {
+    "spacetime.problem": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io",
+                          "linear_walker_guess": "spacetime.walking"},
+    "spacetime.problem.guesses": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io"},
+    "spacetime.io.results": {"simulation_results": "spacetime.walking", "limit_cycle_summary": "spacetime.walking"},
+    # the walker's constraint modules (spacetime.constraints is spacetime.problem.constraints)
     "spacetime.constraints": {"HeelStrike": "spacetime.walking", "SwingFootClearance": "spacetime.walking"},
 }
 
 
-class _Namespace(types.ModuleType):
-    """A namespace path (`spacetime.constraints`) standing for its package (every attribute is the
-    package's), plus the names that moved out of it (MOVED_OUT), each with a DeprecationWarning."""
-
-    def __init__(self, name: str, package: types.ModuleType, moved: dict[str, str]):
-        super().__init__(name, package.__doc__)
-        self.__dict__["_package"], self.__dict__["_moved"] = package, moved
-
-    def __getattr__(self, attribute: str):
-        home = self._moved.get(attribute)
-        if home is None:
-            return getattr(self._package, attribute)
-        warnings.warn(f"{self.__name__}.{attribute} is deprecated: use {home}.{attribute} (spacetime 0.2 moved it)",
-                      DeprecationWarning, stacklevel=2)
-        return getattr(importlib.import_module(home), attribute)
-
-    def __dir__(self) -> list[str]:
-        return sorted({*dir(self._package), *self._moved})
+def moved_out(namespace: str, name: str):
+    """The object `namespace.name` stood for before it moved out (`MOVED_OUT`), with a
+    DeprecationWarning naming its new place; None if it is not one."""
+    home = MOVED_OUT.get(namespace, {}).get(name)
+    if home is None:
+        return None
+    warnings.warn(f"{namespace}.{name} is deprecated: use {home}.{name} (spacetime 0.2 moved it)",
+                  DeprecationWarning, stacklevel=3)
+    return getattr(importlib.import_module(home), name)
 
 
 def moved_name(name: str):
@@ -134,19 +144,28 @@ def moved_name(name: str):
     return getattr(importlib.import_module(home), name)
 
 
+def removed_name(name: str) -> AttributeError | None:
+    """The error for a name of 0.1 that spacetime 0.2 removed, naming what to use; None if it is not one."""
+    if name not in REMOVED_NAMES:
+        return None
+    return AttributeError(f"spacetime.{name} was removed in spacetime 0.2: it is an example now, "
+                          f"{REMOVED_NAMES[name]}; put that folder on sys.path and import it from there")
+
+
 class _MovedModules(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Imports an old module path as the module that now holds its code (the same module object)."""
 
     def find_spec(self, fullname, path=None, target=None):
+        if fullname in REMOVED_MODULES:
+            raise ModuleNotFoundError(f"the module {fullname} was removed in spacetime 0.2: it is an example "
+                                      f"now, see {REMOVED_MODULES[fullname]}", name=fullname)
         if fullname not in MOVED_MODULES and fullname not in ALIASES:
             return None
         return importlib.util.spec_from_loader(fullname, self)
 
     def create_module(self, spec):
         if spec.name in ALIASES:
-            package = importlib.import_module(ALIASES[spec.name])
-            moved = MOVED_OUT.get(spec.name)
-            return _Namespace(spec.name, package, moved) if moved else package
+            return importlib.import_module(ALIASES[spec.name])
         new = MOVED_MODULES[spec.name]
         warnings.warn(f"the module {spec.name} is deprecated: use {new} (spacetime 0.2 moved it)",
                       DeprecationWarning, stacklevel=2)

@@ -34,8 +34,8 @@ import spacetime.problem.objectives  # noqa: F401  (and objectives)
 import spacetime.walking  # noqa: F401  (and the walker's constraints)
 from spacetime.problem.modules import NEEDS, REGISTRY, create, field_types
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
-from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Guess, Nodes, node_fractions
+from spacetime.nlp import NLP
+from spacetime.transcriptions import Guess, Nodes, node_fractions
 
 TOLERANCE = 1e-12  # SX against MX, relative to each output's largest entry (see the test's docstring)
 NODES = 5  # the fewest nodes every transcription takes with room for interior nodes
@@ -58,7 +58,7 @@ def _compass() -> Case:
     walker = st.walking.Walker.compass()
     return Case("compass-walker", frozenset({"walker", "joint", "frame", "flight"}), "hip_joint", "swing_foot",
                 walker.model,
-                lambda c, o, t: st.Problem(walker=walker, constraints=c, objectives=o, transcription=t, name="factory"),
+                lambda c, o, t: st.Problem(system=walker, constraints=c, objectives=o, transcription=t, name="factory"),
                 np.array([0.2, -0.4]))
 
 
@@ -188,9 +188,9 @@ def test_a_0_1_module_that_sets_its_kind_still_counts_with_a_warning():
     assert isinstance(OldEffort(), st.Objective) and not isinstance(OldEffort(), st.Constraint)
     assert OldEffort.kind == "objective" == OldEffort().kind
     walker = st.walking.Walker.compass()
-    problem = st.Problem(walker=walker, objectives=[OldEffort()], transcription=st.transcriptions.Trapezoidal(5))
+    problem = st.Problem(system=walker, objectives=[OldEffort()], transcription=st.transcriptions.Trapezoidal(5))
     with pytest.raises(st.ProblemError, match="is not a constraint module"):
-        st.Problem(walker=walker, constraints=[OldEffort()], objectives=[OldEffort()])
+        st.Problem(system=walker, constraints=[OldEffort()], objectives=[OldEffort()])
     nlp, _ = problem.build(guess(problem, _compass()))
     assert [label for label, _ in nlp.objective_terms] == ["old_effort"]
 

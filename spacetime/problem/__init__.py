@@ -3,6 +3,7 @@ is a model, a transcription, constraint and objective modules (`spacetime.constr
 `spacetime.objectives`, registered by name for problem files), contacts, and initial guesses.
 """
 
+from spacetime import _deprecated
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
@@ -11,8 +12,17 @@ _PUBLIC = {
     "spacetime.problem.contacts": ("Contact", "contact_axes", "contact_impulse", "impact", "impact_transition"),
     "spacetime.problem.multiphase": ("MultiphaseProblem", "Phase"),
     "spacetime.problem.flight": ("centroidal_angular_momentum",),
-    "spacetime.problem.guesses": (
-        "guess_from_results", "guess_from_simulation", "guess_from_solution", "guess_from_trajectory",
-    ),
+    "spacetime.problem.guesses": ("guess_from_solution", "guess_from_trajectory"),
+    "spacetime.problem.system": ("System",),
 }
-__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
+_public, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
+
+
+def __getattr__(name: str):
+    try:
+        return _public(name)
+    except AttributeError:
+        moved = _deprecated.moved_out(__name__, name)  # a walker's guesses, moved out of the core
+        if moved is None:
+            raise
+        return moved

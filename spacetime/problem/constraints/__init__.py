@@ -6,6 +6,7 @@ is public in `spacetime.problem.constraints.base`, for modules written outside s
 walker's constraints (`HeelStrike`, `SwingFootClearance`) are in `spacetime.walking`.
 """
 
+from spacetime import _deprecated
 from spacetime.problem.constraints.ballistic_center_of_mass import BallisticCenterOfMass
 from spacetime.problem.constraints.center_of_mass_position import CenterOfMassPosition
 from spacetime.problem.constraints.conserved_angular_momentum import ConservedAngularMomentum
@@ -31,3 +32,10 @@ __all__ = [
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
     "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits",
 ]
+
+
+def __getattr__(name: str):
+    moved = _deprecated.moved_out("spacetime.constraints", name)  # the walker's, moved to spacetime.walking
+    if moved is None:
+        raise AttributeError(f"module 'spacetime.constraints' has no attribute {name!r}")
+    return moved

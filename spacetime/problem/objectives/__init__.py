@@ -7,21 +7,18 @@ base integrates it by the transcription's quadrature and applies the weight; a t
 reference trajectory and its tracking) is public in `spacetime.problem.objectives.base`.
 """
 
-from spacetime.problem.modules import Objective
 from spacetime.problem.objectives.base import ReferenceTracking, piecewise_linear, read_reference
 from spacetime.problem.objectives.center_of_mass import CENTER_OF_MASS_TERMS, CenterOfMass
 from spacetime.problem.objectives.frame_tracking import FrameTracking
+from spacetime.problem.objectives.joint_acceleration_squared import JointAccelerationSquared
 from spacetime.problem.objectives.mechanical_work import WORK_KINDS, MechanicalWork
 from spacetime.problem.objectives.minimum_time import MinimumTime
 from spacetime.problem.objectives.torque_rate import TorqueRate
 from spacetime.problem.objectives.torque_squared import TorqueSquared
 from spacetime.problem.objectives.tracking import Tracking
 
-# 0.1's private base of weighted objectives, still imported by spacetime/jump.py (which another
-# change moves out of the package): the public `spacetime.Objective` now. Remove with the jump's move.
-_Objective = Objective
-
 __all__ = [
-    "CENTER_OF_MASS_TERMS", "CenterOfMass", "FrameTracking", "MechanicalWork", "MinimumTime", "ReferenceTracking",
-    "TorqueRate", "TorqueSquared", "Tracking", "WORK_KINDS", "piecewise_linear", "read_reference",
+    "CENTER_OF_MASS_TERMS", "CenterOfMass", "FrameTracking", "JointAccelerationSquared", "MechanicalWork",
+    "MinimumTime", "ReferenceTracking", "TorqueRate", "TorqueSquared", "Tracking", "WORK_KINDS", "piecewise_linear",
+    "read_reference",
 ]
