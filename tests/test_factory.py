@@ -34,8 +34,8 @@ import spacetime.problem.objectives  # noqa: F401  (and objectives)
 import spacetime.walking  # noqa: F401  (and the walker's constraints)
 from spacetime.problem.modules import NEEDS, REGISTRY, create, field_types
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
-from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.transcription import Guess, Nodes, node_fractions
+from spacetime.nlp import NLP
+from spacetime.transcriptions import Guess, Nodes, node_fractions
 
 TOLERANCE = 1e-12  # SX against MX, relative to each output's largest entry (see the test's docstring)
 NODES = 5  # the fewest nodes every transcription takes with room for interior nodes
