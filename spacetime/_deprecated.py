@@ -16,9 +16,9 @@ import warnings
 # namespace -> the names of 0.1's top level that now live there (and not at the top any more)
 MOVED_NAMES = {
     "spacetime.constraints": ("BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum",
-        "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition", "HeelStrike",
+        "Duration", "FixedState", "FrameAboveGround", "FrameOrientation", "FramePosition",
         "JointRange", "JointVelocityRange", "LengtheningVelocityLimit", "MirrorSymmetric", "Periodicity", "Rest",
-        "SegmentAngleRange", "SegmentAngularVelocityRange", "SwingFootClearance", "TorqueRange", "UrdfJointLimits"),
+        "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits"),
     "spacetime.io": ("LoadedMultiphase", "LoadedProblem", "Results", "Trajectory", "available_problems", "guess_from_results",
         "multiphase_results", "opensim_motion", "problem_parameters", "read_opensim_motion", "results_model",
         "solution_results", "write_opensim_motion"),
@@ -39,7 +39,8 @@ MOVED_NAMES = {
     "spacetime.transcriptions": ("BSpline", "DiscretisationError", "FiniteDifferences", "HermiteSimpson",
         "MultipleShooting", "Nodes", "Trapezoidal", "discretisation_error", "node_fractions", "reintegrate"),
     "spacetime.views": ("LiveView", "animation_html", "live_view", "report_html"),
-    "spacetime.walking": ("LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability", "Walker",
+    "spacetime.walking": ("HeelStrike", "LimitCycle", "Simulation", "Step", "StrideCycle", "StrideStability",
+        "SwingFootClearance", "Walker",
         "find_limit_cycle", "find_stride_cycle", "floquet_multipliers",
         "guess_from_simulation",
         "heel_strike_report", "linear_walker_guess", "poincare_map",
@@ -118,6 +119,8 @@ MOVED_OUT = {
                           "linear_walker_guess": "spacetime.walking"},
     "spacetime.problem.guesses": {"guess_from_simulation": "spacetime.walking", "guess_from_results": "spacetime.io"},
     "spacetime.io.results": {"simulation_results": "spacetime.walking", "limit_cycle_summary": "spacetime.walking"},
+    # the walker's constraint modules (spacetime.constraints is spacetime.problem.constraints)
+    "spacetime.constraints": {"HeelStrike": "spacetime.walking", "SwingFootClearance": "spacetime.walking"},
 }
 
 
