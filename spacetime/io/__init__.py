@@ -10,7 +10,8 @@ _PUBLIC = {
     "spacetime.io.metadata": ("multiphase_results", "solution_results"),
     "spacetime.io.models": ("phase_models", "results_model"),
     "spacetime.io.guesses": ("guess_from_results",),
-    "spacetime.io.export": ("opensim_motion", "read_opensim_motion", "write_opensim_motion"),
+    "spacetime.io.export": ("opensim_motion", "write_opensim_motion"),
+    "spacetime.motion_files": ("read_opensim_motion",),
     "spacetime.io.problem_file": ("LoadedProblem", "available_problems", "load_problem", "problem_parameters"),
     "spacetime.io.multiphase_file": ("LoadedMultiphase",),
 }

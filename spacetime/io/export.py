@@ -98,18 +98,3 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
 def write_opensim_motion(path: str | pathlib.Path, trajectory, model, name: str = "trajectory") -> pathlib.Path:
     """Write `opensim_motion` to `path` (written atomically); returns the path."""
     return write_file(path, opensim_motion(trajectory, model, name))
-
-
-def read_opensim_motion(path: str | pathlib.Path) -> tuple[dict[str, str], list[str], np.ndarray]:
-    """(header entries, column labels, table) of a .mot file, angles as written (degrees)."""
-    lines = pathlib.Path(path).read_text(encoding="utf-8").splitlines()
-    try:
-        end = lines.index("endheader")
-    except ValueError:
-        raise ResultsError(f"{path}: not an OpenSim motion file (no endheader line)") from None
-    header = dict(line.split("=", 1) for line in lines[1:end] if "=" in line)
-    header["name"] = lines[0]
-    labels = lines[end + 1].split("\t")
-    table = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2:] if line.strip()])
-    return header, labels, table.reshape(-1, len(labels)) if table.size else np.zeros((0, len(labels)))
-

@@ -13,7 +13,7 @@ import casadi
 import numpy as np
 
 from spacetime.errors import ProblemError, ResultsError
-from spacetime.io.export import read_opensim_motion
+from spacetime.motion_files import read_opensim_motion
 from spacetime.problem.modules import Objective, check_weight
 
 
