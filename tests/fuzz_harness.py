@@ -217,13 +217,13 @@ def _keep_guess_solutions() -> None:
     """Keep the guess solutions (`[guess] name = "solution"`) between cases: the shipped
     passive-step.toml that leg-length-discrepancy.toml starts from is solved once per worker, not
     once per case (its solve takes seconds; the file cannot change during a run)."""
-    from spacetime.io import problem_file
+    from spacetime.io import problem_guesses
 
     class Kept(dict):
         def clear(self):
             pass
 
-    problem_file._GUESS_SOLUTIONS.solved = Kept(problem_file._GUESS_SOLUTIONS.solved)
+    problem_guesses.SOLUTIONS.solved = Kept(problem_guesses.SOLUTIONS.solved)
 
 
 def serve() -> None:

@@ -102,7 +102,7 @@ def test_simulate_passive_walker_finds_the_passive_gait(tmp_path, capsys):
     (["solve", "downhill-walk", "--solver-option", "max_itr=5"],
      r"ipopt.max_itr \(override\): IPOPT has no such option \(did you mean max_iter\?\)"),
     (["solve", "downhill-walk", "--solver", "snopt"],
-     r"solver.name \(override\): unknown solver 'snopt'; choices: ipopt, witkin-kass, sqpmethod"),
+     r"solver.name \(override\): unknown solver 'snopt'; choices: ipopt, witkin_kass, sqpmethod"),
     (["solve", "downhill-walk", "--nodes", "12", "--solver", "witkin-kass", "--solver-option", "maxiter=3"],
      r"witkin-kass: unknown option 'maxiter'; accepted: max_iter, "),
     (["solve", "downhill-walk", "--slope", "0.05", "--slope-deg", "3"],

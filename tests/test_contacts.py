@@ -300,7 +300,7 @@ SQUAT_FILE = (pathlib.Path(__file__).resolve().parent.parent / "problems" / "sol
                                                                    "coefficient mu must be positive and finite"),
     ('frame = "FL_FOOT"\nmu = 0.8', 'frame = "FL_FOOT"\nmu = 0.8\nstiffness = 3',
      r"contacts\[0\].stiffness: unknown key; accepted: frame, mu, friction, point"),
-    ('frame = "FL_FOOT"\nmu = 0.8', 'mu = 0.8', r"contacts\[0\]: missing frame"),
+    ('frame = "FL_FOOT"\nmu = 0.8', 'mu = 0.8', r"contacts\[0\].frame: missing \(a string is required\)"),
     ('frame = "FL_FOOT"', 'frame = "FL_TOE"', r"contact: .*no frame 'FL_TOE'; frames: universe, "),
     ('robot = "solo12"', 'robot = "solo13"', r"model.robot: example-robot-data has no robot 'solo13'"),
     ('robot = "solo12"', 'robot = "solo12"\nurdf = "models/lifter.urdf"', "model.robot: give urdf or robot, not both"),
@@ -309,7 +309,8 @@ def test_bad_contacts_in_a_problem_file(tmp_path, old, new, message):
     """Each error names the file and the key; an unknown frame lists the model's frames."""
     path = tmp_path / "squat.toml"
     path.write_text(SQUAT_FILE.replace(old, new, 1))
-    with pytest.raises(st.ProblemError, match=f"{path}: .*{message}" if "contact: " in message else f"{path}: {message}"):
+    with pytest.raises(st.ProblemError, match=f"{path}: .*{message}" if "contact: " in message
+                       else f"{path}: line \\d+: {message}"):
         st.load_problem(path)
 
 

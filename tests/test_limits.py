@@ -120,7 +120,7 @@ def test_multistart_durations_are_bounded(walk_problem, tmp_path):
                                                                "multistart = true\ndurations = [0.7, 1e308]")
     path = tmp_path / "long.toml"
     path.write_text(text)
-    with pytest.raises(st.ProblemError, match=rf"long.toml: solver.durations: 1e\+308 s is beyond the bound of 3600 s; {LIFT}$"):
+    with pytest.raises(st.ProblemError, match=rf"long.toml: line \d+: solver.durations: 1e\+308 s is beyond the bound of 3600 s; {LIFT}$"):
         st.load_problem(path)
     guess = linear_walker_guess(walk_problem, 0.5, 1.0)
     with pytest.raises(st.SolverError, match=rf"^downhill-walk: \|multistart durations\| reaches 1e\+308 s, beyond the bound of 3600 s; {LIFT}$"):

@@ -378,34 +378,34 @@ def replaced(old: str, new: str) -> str:
 
 ERRORS = {
     "top-level key": (replaced('periodic = true', 'periodic = true\nspeed = 1'),
-                      r"stride.toml: speed: unknown key or section; accepted: .*periodic, phases"),
-    "periodic": (replaced('periodic = true', 'periodic = "yes"'), r"stride.toml: periodic: must be true or false"),
+                      r"stride.toml: line \d+: speed: unknown key or section; accepted: .*periodic, phases"),
+    "periodic": (replaced('periodic = true', 'periodic = "yes"'), r"stride.toml: line \d+: periodic: must be true or false"),
     "phases": (BASE.split("[[phases]]")[0].replace("periodic = true", "periodic = true\nphases = 3"),
-               r"stride.toml: phases: must be a non-empty array of tables \(\[\[phases\]\]\), got int 3"),
+               r"stride.toml: line \d+: phases: must be a non-empty array of tables \(\[\[phases\]\]\), got int 3"),
     "no phases": (BASE.split("[[phases]]")[0],
-                  r"stride.toml: periodic: a key of multiphase files, and this file has no \[\[phases\]\]"),
+                  r"stride.toml: line \d+: periodic: a key of multiphase files, and this file has no \[\[phases\]\]"),
     "phase key": (replaced('name = "left"', 'name = "left"\nspeed = 1'),
-                  r"stride.toml: phases\[0\].speed: unknown key of a phase; accepted: name, transition, model"),
-    "phase name": (replaced('name = "left"\n', ''), r"stride.toml: phases\[0\].name: missing \(a string is required\)"),
+                  r"stride.toml: line \d+: phases\[0\].speed: unknown key of a phase; accepted: name, transition, model"),
+    "phase name": (replaced('name = "left"\n', ''), r"stride.toml: line \d+: phases\[0\].name: missing \(a string is required\)"),
     "repeated name": (replaced('name = "right"', 'name = "left"'),
                       r"phases\[1\].name: 'left' is the name of phases\[0\] too; phase names must be unique"),
     "transition": (replaced('name = "left"', 'name = "left"\ntransition = "teleport"'),
-                   r"stride.toml: phases\[0\].transition: unknown transition 'teleport'; accepted: heel_strike, "
+                   r"stride.toml: line \d+: phases\[0\].transition: unknown transition 'teleport'; accepted: heel_strike, "
                    r"identity"),
     "last transition": (replaced('periodic = true', 'periodic = false').replace(
         'name = "right"', 'name = "right"\ntransition = "heel_strike"'),
         r"phases\[1\].transition: the last phase has no next phase unless periodic = true"),
     "phase table": (replaced('model = { urdf = "models/leg_length_discrepancy_left_stance.urdf" }', 'model = 3'),
-                    r"stride.toml: phases\[0\].model: must be a table \(\[model\]\), got int 3"),
+                    r"stride.toml: line \d+: phases\[0\].model: must be a table \(\[model\]\), got int 3"),
     "missing model": (replaced('model = { urdf = "models/leg_length_discrepancy_right_stance.urdf" }', ''),
                       r"stride.toml: phases\[1\] 'right': missing section \[model\] \(give it at the top level"),
     "phase section key": (replaced('name = "left"', 'name = "left"\ntranscription = { name = "hermite-simpson", '
                                                     'nodes = 2 }'),
-                          r"stride.toml: phases\[0\] 'left': transcription.nodes: must be an integer >= 4, got int 2"),
+                          r"stride.toml: line \d+: phases\[0\] 'left': transcription.nodes: must be an integer >= 4, got int 2"),
     "own module": (replaced('retraction = 0.03', 'retraction = -0.03'),
-                   r"stride.toml: phases\[0\] 'left': constraints\[0\]: swing_foot_clearance: retraction must be"),
+                   r"stride.toml: line \d+: phases\[0\] 'left': constraints\[0\]: swing_foot_clearance: retraction must be"),
     "shared module": (replaced('module = "duration"', 'module = "durations"'),
-                      r"stride.toml: phases\[0\] 'left': shared constraints\[0\]: unknown module 'durations'; "
+                      r"stride.toml: line \d+: phases\[0\] 'left': shared constraints\[0\]: unknown module 'durations'; "
                       r"known modules: .*duration,"),
     "durations": (replaced('name = "right"\n', 'name = "right"\nconstraints = [{ module = "duration", lower = 1.5, '
                                               'upper = 2.0 }]\n'),
@@ -421,26 +421,26 @@ ERRORS = {
     # issue 15 classes 4-6 inside a phase: an import not allowed, a string where a boolean goes, one
     # quantity in two units, a ragged relabel matrix, an integer beyond 64 bits
     "own import": (replaced('module = "swing_foot_clearance"', 'module = "os.path:join"'),
-                   r"stride.toml: phases\[0\] 'left': constraints\[0\]: module 'os.path:join' would import "
+                   r"stride.toml: line \d+: phases\[0\] 'left': constraints\[0\]: module 'os.path:join' would import "
                    r"'os.path', and a problem file imports code only when allowed"),
     "shared boolean": (replaced('module = "torque_squared"', 'module = "torque_squared"\nintegral = "true"'),
-                       r"stride.toml: phases\[0\] 'left': shared objectives\[0\].integral: must be true or false"),
+                       r"stride.toml: line \d+: phases\[0\] 'left': shared objectives\[0\].integral: must be true or false"),
     "two units": (replaced('retraction = 0.03', 'retraction = 0.03\nretraction_deg = 1'),
-                  r"stride.toml: phases\[0\] 'left': constraints\[0\]: swing_foot_clearance.retraction is given "
+                  r"stride.toml: line \d+: phases\[0\] 'left': constraints\[0\]: swing_foot_clearance.retraction is given "
                   r"twice, as 'retraction' and 'retraction_deg'"),
     "ragged relabel": (replaced('name = "right"\n', 'name = "right"\nwalker = { stance_foot = "stance_foot", '
                                                    'swing_foot = "swing_foot", slope = 0.0525, '
                                                    'relabel = [[0, 0, 1, 1], [0, 0, -1]] }\n'),
-                       r"stride.toml: phases\[1\] 'right': walker.relabel: must be a matrix"),
+                       r"stride.toml: line \d+: phases\[1\] 'right': walker.relabel: must be a matrix"),
     "huge integer": (replaced('nodes = 6', 'nodes = 60000000000000000000'),
                      r"stride.toml: transcription.nodes: an integer of 20 digits is beyond TOML's 64-bit integers"),
     "solver": (BASE + '\n[solver]\nname = "witkin-kass"\n',
-               r"stride.toml: solver.name: a multiphase motion is solved by IPOPT .*accepted: ipopt"),
+               r"stride.toml: line \d+: solver.name: a multiphase motion is solved by IPOPT .*accepted: ipopt"),
     "multistart": (BASE + '\n[solver]\nmultistart = true\n',
-                   r"stride.toml: solver.multistart: a multiphase motion takes one solve"),
+                   r"stride.toml: line \d+: solver.multistart: a multiphase motion takes one solve"),
     "guess problem": (replaced('name = "linear"\namplitude_deg = 20\nrate_deg_per_s = 60',
                                'name = "solution"\nproblem = "no-such-problem"'),
-                      r"stride.toml: phases\[0\] 'left': guess.problem: unknown problem 'no-such-problem'; available:"),
+                      r"stride.toml: line \d+: phases\[0\] 'left': guess.problem: unknown problem 'no-such-problem'; available:"),
     "guess of itself": (replaced('name = "linear"\namplitude_deg = 20\nrate_deg_per_s = 60',
                                  'name = "solution"\nproblem = "stride.toml"'),
                         r"phases\[0\] 'left': guess.problem: .*stride.toml takes its guess, in the end, from this "

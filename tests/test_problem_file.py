@@ -109,7 +109,7 @@ BASE = textwrap.dedent(f"""
     slope = 0.0525
 
     [transcription]
-    name = "finite-differences"
+    name = "finite_differences"
     nodes = 10
 
     [guess]
@@ -160,7 +160,7 @@ BAD_FILES = [
     ("multistart not a boolean", lambda t: t + "[solver]\nmultistart = 'yes'\n",
      r"solver.multistart: must be true or false"),
     ("unknown solver", lambda t: t + "[solver]\nname = 'snopt'\n",
-     r"solver.name: unknown solver 'snopt'; choices: ipopt, witkin-kass, sqpmethod"),
+     r"solver.name: unknown solver 'snopt'; choices: ipopt, witkin_kass, sqpmethod"),
     ("solver options not a table", lambda t: t + "[solver]\noptions = 3\n",
      r"solver.options: must be a table \(\[solver.options\]\), got int 3"),
     ("negative start duration", lambda t: t + "[solver]\nmultistart = true\ndurations = [0.5, -1]\n",
@@ -186,10 +186,10 @@ BAD_FILES = [
      r"transcription.nodes: must be an integer >= 4, got float 10.5"),
     ("nodes a string", lambda t: t.replace("nodes = 10", 'nodes = "10"'),
      r"transcription.nodes: must be an integer >= 4, got a string \('10'\)"),
-    ("unknown transcription", lambda t: t.replace('"finite-differences"', '"finite-elements"'),
-     r"transcription.name: unknown transcription 'finite-elements'; known: .*finite-differences"),
+    ("unknown transcription", lambda t: t.replace('"finite_differences"', '"finite-elements"'),
+     r"transcription.name: unknown transcription 'finite-elements'; known: .*finite_differences"),
     ("unknown transcription parameter", lambda t: t.replace("nodes = 10", "nodes = 10\norder = 2"),
-     r"transcription.order: 'finite-differences' has no parameter 'order'; parameters: .*nodes"),
+     r"transcription.order: 'finite_differences' has no parameter 'order'; parameters: .*nodes"),
     ("slope not a number", lambda t: t.replace("slope = 0.0525", 'slope = "steep"'),
      r"walker.slope: must be a number, got a string \('steep'\)"),
     ("slope beyond 90 degrees", lambda t: t.replace("slope = 0.0525", "slope_deg = 95"),
@@ -262,7 +262,7 @@ def test_urdf_beside_the_problem_file(tmp_path):
 
 @pytest.mark.parametrize("change, message", [
     (lambda t: t.replace("initial_deg", "initial_rad_deg"),
-     r"guess.initial_rad_deg: unknown key for the 'linear-configuration' guess"),
+     r"guess.initial_rad_deg: unknown key for the 'linear_configuration' guess"),
     (lambda t: _drop_guess_key(t, "final_deg"), r"guess.final: missing; give final \(rad\) or final_deg"),
     (lambda t: t.replace("final_deg = [", "final_deg = [0, "), r"guess.final_deg: must be an array of 5 numbers "
                                                                r"\(one per joint\), got"),

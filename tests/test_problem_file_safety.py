@@ -3,6 +3,7 @@ break the reader: each ends in one ProblemError line naming the file and the key
 from the CLI), or in the correct result; nothing is imported that the user did not allow."""
 
 import math
+import re
 import sys
 import textwrap
 
@@ -90,7 +91,8 @@ def test_cli_solve_allow_module(tmp_path, monkeypatch, capsys):
     path = write(tmp_path, with_objective("side_effect_c:Effort"))
     assert main(["solve", str(path), "--out", str(tmp_path / "refused"), "--quiet"]) == 2
     error = capsys.readouterr().err
-    assert error.startswith(f"spacetime: error: {path}: objectives[0]: module 'side_effect_c:Effort' would import")
+    assert re.match(rf"spacetime: error: {re.escape(str(path))}: line \d+: objectives\[0\]: module 'side_effect_c:Effort' "
+                    "would import", error)
     assert "--allow-module side_effect_c" in error and error.count("\n") == 1
     assert not marker.exists() and not (tmp_path / "refused").exists()
     status = main(["solve", str(path), "--out", str(tmp_path / "allowed"), "--quiet", "--no-report",
@@ -159,7 +161,8 @@ def test_bad_module_names_are_one_line(tmp_path, monkeypatch, name, allowed, mes
     path = write(tmp_path, BASE.replace('module = "torque_squared"', f"module = {name}"))
     with pytest.raises(st.ProblemError, match=message) as caught:
         load_problem(path, allow_modules=allowed, check=False)
-    assert str(caught.value).startswith(f"{path}: objectives[0]: ") and "\n" not in str(caught.value)
+    assert re.match(rf"{re.escape(str(path))}: line \d+: objectives\[0\]: ", str(caught.value))
+    assert "\n" not in str(caught.value)
 
 
 # --- 5. types and units -----------------------------------------------------------------------------
@@ -193,10 +196,10 @@ def test_bad_module_names_are_one_line(tmp_path, monkeypatch, name, allowed, mes
     ("[ipopt]", '[[constraints]]\nmodule = "lengthening_velocity_limit"\njoint = "hip_joint"\n'
                 'threshold = 1.0\nthreshold_deg_per_s = 60\n\n[ipopt]',
      r"lengthening_velocity_limit.threshold is given twice, as 'threshold' and 'threshold_deg_per_s'"),
-    ('name = "finite-differences"\nnodes = 10', 'name = "trapezoidal"\nnodes = 10\nmesh = "even"',
+    ('name = "finite_differences"\nnodes = 10', 'name = "trapezoidal"\nnodes = 10\nmesh = "even"',
      r"transcription.mesh: must be an array of finite numbers \(trapezoidal.mesh\), got a string"),
     ("[ipopt]", '[[contacts]]\nframe = "swing_foot"\npoint = [0, "x", 0]\n\n[ipopt]',
-     r"contacts\[0\].point: must be an array of finite numbers \(contact.point\)"),
+     r"contacts\[0\].point: must be an array of finite numbers, got an array of 3"),
 ])
 def test_parameters_are_checked_against_their_declared_types(tmp_path, old, new, message):
     path = write(tmp_path, BASE.replace(old, new, 1))
@@ -272,7 +275,8 @@ def test_cli_exit_status_2_for_a_traceback_case(tmp_path, capsys):
     path = write(tmp_path, BASE.replace("slope = 0.0525", "slope = 0.0525\nrelabel = [[0, 0, 1], [0]]"))
     assert main(["solve", str(path), "--out", str(tmp_path / "out")]) == 2
     error = capsys.readouterr().err
-    assert error.startswith(f"spacetime: error: {path}: walker.relabel: must be a matrix") and error.count("\n") == 1
+    assert error.startswith(f"spacetime: error: {path}: line 11: walker.relabel: must be a matrix")
+    assert error.count("\n") == 1
 
 
 def test_an_unresolvable_annotation_leaves_the_other_fields_checked(tmp_path, monkeypatch):

@@ -45,7 +45,7 @@ coordinates, `Walker.landing_urdf`). Solved by IPOPT in one NLP (`spacetime.solv
 `load_problem` (slope, nodes, transcription, guess amplitude and rate, IPOPT options) apply to
 every phase; named parameters (sweeps, searches) are single-phase only.
 
-Messages name the file, the phase and the key: "FILE: phases[0] 'left': transcription.nodes:
+Messages name the file, the phase and the key: "FILE: line 12: phases[0] 'left': transcription.nodes:
 must be an integer >= 4, got ..."; a shared module is "shared constraints[1]", a phase's own
 "constraints[0]". Transitions that do not fit the next phase, conflicting durations and repeated
 names are refused before any guess is computed or anything solved.
@@ -55,18 +55,18 @@ from __future__ import annotations
 
 import hashlib
 import pathlib
-from collections.abc import Collection
+from collections.abc import Callable, Collection
 from typing import Any, NamedTuple
 
 from spacetime.errors import ProblemError, SpacetimeError
+from spacetime.io.problem_reader import Reader
+from spacetime.io.problem_schema import (MULTIPHASE_SECTIONS, PHASE_KEYS, REQUIRED_SECTIONS, MultiphaseFile,
+                                         dotted, registry_key, spelled, validate)
 from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, MultiphaseSolution, Phase
-from spacetime.io.problem_file import REQUIRED_SECTIONS, SECTIONS, _kind, _Reader
 from spacetime.transcriptions.transcription import Guess
 
-MULTIPHASE_SECTIONS = {**SECTIONS, "periodic": "true or false", "phases": "an array of tables ([[phases]])"}
 PHASE_TABLES = ("model", "walker", "transcription", "guess")  # a phase's own replaces the shared one
 PHASE_ARRAYS = ("constraints", "objectives", "contacts")  # a phase's own are added to the shared ones
-PHASE_KEYS = ("name", "transition", *PHASE_TABLES, *PHASE_ARRAYS)
 
 
 class LoadedMultiphase(NamedTuple):
@@ -90,44 +90,50 @@ class LoadedMultiphase(NamedTuple):
 
 
 def load_multiphase(path: pathlib.Path, text: str, data: dict, overrides: dict[str, Any],
-                    check: bool, allow_modules: Collection[str] = ()) -> LoadedMultiphase:
+                    check: bool, allow_modules: Collection[str] = (),
+                    load: Callable[..., Any] | None = None) -> LoadedMultiphase:
     """Read and check a multiphase file (`spacetime.io.problem_file.load_problem` calls this for a
-    file with [[phases]]); see the module docstring. `allow_modules` as in `load_problem`."""
-    top = _Reader(path, text, data, overrides, allow_modules=allow_modules)
-    for key in data:
-        if key not in MULTIPHASE_SECTIONS:
-            raise top.error(key, f"unknown key or section; accepted: {', '.join(MULTIPHASE_SECTIONS)}")
-    name = top.string(data, "", "name", default=path.stem)
-    description = top.string(data, "", "description", default="")
-    periodic = data.get("periodic", False)
-    if not isinstance(periodic, bool):
-        raise top.error("periodic", f"must be true or false, got {_kind(periodic)}")
+    file with [[phases]]); see the module docstring. `allow_modules` as in `load_problem`; `load`
+    reads another problem file for a "solution" guess (`load_problem`)."""
+    top = Reader(path, text, data, overrides, allow_modules=allow_modules, load=load)
+
+    def located(key: tuple, message: str, kind: str) -> ProblemError:
+        if len(key) == 1 and kind == "extra_forbidden":
+            return top.error(key, f"unknown key or section; accepted: {', '.join(MULTIPHASE_SECTIONS)}")
+        if len(key) == 3 and key[0] == "phases" and kind == "extra_forbidden":
+            return top.error(key, f"unknown key of a phase; accepted: {', '.join(PHASE_KEYS)}")
+        if len(key) > 3 and key[0] == "phases":  # inside a phase's section: the phase by its name
+            phase = data["phases"][key[1]]
+            if isinstance(phase.get("name"), str):
+                return ProblemError(f"{path}{top.line(key)}: phases[{key[1]}] '{phase['name']}': "
+                                    f"{dotted(key[2:])}: {message}")
+        return top.error(key, message)
+
+    file = top.file = validate(MultiphaseFile, top.data, located)  # the shared [solver] and [ipopt] too
+    name = file.name if file.name is not None else path.stem
+    description = file.description or ""
+    periodic = file.periodic
     tables = data["phases"]
-    if not (isinstance(tables, list) and tables and all(isinstance(t, dict) for t in tables)):
-        raise top.error("phases", f"must be a non-empty array of tables ([[phases]]), got {_kind(tables)}")
     ipopt, solver = top.ipopt(), _solver(top)
 
     readers, names, transitions = [], [], []
-    for index, table in enumerate(tables):
+    for index, (table, phase) in enumerate(zip(tables, file.phases)):
         where = f"phases[{index}]"
-        for key in table:
-            if key not in PHASE_KEYS:
-                raise top.error(f"{where}.{key}", f"unknown key of a phase; accepted: {', '.join(PHASE_KEYS)}")
-        phase_name = top.string(table, where, "name")
-        if phase_name in names:
-            raise top.error(f"{where}.name", f"'{phase_name}' is the name of phases[{names.index(phase_name)}] too; "
+        if phase.name in names:
+            raise top.error(f"{where}.name", f"'{phase.name}' is the name of phases[{names.index(phase.name)}] too; "
                                              "phase names must be unique")
         last = index == len(tables) - 1
-        if last and not periodic and "transition" in table:
+        if last and not periodic and phase.transition is not None:
             raise top.error(f"{where}.transition", "the last phase has no next phase unless periodic = true")
-        transition = top.string(table, where, "transition", default="heel_strike")
-        if transition not in TRANSITIONS:
-            raise top.error(f"{where}.transition", f"unknown transition '{transition}'; accepted: "
-                                                   f"{', '.join(TRANSITIONS)} (the map from this phase's end to "
+        given = "heel_strike" if phase.transition is None else phase.transition
+        transition = registry_key(given, TRANSITIONS)
+        if transition is None:
+            raise top.error(f"{where}.transition", f"unknown transition '{given}'; accepted: "
+                                                   f"{spelled(TRANSITIONS)} (the map from this phase's end to "
                                                    "the next phase's start)")
-        names.append(phase_name)
+        names.append(phase.name)
         transitions.append(transition)
-        readers.append(_phase_reader(top, index, phase_name, table))
+        readers.append(_phase_reader(top, index, phase.name, table))
 
     # Heel strikes land on the next phase's model: read every phase's URDF first.
     urdfs = [reader.model_table()[1] for reader in readers]
@@ -163,36 +169,43 @@ def load_multiphase(path: pathlib.Path, text: str, data: dict, overrides: dict[s
     return LoadedMultiphase(motion, guesses, {**ipopt, **solver["options"]}, metadata)
 
 
-def _phase_reader(top: _Reader, index: int, name: str, table: dict) -> _Reader:
+def _phase_reader(top: Reader, index: int, name: str, table: dict) -> Reader:
     """A reader of one phase: the shared sections with the phase's own laid over them, its
-    messages starting with the file and the phase."""
-    where = f"{top.where}: phases[{index}] '{name}'"
+    messages starting with the file, the line and the phase (types already checked by the file's model)."""
     merged: dict[str, Any] = {}
     labels: dict[str, list[str]] = {}
+    own: dict[str, Any] = {}  # merged key -> where it is written: ("phases", index, key) or the shared key
     for key in PHASE_TABLES:
         if key in table:
-            if not isinstance(table[key], dict):
-                raise top.error(f"phases[{index}].{key}", f"must be {SECTIONS[key]}, got {_kind(table[key])}")
             merged[key] = table[key]
+            own[key] = ("phases", index, key)
         elif key in top.data:
             merged[key] = top.data[key]
     for key in PHASE_ARRAYS:
-        shared, own = top.data.get(key, []), table.get(key, [])
-        for where_given, entries in ((key, shared), (f"phases[{index}].{key}", own)):
-            if not isinstance(entries, list) or not all(isinstance(entry, dict) for entry in entries):
-                raise top.error(where_given, f"must be {SECTIONS[key]}, got {_kind(entries)}")
-        if shared or own:
-            merged[key] = [*shared, *own]
-            labels[key] = [f"shared {key}[{i}]" for i in range(len(shared))] + [f"{key}[{j}]" for j in range(len(own))]
+        shared, mine = top.data.get(key, []), table.get(key, [])
+        if shared or mine:
+            merged[key] = [*shared, *mine]
+            labels[key] = [f"shared {key}[{i}]" for i in range(len(shared))] + [f"{key}[{j}]" for j in range(len(mine))]
+            own[key] = len(shared)
     for key in REQUIRED_SECTIONS:
         if key not in merged:
-            raise ProblemError(f"{where}: missing section [{key}] (give it at the top level, shared by every "
-                               f"phase, or in the phase; required: {', '.join(REQUIRED_SECTIONS)})")
-    return _Reader(top.path, top.text, merged, top.overrides, where=where, labels=labels,
-                   allow_modules=top.allow_modules)
+            raise ProblemError(f"{top.path}: phases[{index}] '{name}': missing section [{key}] (give it at the top "
+                               f"level, shared by every phase, or in the phase; required: {', '.join(REQUIRED_SECTIONS)})")
+
+    def source(key: tuple) -> tuple:
+        if not key or key[0] not in own:
+            return key
+        if key[0] in PHASE_TABLES:
+            return (*own[key[0]], *key[1:])
+        if len(key) > 1 and isinstance(key[1], int) and key[1] >= own[key[0]]:
+            return ("phases", index, key[0], key[1] - own[key[0]], *key[2:])
+        return key
+
+    return Reader(top.path, top.text, merged, top.overrides, where=f"phases[{index}] '{name}'", labels=labels,
+                  allow_modules=top.allow_modules, source=source, lines=top.lines, load=top.load)
 
 
-def _solver(top: _Reader) -> dict[str, Any]:
+def _solver(top: Reader) -> dict[str, Any]:
     """[solver] of a multiphase file: IPOPT, one solve."""
     solver = top.solver()
     if solver["name"] != "ipopt":

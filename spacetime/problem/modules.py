@@ -106,10 +106,13 @@ def _resolve(name: Any, allow_modules: Collection[str] = ()) -> type[Module]:
     if not isinstance(name, str) or not name.strip():
         raise ProblemError(f"a module name must be a non-empty string, got "
                            f"{_kind(name) if not isinstance(name, str) else repr(name[:40])}; known modules: {_known()}")
+    if ":" not in name and name.replace("-", "_") in REGISTRY:  # files write snake_case; kebab-case is an alias
+        return REGISTRY[name.replace("-", "_")]
     if name in REGISTRY:
         return REGISTRY[name]
     points = _entry_points()
     if ":" not in name:
+        name = next((given for given in (name, name.replace("-", "_")) if given in points), name)
         if name in points:
             return _checked(name, _load_entry_point(name, points[name]))
         raise ProblemError(f"unknown module '{name}'; known modules: {_known()} (a module of your own: "
