@@ -666,7 +666,21 @@ def build_parser() -> argparse.ArgumentParser:
     _bifurcation_parser(commands)
     listing = commands.add_parser("robots", help="list the example-robot-data robots by name")
     listing.set_defaults(run=_robots)
+    schema = commands.add_parser("schema", help="write the JSON Schema (draft 2020-12) of problem files, for "
+                                 "editors (Taplo, Even Better TOML) and checks")
+    schema.add_argument("-o", "--out", metavar="FILE", help="write it to FILE (atomically) instead of stdout")
+    schema.set_defaults(run=_schema)
     return parser
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from spacetime.io.json_schema import schema_text, write_schema
+
+    if args.out is None:
+        sys.stdout.write(schema_text())
+    else:
+        write_schema(args.out)
+    return 0
 
 
 def _problems(args: argparse.Namespace) -> int:

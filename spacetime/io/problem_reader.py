@@ -370,7 +370,7 @@ class Reader:
         created = []
         labels = self.labels.get(key) or [f"{key}[{index}]" for index in range(len(entries))]
         for index, spec in enumerate(entries):
-            where = f"{self.path}{self.line((key, index))}: {self.phase + ': ' if self.phase else ''}{labels[index]}"
+            where = f"{self.phase + ': ' if self.phase else ''}{labels[index]}"
             spec = self.overridden(spec, f"{key}[{index}].")
             if isinstance(spec.get("file"), str) and (self.path.parent / spec["file"]).is_file():
                 spec = {**spec, "file": str(self.path.parent / spec["file"])}  # a reference beside this file
@@ -378,7 +378,10 @@ class Reader:
                 created.append(modules.create(spec, kind_, where=where, allow_modules=self.allow_modules))
             except ProblemError as exc:
                 message = str(exc)
-                raise ProblemError(message if message.startswith(where) else f"{where}: {message}") from None
+                rest = message[len(where):] if message.startswith(where) else f": {message}"
+                parameter = re.match(r"\.([A-Za-z0-9_]+)", rest)  # "constraints[2].lower: ...": that key's line
+                line = self.line((key, index, parameter.group(1)) if parameter else (key, index))
+                raise ProblemError(f"{self.path}{line}: {where}{rest}") from None
         if kind_ == "objective" and not created:
             raise self.error(key, "no objective; add one, for example [[objectives]] module = \"torque_squared\"")
         return created
