@@ -51,6 +51,7 @@ BASES = {
                     "{work}/out", "--quiet"],
     "problems": ["problems"],
     "robots": ["robots"],
+    "schema": ["schema", "--out", "{work}/schema.json"],
     "": [],  # no subcommand
 }
 # Appended to every vector of the command (argparse: the last value wins, so these bound the run).
@@ -91,7 +92,7 @@ JUNK_OPTIONS = ["--no-such-option", "--", "-x", "--out=", "--steps=", "--help", 
 # Weighted: most cases change one value, so that most reach the command itself, not only argparse.
 MUTATIONS = ["value"] * 5 + ["insert known"] * 3 + ["drop", "drop value", "repeat", "insert other", "insert junk",
                                                      "positional", "swap command"]
-OUTPUT_OPTIONS = ("--out", "--resume")
+OUTPUT_OPTIONS = ("--out", "-o", "--resume")
 SOLVING = (["solve"], ["sweep"], ["search"])  # run in a forked child, whose exit is seen: HSL solvers crash there
 
 

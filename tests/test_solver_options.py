@@ -8,6 +8,7 @@ installed library (print_options_mode = doxygen) in a child process."""
 
 import json
 import pathlib
+import re
 import subprocess
 import sys
 import textwrap
@@ -137,9 +138,10 @@ def test_an_unavailable_linear_solver_in_a_problem_file_is_refused_naming_the_fi
     with pytest.raises(st.ProblemError) as error:
         load_problem(write(tmp_path, text), ipopt=options)
     message = str(error.value)
-    assert message.startswith(f"{tmp_path / 'problem.toml'}: ipopt.linear_solver: 'ma97' is not available here")
+    assert re.match(rf"{re.escape(str(tmp_path / 'problem.toml'))}: line \d+: ipopt.linear_solver: 'ma97' is not "
+                    "available here", message)
     assert "available: mumps" in message and "\n" not in message
-    with pytest.raises(st.ProblemError, match=r"stride.toml: ipopt.linear_solver: 'ma97' is not available here"):
+    with pytest.raises(st.ProblemError, match=r"stride.toml: line \d+: ipopt.linear_solver: 'ma97' is not available here"):
         load_problem(write(tmp_path, MULTIPHASE + '\n[ipopt]\nlinear_solver = "ma97"\n', "stride.toml"),
                      ipopt=options)
 

@@ -242,10 +242,10 @@ def test_the_problem_file_names_the_transcription(tmp_path):
     ('name = "trapezoidal"\nnodes = 4\nmesh = [0, "a", 0.5, 1]',
      r"transcription.mesh: must be an array of finite numbers \(trapezoidal.mesh\), got an array of 4"),
     ('name = "finite-differences"\nnodes = 10\nmesh = [0, 1]',
-     r"transcription.mesh: 'finite-differences' has no parameter 'mesh'; parameters: nodes"),
+     r"transcription.mesh: 'finite_differences' has no parameter 'mesh'; parameters: nodes"),
     ('name = "simpson"\nnodes = 10',
-     r"transcription.name: unknown transcription 'simpson'; known: b-spline, finite-differences, hermite-simpson, "
-     r"multiple-shooting, trapezoidal"),
+     r"transcription.name: unknown transcription 'simpson'; known: b_spline, finite_differences, hermite_simpson, "
+     r"multiple_shooting, trapezoidal"),
 ])
 def test_bad_transcriptions_in_problem_files_are_refused(tmp_path, change, message):
     text = st.io.problem_file.find_problem("downhill-walk").read_text()

@@ -668,7 +668,8 @@ def build_parser() -> argparse.ArgumentParser:
     listing.set_defaults(run=_robots)
     schema = commands.add_parser("schema", help="write the JSON Schema (draft 2020-12) of problem files, for "
                                  "editors (Taplo, Even Better TOML) and checks")
-    schema.add_argument("-o", "--out", metavar="FILE", help="write it to FILE (atomically) instead of stdout")
+    schema.add_argument("-o", "--out", metavar="FILE", help="write it to FILE (atomically, replacing it) instead "
+                        "of stdout")
     schema.set_defaults(run=_schema)
     return parser
 

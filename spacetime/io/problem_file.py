@@ -3,7 +3,10 @@
 A problem file names a model, a transcription, an initial guess, constraint and objective modules
 and solver options. Every key is checked: an unknown section or key, a value of the wrong type, an
 unknown module, transcription or guess, or a missing URDF file ends in one `ProblemError` line
-naming the file, the key and what would be accepted. Reading a file never runs code from it:
+naming the file, the line where the key is written, the key path and what would be accepted
+("FILE: line 27: constraints[2].lower: must be a finite number (duration.lower), got a string
+('short')"). The format is declared once, as strict pydantic models (`spacetime.io.problem_schema`);
+`spacetime schema` writes it as a JSON Schema for editors (`spacetime.io.json_schema`). Reading a file never runs code from it:
 modules come from the registry or from installed packages' `spacetime.problem.modules` entry points; a
 module named "package.module:Class" is imported only when its module is allowed explicitly
 (`load_problem(..., allow_modules=["package.module"])`, `spacetime solve FILE --allow-module
@@ -11,13 +14,18 @@ package.module`). Module, transcription and contact parameters are checked again
 types (`spacetime.problem.modules.check_value`); TOML integers are 64-bit, and tables and arrays nest at
 most MAX_DEPTH levels.
 
+Registry names (modules, transcriptions, guesses, solvers, roots, transitions) are written in
+snake_case, like the keys beside them; the kebab-case spelling (`hermite-simpson`, `joint-range`)
+is accepted as an alias. Problem names are file names and stay kebab-case (`downhill-walk`).
+
     name = "downhill-walk"                    # optional; default: the file's stem
     description = "..."                       # optional
 
     [model]
     urdf = "models/compass_walker.urdf"       # relative: beside this file, else in the data folder
     # robot = "solo12"                        # instead of urdf: a robot of example-robot-data
-    root = "revolute-y"                       # optional (default revolute-y; a walker needs it)
+    root = "revolute_y"                       # optional: fixed, revolute_x/y/z, planar_xz, free_flyer
+                                              # (default: revolute_y with a [walker], else fixed)
     actuated = ["root_joint", "hip_joint"]    # optional; default: every one-DoF joint
 
     [walker]                                  # optional: a biped on a slope (spacetime.walking.Walker)
@@ -27,16 +35,17 @@ most MAX_DEPTH levels.
     relabel = [[0, 0, 1, 1], [0, 0, 0, -1]]   # optional for two-angle walkers: the legs swap
 
     [transcription]
-    name = "finite-differences"               # a key of spacetime.transcriptions.registry.TRANSCRIPTIONS:
-                                              # finite-differences, trapezoidal, hermite-simpson,
-                                              # multiple-shooting
+    name = "finite_differences"               # a key of spacetime.transcriptions.registry.TRANSCRIPTIONS:
+                                              # finite_differences, trapezoidal, hermite_simpson,
+                                              # multiple_shooting, b_spline
     nodes = 100                               # the other keys are the transcription's parameters
-    # mesh = [0, 0.1, ..., 1]                 # optional (not finite-differences): node instants
+    # mesh = [0, 0.1, ..., 1]                 # optional (not finite_differences): node instants
                                               # as fractions of the duration, one per node
     # substeps = 2                            # multiple-shooting: RK4 steps per interval
 
     [guess]
-    name = "linear"                           # spacetime.problem.problem.linear_walker_guess
+    name = "linear"                           # spacetime.problem.problem.linear_walker_guess (the
+                                              # default with a [walker]; without one, name the guess)
     amplitude_deg = 30                        # or amplitude (rad)
     rate_deg_per_s = 90                       # or rate (rad/s)
     # name = "simulation"                     # a passive forward simulation's last step
@@ -65,7 +74,7 @@ most MAX_DEPTH levels.
     # point = [0.2, 0.1, 0.0]                 # optional: where (m); default its first-node position
 
     [solver]                                  # optional
-    name = "ipopt"                            # or "witkin-kass", "sqpmethod" (spacetime.solvers.solver.SOLVERS)
+    name = "ipopt"                            # or "witkin_kass", "sqpmethod" (spacetime.solvers.solver.SOLVERS)
     multistart = true                         # spacetime.solvers.solver.solve_multistart; default false
     durations = [0.4, 0.6, 0.8]               # optional: its start durations (s)
 
