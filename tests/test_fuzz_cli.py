@@ -67,7 +67,7 @@ PROTECTED = {
 DEFAULTS = {"bifurcation": {"--slopes-deg": ["3,3.1"], "--transient": ["2"], "--recorded": ["2"]}}
 # Cases per subcommand (CI); SPACETIME_FUZZ_CASES scales them. The costly valid runs get fewer.
 COUNTS = {"solve": 12, "simulate": 8, "report": 5, "view": 5, "demo": 10, "sweep": 6, "search": 8,
-          "bifurcation": 4, "problems": 3, "robots": 3, "": 4}
+          "bifurcation": 4, "problems": 3, "robots": 3, "schema": 6, "": 4}
 
 # Numbers: absurd ones, which must be refused at once, not merely large ones (10**5 simulated steps
 # are a valid, slow run).

@@ -352,13 +352,9 @@ class Reader:
             if key not in accepted:
                 raise self.error(f"transcription.{key}", f"'{spelling(name)}' has no parameter '{key}'; "
                                                          f"parameters: {', '.join(accepted) or 'none'}")
-            if key in types and key != "nodes":  # nodes: its own message below
+            if key in types and key != "nodes":  # nodes: declared in the file's format (>= 4)
                 parameters[key] = modules.check_value(types[key], parameters[key], self.at(f"transcription.{key}"),
                                                       f"{spelling(name)}.{key}")
-        if "nodes" in parameters:
-            nodes = parameters["nodes"]
-            if isinstance(nodes, bool) or not isinstance(nodes, int) or nodes < 4:
-                raise self.error("transcription.nodes", f"must be an integer >= 4, got {kind(nodes)}")
         try:
             transcription = cls(**parameters)
         except (SpacetimeError, TypeError) as exc:

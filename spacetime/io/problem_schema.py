@@ -117,6 +117,7 @@ class TranscriptionSection(OpenTable):
 
     name: str = key("a string", description="finite_differences, trapezoidal, hermite_simpson, multiple_shooting, "
                                             "b_spline")
+    nodes: int | None = key("an integer >= 4", None, "number of nodes", ge=4)
 
 
 class GuessSection(OpenTable):
