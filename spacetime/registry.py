@@ -57,7 +57,8 @@ class Registry:
         return sorted(set(self.entries) | set(self.entry_points()))
 
     def known(self) -> str:
-        return ", ".join(self.names())
+        """The names for messages, as problem files write them (snake_case)."""
+        return ", ".join(sorted({name.replace("-", "_") for name in self.names()}))
 
     def resolve(self, name: Any, allow_modules: Collection[str] = ()) -> type:
         """The class a problem file names: registered, an entry point, or an allowed import.
@@ -68,10 +69,13 @@ class Registry:
         if not isinstance(name, str) or not name.strip():
             got = describe_value(name) if not isinstance(name, str) else repr(name[:40])
             raise ProblemError(f"a {kind} name must be a non-empty string, got {got}; {self.known_label}: {self.known()}")
+        if ":" not in name:  # files write snake_case; the other spelling (kebab-case) is an alias
+            name = next((key for key in self.entries if same_name(key, name)), name)
         if name in self.entries:
             return self.entries[name]
         points = self.entry_points()
         if ":" not in name:
+            name = next((key for key in points if same_name(key, name)), name)
             if name in points:
                 return self.check(name, self._load(name, points[name]))
             raise ProblemError(f"unknown {kind} '{name}'; {self.known_label}: {self.known()} (a {kind} of your own: "
@@ -107,6 +111,12 @@ class Registry:
         except Exception as exc:
             raise ProblemError(f"{self.kind} '{name}': the entry point {point.name} = {point.value!r} "
                                f"({self.group}) cannot be loaded: {type(exc).__name__}: {one_line(exc)}") from None
+
+
+def same_name(key: str, name: str) -> bool:
+    """Whether a problem file's `name` names the registry key `key`: snake_case and kebab-case
+    spellings of one name are the same name (hermite_simpson, hermite-simpson)."""
+    return key.replace("-", "_") == name.replace("-", "_")
 
 
 def dotted(text: str) -> bool:

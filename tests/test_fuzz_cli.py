@@ -51,6 +51,7 @@ BASES = {
                     "{work}/out", "--quiet"],
     "problems": ["problems"],
     "robots": ["robots"],
+    "schema": ["schema", "--out", "{work}/schema.json"],
     "": [],  # no subcommand
 }
 # Appended to every vector of the command (argparse: the last value wins, so these bound the run).
@@ -66,7 +67,7 @@ PROTECTED = {
 DEFAULTS = {"bifurcation": {"--slopes-deg": ["3,3.1"], "--transient": ["2"], "--recorded": ["2"]}}
 # Cases per subcommand (CI); SPACETIME_FUZZ_CASES scales them. The costly valid runs get fewer.
 COUNTS = {"solve": 12, "simulate": 8, "report": 5, "view": 5, "demo": 10, "sweep": 6, "search": 8,
-          "bifurcation": 4, "problems": 3, "robots": 3, "": 4}
+          "bifurcation": 4, "problems": 3, "robots": 3, "schema": 6, "": 4}
 
 # Numbers: absurd ones, which must be refused at once, not merely large ones (10**5 simulated steps
 # are a valid, slow run).
@@ -91,7 +92,7 @@ JUNK_OPTIONS = ["--no-such-option", "--", "-x", "--out=", "--steps=", "--help", 
 # Weighted: most cases change one value, so that most reach the command itself, not only argparse.
 MUTATIONS = ["value"] * 5 + ["insert known"] * 3 + ["drop", "drop value", "repeat", "insert other", "insert junk",
                                                      "positional", "swap command"]
-OUTPUT_OPTIONS = ("--out", "--resume")
+OUTPUT_OPTIONS = ("--out", "-o", "--resume")
 SOLVING = (["solve"], ["sweep"], ["search"])  # run in a forked child, whose exit is seen: HSL solvers crash there
 
 

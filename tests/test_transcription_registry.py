@@ -122,7 +122,7 @@ def test_a_problem_refuses_what_is_not_a_transcription():
 @pytest.mark.parametrize("make, message", [
     (lambda: type("Plain", (), {"name": "plain"}), r"^'Plain' is not a usable transcription: a transcription is a "
                                                    r"dataclass subclass of spacetime.transcriptions.Transcription "
-                                                   r"with a name; known transcriptions: b-spline, finite-differences"),
+                                                   r"with a name; known transcriptions: b_spline, finite_differences"),
     (lambda: dataclasses.dataclass(frozen=True)(type("Nameless", (st.transcriptions.Trapezoidal,), {"name": ""})),
      r"^'Nameless' is not a usable transcription"),
     (lambda: st.transcriptions.Trapezoidal(5), r"^'Trapezoidal\(nodes=5, mesh=None\)' is not a usable transcription"),
@@ -234,7 +234,7 @@ def test_an_entry_point_scheme_is_named_without_an_opt_in(tmp_path, monkeypatch)
     info.mkdir()
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: scheme-b-dist\nVersion: 1.0\n")
     (info / "entry_points.txt").write_text("[spacetime.transcriptions]\ninstalled-scheme = scheme_b:Scheme\n")
-    with pytest.raises(st.ProblemError, match=r"unknown transcription 'instaled-scheme'; known: .*installed-scheme"):
+    with pytest.raises(st.ProblemError, match=r"unknown transcription 'instaled-scheme'; known: .*installed_scheme"):
         st.load_problem(_walk_file(tmp_path, 'name = "instaled-scheme"\nnodes = 9'), check=False)
     assert not marker.exists()
     loaded = st.load_problem(_walk_file(tmp_path, 'name = "installed-scheme"\nnodes = 9'), check=False)
