@@ -2,9 +2,9 @@
 
 The data path is the layout: `model` (URDF -> Pinocchio -> symbolic functions) -> `problem`
 (constraints, objectives, contacts, phases) -> `transcriptions` -> `nlp` -> `solvers` (Solution)
--> `io` (results, exports, problem files) -> `views`; `walking` and `studies` are applications on
-that core, `cli` the command line. The top level holds the names most scripts need; the rest is in
-the namespaces (`spacetime.walking.find_limit_cycle`, `spacetime.constraints.JointRange`, ...).
+-> `io` (results, exports) -> `views`; `walking` is an application on that core, `problem_files`
+read problems (walkers too) from TOML, `studies` run many solves, `cli` is the command line. The
+top level holds the names most scripts need; the rest is in the namespaces (`spacetime.walking.find_limit_cycle`, `spacetime.constraints.JointRange`, ...).
 
 `import spacetime` loads only this file and the exceptions: every other name is imported from its
 module when first used (PEP 562), so that the command line and a script that needs one function
@@ -33,7 +33,7 @@ _PUBLIC = {
     "spacetime.transcriptions.base": ("Guess",),
     "spacetime.transcriptions.registry": ("register_transcription",),
     "spacetime.solvers.solver": ("Solution", "solve", "solve_multistart"),
-    "spacetime.io.problem_file": ("load_problem",),
+    "spacetime.problem_files.loader": ("load_problem",),
     "spacetime.io.results": ("load_results", "write_results"),
     "spacetime.views.report": ("write_report",),
 }
@@ -42,7 +42,8 @@ NAMESPACES = {
     "model": "spacetime.model", "problem": "spacetime.problem", "constraints": "spacetime.problem.constraints",
     "objectives": "spacetime.problem.objectives", "transcriptions": "spacetime.transcriptions",
     "nlp": "spacetime.nlp", "solvers": "spacetime.solvers", "io": "spacetime.io", "views": "spacetime.views",
-    "walking": "spacetime.walking", "studies": "spacetime.studies", "cli": "spacetime.cli",
+    "walking": "spacetime.walking", "problem_files": "spacetime.problem_files", "studies": "spacetime.studies",
+    "cli": "spacetime.cli",
 }
 _MODULE_OF = {name: module for module, names in _PUBLIC.items() for name in names}
 ERRORS = ("CompileError", "ModelError", "ProblemError", "ResultsError", "SolverError", "SpacetimeError")

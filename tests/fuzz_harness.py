@@ -122,7 +122,7 @@ def _watch_for_serving(stdout_path: str, stop: threading.Event, serve_seconds: f
 
 def _run_load(case: dict) -> tuple[str, str, str]:
     from spacetime.errors import SpacetimeError
-    from spacetime.io.problem_file import load_problem
+    from spacetime.problem_files.loader import load_problem
 
     try:
         load_problem(case["path"])
@@ -217,7 +217,7 @@ def _keep_guess_solutions() -> None:
     """Keep the guess solutions (`[guess] name = "solution"`) between cases: the shipped
     passive-step.toml that leg-length-discrepancy.toml starts from is solved once per worker, not
     once per case (its solve takes seconds; the file cannot change during a run)."""
-    from spacetime.io import problem_guesses
+    from spacetime.problem_files import guesses as problem_guesses
 
     class Kept(dict):
         def clear(self):
@@ -242,7 +242,7 @@ def serve() -> None:
 
     _keep_guess_solutions()
     for name in filter(None, os.environ.get("SPACETIME_FUZZ_WARM", "").split(",")):
-        from spacetime.io.problem_file import load_problem
+        from spacetime.problem_files.loader import load_problem
 
         load_problem(name, check=False)  # its guess solutions, solved now rather than in a case's time
     protocol.write(json.dumps({"ready": os.getpid()}) + "\n")
@@ -483,7 +483,7 @@ class Pool:
             places = {"area": area, "home": area / "home", "sentinel": area / "sentinel"}
             make_sentinel(places["sentinel"])
             self.areas.append((Worker(area, warm), places))
-        from spacetime.io.problem_file import data_folder
+        from spacetime.problem_files.loader import data_folder
 
         # the checkout's data and the copy the package reads (the same folders in an editable install)
         self.data_roots = sorted({ROOT / "problems", ROOT / "models", data_folder() / "problems",

@@ -21,7 +21,7 @@ import spacetime as st
 from conftest import subprocess_environment
 from spacetime.nlp.checkpoint import load_checkpoint
 from spacetime.cli import main
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 
 solve_module = importlib.import_module("spacetime.solvers.solver")
 checkpoint_module = importlib.import_module("spacetime.nlp.checkpoint")
@@ -31,7 +31,7 @@ checkpoint_module = importlib.import_module("spacetime.nlp.checkpoint")
 CHILD = textwrap.dedent("""
     import os, signal, sys
     from spacetime.nlp import checkpoint
-    from spacetime.io.problem_file import load_problem
+    from spacetime.problem_files.loader import load_problem
     from spacetime.solvers.solver import solve
     path, point = sys.argv[1], sys.argv[2]
     checkpoint.SAVE_EVERY_S = 0.0

@@ -17,7 +17,7 @@ import pytest
 
 from spacetime.errors import ProblemError
 from spacetime.problem.modules import create
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 from spacetime.solvers.solver import solve
 from spacetime.transcriptions import Guess
 

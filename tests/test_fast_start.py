@@ -51,7 +51,7 @@ def test_help_builds_the_parser_without_the_heavy_stack():
 def test_the_solve_stack_imports_only_numpy_casadi_and_pinocchio():
     # yourdfpy/trimesh (URDF writing), SciPy (simulation, splines), matplotlib, meshcat and Dask are
     # imported by the functions that use them
-    assert loaded_after("import spacetime.io.problem_file, spacetime.solvers.solver, spacetime.io.results, spacetime.cli.commands") \
+    assert loaded_after("import spacetime.problem_files.loader, spacetime.solvers.solver, spacetime.io.results, spacetime.cli.commands") \
         == sorted(SOLVE_NEEDS)
 
 

@@ -17,7 +17,7 @@ import spacetime as st
 from spacetime.errors import ModelError, ProblemError
 from spacetime.model.generators.lifter import ANKLE_HEIGHT, GRIP, SEGMENTS, LifterParameters, lifter_urdf
 from spacetime.problem.modules import create
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 
 G = 9.81
 

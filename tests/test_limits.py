@@ -16,7 +16,7 @@ import spacetime as st
 from spacetime import limits
 from spacetime.studies import sweep
 from spacetime.cli import main
-from spacetime.io.problem_file import find_problem
+from spacetime.problem_files.loader import find_problem
 from spacetime.problem.problem import linear_configuration_guess
 from spacetime.walking.guesses import linear_walker_guess
 from spacetime.walking.simulate import simulate

@@ -23,7 +23,7 @@ from spacetime.cli import main
 from spacetime.errors import ProblemError
 from spacetime.walking.limit_cycle import REPLAY_TOLERANCE, poincare_jacobian, stride_stability, torque_replay
 from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
-from spacetime.io.problem_file import load_problem, problem_parameters, problems_folder
+from spacetime.problem_files.loader import load_problem, problem_parameters, problems_folder
 from test_multiphase import discrepancy, energy, point_masses, walk_phase, work
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
@@ -62,7 +62,7 @@ def test_leg_length_discrepancy_file_solves_to_the_python_stride(from_file):
     IPOPT's tolerance (1e-10 on the KKT conditions; 1e-7 on the nodes leaves room for a slightly
     different path from a guess equal only to rounding)."""
     loaded, solution = from_file
-    assert isinstance(loaded, st.io.LoadedMultiphase)
+    assert isinstance(loaded, st.problem_files.LoadedMultiphase)
     assert [p.name for p in loaded.problem.phases] == ["left", "right"] and loaded.problem.periodic
     # the guess: problems/passive-step.toml's solution, the passive gait (its objective IPOPT's zero)
     assert all(p["guess"]["name"] == "solution" and p["guess"]["objective"] < 1e-12 for p in loaded.metadata["phases"])

@@ -21,7 +21,7 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 from spacetime.progress import Progress
 
 solve_module = importlib.import_module("spacetime.solvers.solver")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.io.problem_file import available_problems, find_problem, load_problem, problems_folder
+from spacetime.problem_files.loader import available_problems, find_problem, load_problem, problems_folder
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 URDF = ROOT / "models" / "compass_walker.urdf"

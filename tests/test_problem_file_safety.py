@@ -12,7 +12,7 @@ import pytest
 import spacetime as st
 from spacetime.problem import modules
 from spacetime.cli import main
-from spacetime.io.problem_file import load_problem, problem_parameters
+from spacetime.problem_files.loader import load_problem, problem_parameters
 
 from test_problem_file import BASE, write
 

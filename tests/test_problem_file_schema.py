@@ -1,7 +1,7 @@
 """The problem-file format as a JSON Schema (`spacetime schema`), registry names in either spelling,
 errors that say the line, and the walker's defaults only where a file declares a walker.
 
-The schema and the loader come from the same declared models (spacetime.io.problem_schema): every
+The schema and the loader come from the same declared models (spacetime.problem_files.schema): every
 shipped file must pass both, and each malformed file below must be refused by both, so that an
 editor checking a file with the schema and `spacetime solve` agree."""
 
@@ -16,7 +16,7 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 
 jsonschema = pytest.importorskip("jsonschema")  # the `test` extra of pyproject.toml
 

@@ -11,7 +11,7 @@ import pytest
 
 import spacetime as st
 from spacetime.io import results
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 from spacetime.io.metadata import solution_results
 from spacetime.io.results import Trajectory, load_results, write_results
 from spacetime.walking.results import limit_cycle_summary

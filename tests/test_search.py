@@ -22,7 +22,7 @@ from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError
 from spacetime.walking.limit_cycle import find_limit_cycle
 from spacetime.io.results import load_results
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 from spacetime.studies.search import (GroupingTolerances, draw_starts, load_optima, perturbation_generator, search_optima,
                               start_guess)
 from spacetime.walking.simulate import seed_initial_state, simulate_step

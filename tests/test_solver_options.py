@@ -17,7 +17,7 @@ import pytest
 
 import spacetime as st
 from spacetime.cli import main
-from spacetime.io.problem_file import load_problem
+from spacetime.problem_files.loader import load_problem
 from spacetime.solvers.solver import reported_iterations
 from spacetime.solvers.options import (FILE_OPTIONS, OTHER_IPOPT, PROBLEM_FILE_IPOPT, PROBLEM_FILE_SQPMETHOD,
                                       RUNTIME_LINEAR_SOLVERS, SQPMETHOD_CHOICES, _ipopt_registry, _probe,

@@ -24,7 +24,7 @@ import spacetime
 from spacetime.cli import main
 from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError, ResultsError, SolverError
-from spacetime.io.problem_file import load_problem, problem_parameters
+from spacetime.problem_files.loader import load_problem, problem_parameters
 from spacetime.io.results import load_results
 from spacetime.studies.sweep import chains_of, grid, load_sweep, parse_parameter, parse_values, sweep
 

@@ -123,7 +123,7 @@ def _cycle_line(metadata: dict) -> str:
 
 def _solve(args: argparse.Namespace) -> int:
     from spacetime.walking.limit_cycle import PASSIVE_TORQUE
-    from spacetime.io.problem_file import load_problem
+    from spacetime.problem_files.loader import load_problem
     from spacetime.io.folders import check_output_folder
     from spacetime.io.metadata import solution_results
     from spacetime.io.results import write_results
@@ -563,7 +563,7 @@ def _sweep_parser(commands) -> None:
     sweeping.add_argument("problem", nargs="?", help="a problem name (as in `spacetime problems`) or a .toml file")
     sweeping.add_argument("--param", action="append", default=[], metavar="NAME=VALUES",
                           help="a parameter to sweep, START:STOP:COUNT or A,B,C (SI; NAME_deg for degrees); "
-                               "repeatable: the grid is the product. Names: spacetime.io.problem_file."
+                               "repeatable: the grid is the product. Names: spacetime.problem_files.loader."
                                "problem_parameters, e.g. slope, nodes, duration.upper, joint_range[hip_joint].upper")
     sweeping.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                           help="a parameter fixed for every item (repeatable), e.g. nodes=40")
@@ -685,7 +685,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _schema(args: argparse.Namespace) -> int:
-    from spacetime.io.json_schema import schema_text, write_schema
+    from spacetime.problem_files.json_schema import schema_text, write_schema
 
     if args.out is None:
         sys.stdout.write(schema_text())
@@ -695,7 +695,7 @@ def _schema(args: argparse.Namespace) -> int:
 
 
 def _problems(args: argparse.Namespace) -> int:
-    from spacetime.io.problem_file import available_problems, problems_folder
+    from spacetime.problem_files.loader import available_problems, problems_folder
 
     for name in available_problems():
         print(f"{name:30s} {problems_folder() / (name + '.toml')}")

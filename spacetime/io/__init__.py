@@ -1,6 +1,7 @@
 """Files: results folders (JSON + NPZ + CSV, versioned, written atomically: `results` the format,
 `metadata` what a solve puts in it, `models` the model rebuilt from it, `folders` where it may go,
-`schema` its value types, `summaries` words about it), OpenSim `.mot` exports, TOML problem files.
+`schema` its value types, `summaries` words about it), OpenSim `.mot` exports.
+Problem files, which may name walkers, are read one layer up (`spacetime.problem_files`).
 """
 
 from spacetime._lazy import lazy_exports
@@ -12,7 +13,5 @@ _PUBLIC = {
     "spacetime.io.guesses": ("guess_from_results",),
     "spacetime.io.export": ("opensim_motion", "write_opensim_motion"),
     "spacetime.motion_files": ("read_opensim_motion",),
-    "spacetime.io.problem_file": ("LoadedProblem", "available_problems", "load_problem", "problem_parameters"),
-    "spacetime.io.multiphase_file": ("LoadedMultiphase",),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)

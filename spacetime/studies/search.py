@@ -71,7 +71,7 @@ from spacetime.studies.engine import Engine
 from spacetime.walking.limit_cycle import PASSIVE_TORQUE, REPLAY_TOLERANCE, STEP_TIME_FACTOR, torque_replay
 from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.progress import Progress
-from spacetime.io.problem_file import find_problem, load_problem
+from spacetime.problem_files.loader import find_problem, load_problem
 from spacetime._files import write_file
 from spacetime.studies.sweep import table_cell, read_table
 from spacetime.transcriptions.base import Guess

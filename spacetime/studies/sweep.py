@@ -3,7 +3,7 @@
     sweep("downhill-walk", {"slope": linspace(0.01, 0.06, 26)}, "results/slopes")
 
 Every grid point (an *item*) is one solve of the problem file with `load_problem(file,
-parameters={...})`; the names are those of `spacetime.io.problem_file.problem_parameters`.
+parameters={...})`; the names are those of `spacetime.problem_files.loader.problem_parameters`.
 
 Continuation across workers. The items are put in order (a product of several parameters is
 walked in a snake, so consecutive items differ in one value by one grid step) and cut into
@@ -50,7 +50,7 @@ from spacetime.studies.engine import Engine
 from spacetime.errors import ProblemError, ResultsError, SpacetimeError
 from spacetime.limits import MAX_SWEEP_ITEMS, check_bound
 from spacetime.progress import Progress
-from spacetime.io.problem_file import find_problem, load_problem
+from spacetime.problem_files.loader import find_problem, load_problem
 
 SWEEP_FORMAT = "spacetime-sweep"
 COLUMNS = ("index", "chain", "start", "status", "success", "objective", "period_s", "step_length_m",

@@ -1,7 +1,7 @@
 """Multiphase problem files: a motion of several phases declared in TOML, checked before any solve.
 
 A file with `[[phases]]` tables describes a `MultiphaseProblem`. The top-level sections are those
-of a single-phase file (`spacetime.io.problem_file`) and are shared by every phase; each phase is a
+of a single-phase file (`spacetime.problem_files.loader`) and are shared by every phase; each phase is a
 table with its own name, transition and, optionally, its own sections:
 
     name = "leg-length-discrepancy"
@@ -59,8 +59,8 @@ from collections.abc import Callable, Collection
 from typing import Any, NamedTuple
 
 from spacetime.errors import ProblemError, SpacetimeError
-from spacetime.io.problem_reader import Reader
-from spacetime.io.problem_schema import (MULTIPHASE_SECTIONS, PHASE_KEYS, REQUIRED_SECTIONS, MultiphaseFile,
+from spacetime.problem_files.reader import Reader
+from spacetime.problem_files.schema import (MULTIPHASE_SECTIONS, PHASE_KEYS, REQUIRED_SECTIONS, MultiphaseFile,
                                          dotted, registry_key, spelled, validate)
 from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, MultiphaseSolution, Phase
 from spacetime.transcriptions.base import Guess
@@ -92,7 +92,7 @@ class LoadedMultiphase(NamedTuple):
 def load_multiphase(path: pathlib.Path, text: str, data: dict, overrides: dict[str, Any],
                     check: bool, allow_modules: Collection[str] = (),
                     load: Callable[..., Any] | None = None) -> LoadedMultiphase:
-    """Read and check a multiphase file (`spacetime.io.problem_file.load_problem` calls this for a
+    """Read and check a multiphase file (`spacetime.problem_files.loader.load_problem` calls this for a
     file with [[phases]]); see the module docstring. `allow_modules` as in `load_problem`; `load`
     reads another problem file for a "solution" guess (`load_problem`)."""
     top = Reader(path, text, data, overrides, allow_modules=allow_modules, load=load)

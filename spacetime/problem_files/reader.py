@@ -1,9 +1,9 @@
 """One problem file (or one phase of a multiphase file) read into a Problem: sections to objects.
 
 `Reader` lays the caller's overrides over the file's values, validates the result against the
-declared format (`spacetime.io.problem_schema`: every type, every key), then builds the model, the
+declared format (`spacetime.problem_files.schema`: every type, every key), then builds the model, the
 walker where the file declares one, the transcription, the modules and contacts, and hands the
-[guess] to `spacetime.io.problem_guesses`. Every message is one line: the file, the line where
+[guess] to `spacetime.problem_files.guesses`. Every message is one line: the file, the line where
 the key is written ("line 27"), the key path, what is accepted.
 """
 
@@ -22,9 +22,9 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from spacetime.errors import ProblemError, SpacetimeError
-from spacetime.io.problem_guesses import GuessBuilder
-from spacetime.io.problem_paths import data_folder
-from spacetime.io.problem_schema import (ProblemFile, REQUIRED_SECTIONS, SECTIONS, dotted, key_lines, kind,
+from spacetime.problem_files.guesses import GuessBuilder
+from spacetime.problem_files.paths import data_folder
+from spacetime.problem_files.schema import (ProblemFile, REQUIRED_SECTIONS, SECTIONS, dotted, key_lines, kind,
                                          line_of, registry_key, spelled, spelling, validate)
 from spacetime.limits import HOW_TO_LIFT, MAX_DURATION, lifted as limits_lifted
 from spacetime.model import robots
@@ -404,7 +404,7 @@ class Reader:
         return spec
 
     def guess(self, problem: Problem) -> tuple[Guess, dict]:
-        """[guess] (`spacetime.io.problem_guesses`); without a name: a walker's linear guess, where
+        """[guess] (`spacetime.problem_files.guesses`); without a name: a walker's linear guess, where
         the file declares a [walker]."""
         default = WALKER_GUESS if self.file.walker is not None else None
         return GuessBuilder(self, self.load).build(dict(self.data["guess"]), problem, default)

@@ -1,9 +1,9 @@
 """The problem-file format, declared once: typed models of every section and key, and their errors.
 
-Each section of a problem file (`spacetime.io.problem_file`, `spacetime.io.multiphase_file`) is a
+Each section of a problem file (`spacetime.problem_files.loader`, `spacetime.problem_files.multiphase`) is a
 strict pydantic model here: no string is read as a number or a boolean, no boolean as a number, a
 number is finite, an unknown key is refused. The same models give the JSON Schema of the format
-(`spacetime.io.json_schema`, `spacetime schema`), so that the loader and an editor accept the same
+(`spacetime.problem_files.json_schema`, `spacetime schema`), so that the loader and an editor accept the same
 files. A field's `accepts` (its `json_schema_extra`) is the phrase an error message says the value
 must be ("must be true or false, got a string ('yes')"); its description is the schema's.
 

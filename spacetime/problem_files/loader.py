@@ -5,8 +5,8 @@ and solver options. Every key is checked: an unknown section or key, a value of 
 unknown module, transcription or guess, or a missing URDF file ends in one `ProblemError` line
 naming the file, the line where the key is written, the key path and what would be accepted
 ("FILE: line 27: constraints[2].lower: must be a finite number (duration.lower), got a string
-('short')"). The format is declared once, as strict pydantic models (`spacetime.io.problem_schema`);
-`spacetime schema` writes it as a JSON Schema for editors (`spacetime.io.json_schema`). Reading a file never runs code from it:
+('short')"). The format is declared once, as strict pydantic models (`spacetime.problem_files.schema`);
+`spacetime schema` writes it as a JSON Schema for editors (`spacetime.problem_files.json_schema`). Reading a file never runs code from it:
 modules come from the registry or from installed packages' `spacetime.problem.modules` entry points; a
 module named "package.module:Class" is imported only when its module is allowed explicitly
 (`load_problem(..., allow_modules=["package.module"])`, `spacetime solve FILE --allow-module
@@ -93,7 +93,7 @@ appears once in the file, `module[joint].key` when its entries differ by joint, 
 `module[i].key` (i counting that module's entries from 0), and `ipopt.OPTION`. A name ending in
 `_deg` (or `_deg_per_s`) takes degrees for the angle of the same name without the suffix.
 
-A file with `[[phases]]` tables is a multiphase motion: see `spacetime.io.multiphase_file`.
+A file with `[[phases]]` tables is a multiphase motion: see `spacetime.problem_files.multiphase`.
 
 The data folder holds `problems/` and `models/`: the project folder in a source checkout, the
 installed package after `pip install` (the same files, copied into the wheel).
@@ -108,11 +108,11 @@ from collections.abc import Collection, Mapping
 from typing import Any
 
 from spacetime.errors import ProblemError
-from spacetime.io.multiphase_file import LoadedMultiphase, load_multiphase
-from spacetime.io.problem_guesses import SOLUTIONS
-from spacetime.io.problem_paths import available_problems, data_folder, find_problem, problems_folder
-from spacetime.io.problem_reader import LoadedProblem, Reader, parse, read_text
-from spacetime.io.problem_schema import kind, registry_key
+from spacetime.problem_files.multiphase import LoadedMultiphase, load_multiphase
+from spacetime.problem_files.guesses import SOLUTIONS
+from spacetime.problem_files.paths import available_problems, data_folder, find_problem, problems_folder
+from spacetime.problem_files.reader import LoadedProblem, Reader, parse, read_text
+from spacetime.problem_files.schema import kind, registry_key
 from spacetime.problem import modules
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
 
@@ -136,7 +136,7 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
     (over [ipopt] for IPOPT, over [solver.options] for the others). `parameters` maps any of
     `problem_parameters(path_or_name)` (or their aliases and _deg forms; see the module docstring)
     to a value, and wins over the keyword overrides (single-phase files only). A file with
-    [[phases]] gives a `LoadedMultiphase` (`spacetime.io.multiphase_file`). With `check`, the NLP
+    [[phases]] gives a `LoadedMultiphase` (`spacetime.problem_files.multiphase`). With `check`, the NLP
     is built once, so that an error only the model can detect (an unknown joint or frame in a
     module) is reported here, with the file's name, rather than when solving. `allow_modules`:
     the module paths (a package allows its submodules) that "package.module:Class" module names

@@ -1,6 +1,6 @@
 """Initial guesses of problem files: the [guess] section, checked by its model, turned into a Guess.
 
-A guess is named in [guess] (spacetime.io.problem_schema.GUESSES): "linear" (a walker's legs
+A guess is named in [guess] (spacetime.problem_files.schema.GUESSES): "linear" (a walker's legs
 swinging linearly), "simulation" (a passive walker's simulated step), "results" (a results
 folder's trajectory), "linear_configuration" (postures from initial to final) and "solution" (the
 solution of another single-phase problem file, solved when this file is read: `SOLUTIONS` keeps
@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from spacetime.errors import ProblemError, SpacetimeError
-from spacetime.io.problem_paths import find_problem
-from spacetime.io.problem_schema import GUESSES, ConfigurationGuess, registry_key, validate
+from spacetime.problem_files.paths import find_problem
+from spacetime.problem_files.schema import GUESSES, ConfigurationGuess, registry_key, validate
 from spacetime.io.guesses import guess_from_results
 from spacetime.problem.guesses import guess_from_trajectory
 from spacetime.problem.problem import Problem, linear_configuration_guess
@@ -44,7 +44,7 @@ SOLUTIONS = GuessSolutions()
 class GuessBuilder:
     """The guess of one file (or phase): `reader` gives where messages point (`error(key, message)`),
     the file's path, its overrides and allowed modules; `load` reads another problem file (for the
-    "solution" guess) as `spacetime.io.problem_file.load_problem` does."""
+    "solution" guess) as `spacetime.problem_files.loader.load_problem` does."""
 
     def __init__(self, reader, load: Callable[..., Any]):
         self.reader, self.load = reader, load

@@ -1,6 +1,6 @@
 """The JSON Schema (draft 2020-12) of problem files, for editors and checks (`spacetime schema`).
 
-Made from the declared format (`spacetime.io.problem_schema`): the sections' models, with the open
+Made from the declared format (`spacetime.problem_files.schema`): the sections' models, with the open
 tables filled in from the registries: each transcription's parameters, each guess's keys, each
 registered module's parameters from its declared field types (angles also with their `_deg` and
 `_deg_per_s` spellings, one of the two at a time). Registry names are enumerated in the spelling
@@ -21,7 +21,7 @@ from typing import Any
 from pydantic import TypeAdapter
 from pydantic.json_schema import GenerateJsonSchema
 
-from spacetime.io import problem_schema as declared
+from spacetime.problem_files import schema as declared
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
 _OURS = ("accepts", "values", "boolean", "rows")  # the loader's message phrases: not schema keywords
@@ -181,8 +181,8 @@ def problem_file_schema() -> dict:
     return {
         "$schema": DIALECT,
         "title": "spacetime problem file",
-        "description": "A motion problem declared in TOML (spacetime.io.problem_file); with [[phases]], a "
-                       "multiphase motion (spacetime.io.multiphase_file).",
+        "description": "A motion problem declared in TOML (spacetime.problem_files.loader); with [[phases]], a "
+                       "multiphase motion (spacetime.problem_files.multiphase).",
         "$defs": {**definitions, "ProblemFile": single, "MultiphaseFile": multiple},
         "if": {"type": "object", "required": ["phases"]},
         "then": {"$ref": "#/$defs/MultiphaseFile"},
