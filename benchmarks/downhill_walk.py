@@ -7,7 +7,7 @@ problems/downhill-walk.toml exactly: trapezoidal collocation with the duration, 
 decisions in the same order, the same constraints in the same order and with the same bounds
 (range of motion, duration, periodicity through the heel strike, the heel-strike conditions,
 swing-foot clearance), the sum of squared torques, the same initial guess (+-30 deg, 90 deg/s)
-and the same IPOPT options (spacetime.solvers.solver.DEFAULT_IPOPT: exact Hessian, MUMPS). Both therefore
+and the same IPOPT options (spacetime.solvers.ipopt.DEFAULT_IPOPT: exact Hessian, MUMPS). Both therefore
 take the same IPOPT iterations; the test at the end of `run` checks that they reach the same
 objective.
 
@@ -35,7 +35,7 @@ import numpy as np
 import spacetime as st
 from spacetime.model import model as _model
 
-_solve_module = importlib.import_module("spacetime.solvers.solver")
+_ipopt = importlib.import_module("spacetime.solvers.ipopt")
 
 NODES = (40, 100, 200, 400, 800)
 SLOPE = 0.0525
@@ -57,7 +57,7 @@ _closed_form = _HAND.closed_form
 
 def baseline_build(n: int):
     """The NLP of problems/downhill-walk.toml by hand; returns (solver, arguments)."""
-    return _HAND.build(n, AMPLITUDE, RATE, dict(_solve_module.DEFAULT_IPOPT, print_level=0))
+    return _HAND.build(n, AMPLITUDE, RATE, dict(_ipopt.DEFAULT_IPOPT, print_level=0))
 
 
 def baseline(n: int) -> dict:
@@ -102,7 +102,7 @@ def problem(n: int) -> st.Problem:
 
 def forget_in_process_caches() -> None:
     """Every solver and derivative built so far in this process."""
-    _solve_module._SOLVERS = _solve_module._Solvers()
+    _ipopt.CACHE = _ipopt.SolverCache()
 
 
 def spacetime_run(n: int, compiled: bool, keep_caches: bool = False) -> dict:

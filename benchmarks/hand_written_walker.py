@@ -26,7 +26,7 @@ SLOPE = 0.0525
 M_HIP, M_LEG, A, B, G = 10.0, 5.0, 0.5, 0.5, 9.81  # Goswami's compass gait, as models/compass_walker.urdf
 L = A + B
 MIN_TIME_STEP = 1e-5
-# spacetime.solvers.solver.DEFAULT_IPOPT, written out (benchmarks/multistart.py checks that they agree)
+# spacetime.solvers.ipopt.DEFAULT_IPOPT, written out (benchmarks/multistart.py checks that they agree)
 IPOPT = {"tol": 1e-10, "constr_viol_tol": 1e-10, "max_iter": 1000, "hessian_approximation": "exact",
          "mu_strategy": "adaptive", "sb": "yes", "print_level": 0}
 

@@ -26,7 +26,7 @@ CASES = (
     ("python -c pass (floor)", "pass"),
     ("import spacetime", "import spacetime"),
     ("spacetime --help", HELP),
-    ("solve stack (problem_file, solve, results)", "import spacetime.io.problem_file, spacetime.solvers.solver, spacetime.io.results"),
+    ("solve stack (problem_file, solve, results)", "import spacetime.io.problem_file, spacetime.solvers.multistart, spacetime.io.results"),
     ("numpy", "import numpy"),
     ("casadi", "import casadi"),
     ("pinocchio", "import pinocchio"),

@@ -38,7 +38,9 @@ import numpy as np
 
 import spacetime as st
 
-_solve_module = importlib.import_module("spacetime.solvers.solver")
+_multistart = importlib.import_module("spacetime.solvers.multistart")
+_dispatch = importlib.import_module("spacetime.solvers.dispatch")
+_ipopt = importlib.import_module("spacetime.solvers.ipopt")
 FOLDER = pathlib.Path(__file__).resolve().parent
 NODES = 100  # problems/downhill-walk.toml
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
@@ -137,21 +139,21 @@ def parallel(repeats: int) -> list[dict]:
 def progress_overhead(repeats: int) -> dict:
     """Section 3: one solve (the certified start from +-30 deg) with and without a receiver."""
     loaded = st.load_problem("downhill-walk", guess_amplitude=math.radians(30), guess_rate=math.radians(90))
-    guess = st.Guess(q=loaded.guess.q, dt=loaded.guess.dt * _solve_module.STRETCH_ORDER[0])
-    options = {**loaded.ipopt, **_solve_module.CAREFUL_BARRIER}
-    every = _solve_module.PROGRESS_EVERY_S
+    guess = st.Guess(q=loaded.guess.q, dt=loaded.guess.dt * _multistart.STRETCH_ORDER[0])
+    options = {**loaded.ipopt, **_multistart.CAREFUL_BARRIER}
+    every = _dispatch.PROGRESS_EVERY_S
     times = {"without": [], "with": [], "with, every iteration": []}
     try:
         for _ in range(2 * repeats):
             for mode in times:
-                _solve_module.PROGRESS_EVERY_S = 0.0 if mode == "with, every iteration" else every
+                _dispatch.PROGRESS_EVERY_S = 0.0 if mode == "with, every iteration" else every
                 received = []
                 start = time.process_time()
                 solution = st.solve(loaded.problem, guess, options, progress=False, check_discretisation=False,
                                     on_iteration=None if mode == "without" else received.append)
                 times[mode].append(time.process_time() - start)
     finally:
-        _solve_module.PROGRESS_EVERY_S = every
+        _dispatch.PROGRESS_EVERY_S = every
     base = min(times["without"])
     return {"iterations": solution.iterations, "interval_s": every, "solve_without_s": base,
             "solve_with_s": min(times["with"]), "with_over_without": min(times["with"]) / base,
@@ -162,7 +164,7 @@ def progress_overhead(repeats: int) -> dict:
 
 def run(repeats: int = 3) -> dict:
     hand = _hand_written()
-    expected = dict(_solve_module.DEFAULT_IPOPT, print_level=0)
+    expected = dict(_ipopt.DEFAULT_IPOPT, print_level=0)
     if hand.IPOPT != expected:
         raise AssertionError(f"hand_written_walker.IPOPT {hand.IPOPT} is not spacetime's DEFAULT_IPOPT {expected}")
     return {"processes": processes(repeats), "parallel": parallel(repeats), "progress": progress_overhead(repeats),

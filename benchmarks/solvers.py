@@ -29,7 +29,7 @@ import spacetime as st  # noqa: E402
 
 SLOPE = 0.0525
 # The single cautious IPOPT start of the control-points table, as the README measured it (the
-# multistart's own monotone start now begins at mu = 100: spacetime.solvers.solver.CAREFUL_BARRIER).
+# multistart's own monotone start now begins at mu = 100: spacetime.solvers.multistart.CAREFUL_BARRIER).
 MONOTONE_FROM_1 = {"mu_strategy": "monotone", "mu_init": 1.0}
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
 CONTROL_POINTS = (8, 10, 12, 16, 20, 30)

@@ -77,7 +77,7 @@ MOVED_MODULES = {
     "spacetime.robots": "spacetime.model.robots",
     "spacetime.search": "spacetime.studies.search",
     "spacetime.simulate": "spacetime.walking.simulate",
-    "spacetime.solve": "spacetime.solvers.solver",
+    "spacetime.solve": "spacetime.solvers",  # split into the package's modules (solution, ipopt, ...)
     "spacetime.solver_options": "spacetime.solvers.options",
     "spacetime.sweep": "spacetime.studies.sweep",
     "spacetime.symbolic": "spacetime.model.symbolic",

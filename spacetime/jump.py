@@ -53,7 +53,8 @@ from spacetime.problem.guesses import guess_from_trajectory
 from spacetime.solvers.mesh_refinement import MultiphaseMeshRefinement, refine_multiphase_mesh
 from spacetime.model.model import Model
 from spacetime.problem.modules import register
-from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.problem.multiphase import MultiphaseProblem, Phase
+from spacetime.solvers.multiphase import solve_multiphase
 from spacetime.problem.objectives import TorqueSquared, _Objective
 from spacetime.problem.problem import Problem
 from spacetime.transcriptions.transcription import Guess, HermiteSimpson

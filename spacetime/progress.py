@@ -34,7 +34,7 @@ def display_mode(enabled: bool, stream: TextIO | None = None) -> str:
 
 def iteration_text(info: dict[str, Any]) -> str:
     """'iteration 12, objective 3.2, constraint violation 1e-05, barrier 0.01, 1.4 s' from an
-    iteration record (spacetime.solvers.solver.solve's `on_iteration`); absent values are left out."""
+    iteration record (spacetime.solvers.solve's `on_iteration`); absent values are left out."""
     parts = [f"iteration {info['iteration']}"]
     for key, label, form in (("objective", "objective", ".4g"), ("constraint_violation", "constraint violation", ".1e"),
                              ("barrier", "barrier", ".1e")):

@@ -23,7 +23,8 @@ from spacetime.nlp.checkpoint import load_checkpoint
 from spacetime.cli import main
 from spacetime.io.problem_file import load_problem
 
-solve_module = importlib.import_module("spacetime.solvers.solver")
+ipopt_module = importlib.import_module("spacetime.solvers.ipopt")
+multistart_module = importlib.import_module("spacetime.solvers.multistart")
 checkpoint_module = importlib.import_module("spacetime.nlp.checkpoint")
 
 # The child saves every iterate and kills itself (SIGKILL: no Python cleanup runs) just after the
@@ -32,7 +33,7 @@ CHILD = textwrap.dedent("""
     import os, signal, sys
     from spacetime.nlp import checkpoint
     from spacetime.io.problem_file import load_problem
-    from spacetime.solvers.solver import solve
+    from spacetime.solvers.single_phase import solve
     path, point = sys.argv[1], sys.argv[2]
     checkpoint.SAVE_EVERY_S = 0.0
     save, replace = checkpoint.save_arrays, os.replace
@@ -106,13 +107,13 @@ def test_the_checkpoint_of_a_finished_solve_holds_its_solution(tmp_path, walk):
 def test_checkpointed_solves_have_their_own_cache_entry(tmp_path, walk, monkeypatch):
     """A solve without checkpoint gets the very solver it got before a checkpointed one ran."""
     loaded, _ = walk
-    monkeypatch.setattr(solve_module, "_SOLVERS", solve_module._Solvers())
+    monkeypatch.setattr(ipopt_module, "CACHE", ipopt_module.SolverCache())
     st.solve(loaded.problem, loaded.guess, progress=False, check_discretisation=False)
-    plain = dict(solve_module._SOLVERS.solvers)
+    plain = dict(ipopt_module.CACHE.solvers)
     st.solve(loaded.problem, loaded.guess, progress=False, check_discretisation=False, checkpoint=tmp_path / "c.npz")
     st.solve(loaded.problem, loaded.guess, progress=False, check_discretisation=False)
-    recorded = [key for key in solve_module._SOLVERS.solvers if key[-1] == "record"]
-    assert len(recorded) == 1 and all(solve_module._SOLVERS.solvers[key] is plain[key] for key in plain)
+    recorded = [key for key in ipopt_module.CACHE.solvers if key[-1] == "record"]
+    assert len(recorded) == 1 and all(ipopt_module.CACHE.solvers[key] is plain[key] for key in plain)
 
 
 def test_a_checkpoint_of_another_problem_is_refused(tmp_path, walk):
@@ -176,8 +177,8 @@ def test_a_resumed_multistart_skips_the_finished_starts(tmp_path, walk, monkeypa
     assert saved.kind == "multistart" and len(saved.multistart["starts"]) == 3 and saved.multistart["start"] == 3
     assert saved.iteration == 5 and saved.x is not None
 
-    solved, solve = [], solve_module.solve
-    monkeypatch.setattr(solve_module, "solve", lambda *a, **k: solved.append(k.get("resume_from")) or solve(*a, **k))
+    solved, solve = [], multistart_module.solve
+    monkeypatch.setattr(multistart_module, "solve", lambda *a, **k: solved.append(k.get("resume_from")) or solve(*a, **k))
     resumed = st.solve_multistart(loaded.problem, loaded.guess, progress=False, checkpoint=path, resume_from=path,
                                   certify=False)
     assert len(solved) == len(whole.starts) - 3 + 1

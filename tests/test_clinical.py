@@ -18,7 +18,7 @@ import pytest
 from spacetime.errors import ProblemError
 from spacetime.problem.modules import create
 from spacetime.io.problem_file import load_problem
-from spacetime.solvers.solver import solve
+from spacetime.solvers.single_phase import solve
 from spacetime.transcriptions.transcription import Guess
 
 NODES = 40

@@ -51,7 +51,7 @@ def test_help_builds_the_parser_without_the_heavy_stack():
 def test_the_solve_stack_imports_only_numpy_casadi_and_pinocchio():
     # yourdfpy/trimesh (URDF writing), SciPy (simulation, splines), matplotlib, meshcat and Dask are
     # imported by the functions that use them
-    assert loaded_after("import spacetime.io.problem_file, spacetime.solvers.solver, spacetime.io.results, spacetime.cli.commands") \
+    assert loaded_after("import spacetime.io.problem_file, spacetime.solvers.multistart, spacetime.io.results, spacetime.cli.commands") \
         == sorted(SOLVE_NEEDS)
 
 
@@ -87,8 +87,8 @@ def test_solve_stays_the_function_after_a_module_of_that_name_is_imported():
     # 0.1's module path `spacetime.solve` (kept for one release) binds the package's attribute `solve`
     # when imported: the public function must stay what `spacetime.solve` is
     code = ("import warnings\nwarnings.simplefilter('ignore', DeprecationWarning)\n"
-            "import spacetime.solve\nimport spacetime.solvers.solver\nimport spacetime as st\n"
-            "import sys\nassert st.solve is sys.modules['spacetime.solvers.solver'].solve, st.solve\n"
+            "import spacetime.solve\nimport spacetime.solvers.single_phase\nimport spacetime as st\n"
+            "import sys\nassert st.solve is sys.modules['spacetime.solvers.single_phase'].solve, st.solve\n"
             "from spacetime import solve\nassert callable(solve)\n")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
                          env=subprocess_environment())

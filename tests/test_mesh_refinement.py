@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.solvers.mesh_refinement import _refined_transcription, refined_mesh
+from spacetime.solvers.mesh_refinement import refined_transcription, refined_mesh
 from spacetime.walking.simulate import simulate
 
 
@@ -18,9 +18,9 @@ def test_splitting_follows_the_error():
     refined = refined_mesh(knots, np.array([0.5, 20.0, 2000.0]), 1.0, order=4, max_split=4)
     np.testing.assert_allclose(refined, [0, 0.2, 0.3, 0.4, 0.5, 0.625, 0.75, 0.875, 1.0])
     # Hermite-Simpson refines its mesh points; finite differences have no mesh: their intervals double
-    assert _refined_transcription(st.transcriptions.HermiteSimpson(4, mesh=tuple(knots)), np.array([0.5, 20, 2000]), 1.0,
+    assert refined_transcription(st.transcriptions.HermiteSimpson(4, mesh=tuple(knots)), np.array([0.5, 20, 2000]), 1.0,
                                   4).mesh == tuple(refined)
-    assert _refined_transcription(st.transcriptions.FiniteDifferences(11), np.ones(10), 0.1, 4) == st.transcriptions.FiniteDifferences(21)
+    assert refined_transcription(st.transcriptions.FiniteDifferences(11), np.ones(10), 0.1, 4) == st.transcriptions.FiniteDifferences(21)
 
 
 @pytest.mark.parametrize("transcription", [st.transcriptions.HermiteSimpson(6), st.transcriptions.Trapezoidal(11)],

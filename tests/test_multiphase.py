@@ -21,7 +21,8 @@ import pytest
 
 import spacetime as st
 from spacetime.errors import ProblemError, ResultsError
-from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.problem.multiphase import MultiphaseProblem, Phase
+from spacetime.solvers.multiphase import solve_multiphase
 
 NODES = 15  # Hermite-Simpson mesh points per step: 29 nodes, fourth order
 SHORT = 0.97  # the left leg's length (m) in the discrepancy tests; the right leg is 1 m

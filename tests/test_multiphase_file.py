@@ -22,7 +22,8 @@ import spacetime as st
 from spacetime.cli import main
 from spacetime.errors import ProblemError
 from spacetime.walking.limit_cycle import REPLAY_TOLERANCE, poincare_jacobian, stride_stability, torque_replay
-from spacetime.problem.multiphase import MultiphaseProblem, Phase, solve_multiphase
+from spacetime.problem.multiphase import MultiphaseProblem, Phase
+from spacetime.solvers.multiphase import solve_multiphase
 from spacetime.io.problem_file import load_problem, problem_parameters, problems_folder
 from test_multiphase import discrepancy, energy, point_masses, walk_phase, work
 

@@ -24,7 +24,8 @@ from spacetime.cli import main
 from spacetime.io.problem_file import load_problem
 from spacetime.progress import Progress
 
-solve_module = importlib.import_module("spacetime.solvers.solver")
+multistart_module = importlib.import_module("spacetime.solvers.multistart")
+dispatch_module = importlib.import_module("spacetime.solvers.dispatch")
 progress_module = importlib.import_module("spacetime.progress")
 
 
@@ -91,11 +92,11 @@ def test_the_certified_multistart_stops_at_the_passive_gait_the_full_one_finds(w
     certified = st.solve_multistart(walk.problem, walk.guess, progress=False)
     full = st.solve_multistart(walk.problem, walk.guess, progress=False, certify=False)
     record = certified.multistart
-    assert record["lower_bound"] == 0.0 and record["tolerance"] == solve_module.CERTIFICATE_TOLERANCE
+    assert record["lower_bound"] == 0.0 and record["tolerance"] == multistart_module.CERTIFICATE_TOLERANCE
     assert record["certified_start"] == len(certified.starts) - 1 < len(full.starts) == 10
     assert [barrier for _, barrier in record["order"]] == ["monotone"] * 5 + ["adaptive"] * 5
     own = walk.guess.dt * 19
-    assert [d for d, _ in record["order"][:5]] == pytest.approx([own * s for s in solve_module.STRETCH_ORDER])
+    assert [d for d, _ in record["order"][:5]] == pytest.approx([own * s for s in multistart_module.STRETCH_ORDER])
     assert full.multistart["certified_start"] is None and full.multistart["lower_bound"] is None
     assert certified.starts == full.starts[:len(certified.starts)]  # the same starts in the same order
     assert certified.success and certified.objective < 1e-12 and full.objective < 1e-12
@@ -116,11 +117,11 @@ def test_a_start_above_the_bound_does_not_certify(walk):
     feasible solve; a local minimum (the 20-node problem's 6.7e-4 one), or a solve stopped early
     near 0, is none."""
     certified = st.solve_multistart(walk.problem, walk.guess, progress=False)
-    assert solve_module.certifies(certified, 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, objective=6.7e-4), 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, success=False), 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, max_constraint_violation=1e-3), 0.0)
-    assert not solve_module.certifies(certified, None)
+    assert multistart_module.certifies(certified, 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, objective=6.7e-4), 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, success=False), 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, max_constraint_violation=1e-3), 0.0)
+    assert not multistart_module.certifies(certified, None)
     # A bound that no motion reaches (2, where the least objective is 3): no start certifies, all run.
     offset = with_objectives(walk.problem, [OffsetEffort()])
     solution = st.solve_multistart(offset, walk.guess, durations=[0.5], progress=False)
@@ -155,11 +156,11 @@ def test_a_certified_multistart_resumes_without_solving_a_start_again(tmp_path, 
     for workers in (1, 2):
         path = tmp_path / f"certified-{workers}.npz"
         first = st.solve_multistart(walk.problem, walk.guess, progress=False, checkpoint=path, workers=workers)
-        solved, solve = [], solve_module.solve
-        monkeypatch.setattr(solve_module, "solve", lambda *a, **k: solved.append(k.get("x0")) or solve(*a, **k))
+        solved, solve = [], multistart_module.solve
+        monkeypatch.setattr(multistart_module, "solve", lambda *a, **k: solved.append(k.get("x0")) or solve(*a, **k))
         again = st.solve_multistart(walk.problem, walk.guess, progress=False, checkpoint=path, resume_from=path,
                                     workers=workers)
-        monkeypatch.setattr(solve_module, "solve", solve)
+        monkeypatch.setattr(multistart_module, "solve", solve)
         assert len(solved) == 1 and solved[0] is not None  # the polish, warm from the certified start
         assert again.starts == first.starts and again.multistart["certified_start"] == first.multistart["certified_start"]
         assert abs(again.objective - first.objective) < 1e-15
@@ -169,7 +170,7 @@ def test_iteration_records_are_the_solvers_own(walk, monkeypatch):
     """`on_iteration` gets IPOPT's record of each iteration (every one with PROGRESS_EVERY_S = 0):
     iterations 0 to N, the last objective the solution's (IPOPT's unscaled f), a positive barrier
     parameter, constraint violations that end below IPOPT's constr_viol_tol (1e-10)."""
-    monkeypatch.setattr(solve_module, "PROGRESS_EVERY_S", 0.0)
+    monkeypatch.setattr(dispatch_module, "PROGRESS_EVERY_S", 0.0)
     records = []
     solution = st.solve(walk.problem, walk.guess, progress=False, check_discretisation=False,
                         on_iteration=records.append)
@@ -230,7 +231,7 @@ def test_a_sweep_item_warm_started_into_a_local_minimum_falls_back_to_the_certif
     and its row says why."""
     from spacetime.studies.sweep import run_item
 
-    local = st.solve(walk.problem, st.Guess(q=walk.guess.q, dt=0.8333 / 19), solve_module.CAREFUL_BARRIER,
+    local = st.solve(walk.problem, st.Guess(q=walk.guess.q, dt=0.8333 / 19), multistart_module.CAREFUL_BARRIER,
                      progress=False, check_discretisation=False)
     assert local.success and 1e-4 < local.objective < 1e-3, local.objective
     settings = {"out": str(tmp_path), "problem": "downhill-walk", "fixed": {"transcription.nodes": 20},

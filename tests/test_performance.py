@@ -25,7 +25,7 @@ from spacetime.nlp.nlp import NLP
 
 from conftest import subprocess_environment
 
-solve_module = importlib.import_module("spacetime.solvers.solver")
+ipopt_module = importlib.import_module("spacetime.solvers.ipopt")
 
 
 @pytest.fixture
@@ -39,8 +39,8 @@ def cache(tmp_path, monkeypatch):
 @pytest.fixture
 def fresh_solvers(monkeypatch):
     """No solver or derivative from earlier tests."""
-    monkeypatch.setattr(solve_module, "_SOLVERS", solve_module._Solvers())
-    return solve_module._SOLVERS
+    monkeypatch.setattr(ipopt_module, "CACHE", ipopt_module.SolverCache())
+    return ipopt_module.CACHE
 
 
 def downhill_walk(transcription):
@@ -120,11 +120,11 @@ def test_a_repeated_structure_reuses_its_derivatives(fresh_solvers):
     monotone = st.solve(problem, guess(problem), {"mu_strategy": "monotone"}, progress=False, compiled=False)
     assert len(fresh_solvers.derivatives) == 1 and len(fresh_solvers.solvers) == 2
     for solution, options in ((again, {}), (monotone, {"mu_strategy": "monotone"})):
-        solve_module._SOLVERS, kept = solve_module._Solvers(), solve_module._SOLVERS
+        ipopt_module.CACHE, kept = ipopt_module.SolverCache(), ipopt_module.CACHE
         try:
             alone = st.solve(problem, guess(problem), options, progress=False, compiled=False)
         finally:
-            solve_module._SOLVERS = kept
+            ipopt_module.CACHE = kept
         assert solution.iterations == alone.iterations
         np.testing.assert_allclose(solution.x, alone.x, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(first.x, again.x)
@@ -183,7 +183,7 @@ def test_a_tampered_library_is_refused_and_rebuilt(cache, caplog):
     library.write_bytes(bytes(content))
     entry = codegen.entry_key(function.name(), [function.name()], function.serialize(), codegen.compiler())
     with pytest.raises(st.CompileError, match="do not match the hash recorded when spacetime built it; not loaded"):
-        codegen._load(cache, function.name(), entry, [function.name()])
+        codegen.load_library(cache, function.name(), entry, [function.name()])
     rebuilt = codegen.compile_function(function)
     assert "rebuilding it" in caplog.text
     np.testing.assert_allclose(np.array(rebuilt([1.0, 2.0, 3.0])).ravel(),
@@ -207,7 +207,7 @@ def test_a_library_swapped_in_with_a_matching_hash_is_refused(cache):
     record.write_text(json.dumps(saved))
     entry = codegen.entry_key(function.name(), [function.name()], function.serialize(), codegen.compiler())
     with pytest.raises(st.CompileError, match="not loaded"):
-        codegen._load(cache, function.name(), entry, [function.name()])
+        codegen.load_library(cache, function.name(), entry, [function.name()])
 
 
 def test_a_cache_folder_others_can_write_is_refused(cache):
@@ -243,8 +243,8 @@ def test_compiled_solve_gives_the_plain_solution(cache, fresh_solvers, monkeypat
     np.testing.assert_allclose(compiled.x, plain.x, rtol=0, atol=1e-9)
     assert len(list(cache.glob("nlp-*.so"))) == 1
 
-    monkeypatch.setattr(solve_module, "_SOLVERS", solve_module._Solvers())
-    monkeypatch.setattr(codegen, "_build", lambda *args: pytest.fail("compiled again despite the cache"))
+    monkeypatch.setattr(ipopt_module, "CACHE", ipopt_module.SolverCache())
+    monkeypatch.setattr(codegen, "build_library", lambda *args: pytest.fail("compiled again despite the cache"))
     loaded = st.solve(problem, guess(problem), progress=False, compiled=None)  # auto: the cache has it
     np.testing.assert_array_equal(loaded.x, compiled.x)
 

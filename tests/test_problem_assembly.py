@@ -10,7 +10,7 @@ from spacetime.problem import modules
 from spacetime.problem.constraints import Duration, FixedState, JointRange, Periodicity
 from spacetime.problem.objectives import TorqueSquared
 from spacetime.problem.problem import Problem, linear_walker_guess
-from spacetime.solvers.solver import solve
+from spacetime.solvers.single_phase import solve
 from spacetime.transcriptions.transcription import FiniteDifferences, Guess, difference_matrices
 from spacetime.walking.walker import Walker
 

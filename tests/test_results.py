@@ -14,7 +14,7 @@ from spacetime.io import results
 from spacetime.io.problem_file import load_problem
 from spacetime.io.results import (Trajectory, limit_cycle_summary, load_results, solution_results,
                                write_results)
-from spacetime.solvers.solver import solve
+from spacetime.solvers.single_phase import solve
 
 
 def synthetic(n: int = 7) -> tuple[dict, Trajectory]:

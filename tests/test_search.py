@@ -268,7 +268,7 @@ def test_perturbed_starts_find_a_second_lifting_optimum_that_scaling_misses(lift
     a local minimum, not where IPOPT happened to stop: re-solved from its own solution moved by
     0.5 deg at every node and joint, it comes back to itself (objective to 1e-6 relative,
     angles to the 1e-3 rad tolerance)."""
-    from spacetime.solvers.solver import solve
+    from spacetime.solvers.single_phase import solve
 
     scaled, perturbed = lifts
     assert scaled.successful == 3 and len(scaled.optima) == 1

@@ -17,9 +17,9 @@ import pytest
 import spacetime as st
 from spacetime.cli import main
 from spacetime.io.problem_file import load_problem
-from spacetime.solvers.solver import reported_iterations
+from spacetime.solvers.ipopt import reported_iterations
 from spacetime.solvers.options import (FILE_OPTIONS, OTHER_IPOPT, PROBLEM_FILE_IPOPT, PROBLEM_FILE_SQPMETHOD,
-                                      RUNTIME_LINEAR_SOLVERS, SQPMETHOD_CHOICES, _ipopt_registry, _probe,
+                                      RUNTIME_LINEAR_SOLVERS, SQPMETHOD_CHOICES, ipopt_registry, loadable_linear_solvers,
                                       available_linear_solvers)
 
 from conftest import subprocess_environment
@@ -107,7 +107,7 @@ def write(folder: pathlib.Path, text: str, name: str = "problem.toml") -> pathli
 def unavailable(folder: pathlib.Path, name: str = "ma97") -> dict[str, str]:
     """Options that make linear solver `name` (or "mc19") unavailable: none where this machine has
     no HSL library (the case of the casadi wheel), else an hsllib that does not exist."""
-    return {"hsllib": str(folder / "no-libhsl.so")} if name in _probe(None, None) else {}
+    return {"hsllib": str(folder / "no-libhsl.so")} if name in loadable_linear_solvers(None, None) else {}
 
 
 def cli(*argv: str, cwd: pathlib.Path) -> subprocess.CompletedProcess:
@@ -328,7 +328,7 @@ def test_the_allow_list_states_ipopts_declared_types_ranges_and_choices():
     """Every allowed option, and every other one spacetime knows, is declared by the installed
     IPOPT exactly so (choices compared as sets; `sb`, which IPOPT does not document, aside); the
     file-valued options are exactly IPOPT's free-form string options, and none is allowed."""
-    registry = _ipopt_registry()
+    registry = ipopt_registry()
     assert len(registry) > 250  # the documentation was printed and parsed
     for name, spec in {**PROBLEM_FILE_IPOPT, **OTHER_IPOPT}.items():
         if name == "sb":

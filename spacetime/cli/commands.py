@@ -125,7 +125,9 @@ def _solve(args: argparse.Namespace) -> int:
     from spacetime.walking.limit_cycle import PASSIVE_TORQUE
     from spacetime.io.problem_file import load_problem
     from spacetime.io.results import actuation_summary, check_output_folder, solution_results, write_results
-    from spacetime.solvers.solver import CHECKPOINT_SOLVERS, DEFAULT_IPOPT, certificate_text
+    from spacetime.solvers.dispatch import CHECKPOINT_SOLVERS
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT
+    from spacetime.solvers.multistart import certificate_text
 
     options = dict(_solver_option(text) for text in args.solver_option)
     loaded = load_problem(args.problem, slope=_angle(args.slope, args.slope_deg), nodes=args.nodes,
@@ -221,7 +223,7 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     one results folder."""
     from spacetime.walking.limit_cycle import stride_stability
     from spacetime.io.results import check_output_folder, force_words, multiphase_results, write_results
-    from spacetime.solvers.solver import DEFAULT_IPOPT
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT
 
     if args.resume:
         raise _UsageError("--resume: a multiphase solve keeps no checkpoint")

@@ -59,7 +59,8 @@ from collections.abc import Collection
 from typing import Any, NamedTuple
 
 from spacetime.errors import ProblemError, SpacetimeError
-from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, MultiphaseSolution, Phase
+from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, Phase
+from spacetime.solvers.solution import MultiphaseSolution
 from spacetime.io.problem_file import REQUIRED_SECTIONS, SECTIONS, _kind, _Reader
 from spacetime.transcriptions.transcription import Guess
 
@@ -79,7 +80,7 @@ class LoadedMultiphase(NamedTuple):
 
     def solve(self, progress: bool = True, compiled: bool | None = None) -> MultiphaseSolution:
         """One IPOPT solve of the whole motion (`spacetime.solve_multiphase`)."""
-        from spacetime.problem.multiphase import solve_multiphase
+        from spacetime.solvers.multiphase import solve_multiphase
 
         return solve_multiphase(self.problem, self.guesses, self.ipopt, progress, compiled=compiled)
 

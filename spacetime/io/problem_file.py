@@ -65,14 +65,14 @@ most MAX_DEPTH levels.
     # point = [0.2, 0.1, 0.0]                 # optional: where (m); default its first-node position
 
     [solver]                                  # optional
-    name = "ipopt"                            # or "witkin-kass", "sqpmethod" (spacetime.solvers.solver.SOLVERS)
-    multistart = true                         # spacetime.solvers.solver.solve_multistart; default false
+    name = "ipopt"                            # or "witkin-kass", "sqpmethod" (spacetime.solvers.dispatch.SOLVERS)
+    multistart = true                         # spacetime.solvers.solve_multistart; default false
     durations = [0.4, 0.6, 0.8]               # optional: its start durations (s)
 
     [solver.options]                          # optional: the chosen solver's options (for IPOPT,
     max_iter = 300                            # laid over [ipopt])
 
-    [ipopt]                                   # options over spacetime.solvers.solver.DEFAULT_IPOPT, those of
+    [ipopt]                                   # options over spacetime.solvers.ipopt.DEFAULT_IPOPT, those of
                                               # spacetime.solvers.options.PROBLEM_FILE_IPOPT
     max_iter = 1000
 
@@ -158,10 +158,11 @@ class LoadedProblem(NamedTuple):
     def solve(self, progress: bool = True, compiled: bool | None = None, checkpoint: str | pathlib.Path | None = None,
               resume_from: str | pathlib.Path | None = None, workers: int = 1, certify: bool = True):
         """Solve as the file's [solver] section says (one solve, or the multistart);
-        `compiled`, `checkpoint` and `resume_from` as in `spacetime.solvers.solver.solve`, `workers` (the
+        `compiled`, `checkpoint` and `resume_from` as in `spacetime.solvers.solve`, `workers` (the
         multistart's worker processes) and `certify` (stop at a certified global optimum) as in
-        `spacetime.solvers.solver.solve_multistart`."""
-        from spacetime.solvers.solver import solve, solve_multistart
+        `spacetime.solvers.solve_multistart`."""
+        from spacetime.solvers.multistart import solve_multistart
+        from spacetime.solvers.single_phase import solve
 
         settings = self.metadata["solver"]
         chosen = {"solver": settings["name"], "options": settings["options"], "checkpoint": checkpoint,
@@ -856,7 +857,7 @@ class _Reader:
                        "final_rad": postures["final"], "duration_s": float(duration)}
 
     def solver(self) -> dict[str, Any]:
-        from spacetime.solvers.solver import SOLVERS
+        from spacetime.solvers.dispatch import SOLVERS
 
         table = self.table("solver", SOLVER_KEYS)
         name = self.string(table, "solver", "name", default="ipopt")

@@ -110,7 +110,7 @@ def _paths(folder: pathlib.Path, label: str, entry: str) -> tuple[pathlib.Path, 
     return folder / f"{stem}.so", folder / f"{stem}.json"
 
 
-def _load(folder: pathlib.Path, label: str, entry: str, names: Sequence[str]) -> list[casadi.Function]:
+def load_library(folder: pathlib.Path, label: str, entry: str, names: Sequence[str]) -> list[casadi.Function]:
     """The cached library's functions, or CompileError if it is missing, incomplete or not ours."""
     library, record = _paths(folder, label, entry)
     if not record.is_file():
@@ -138,7 +138,7 @@ def _load(folder: pathlib.Path, label: str, entry: str, names: Sequence[str]) ->
         return [casadi.external(name, str(copy)) for name in names]
 
 
-def _build(folder: pathlib.Path, label: str, entry: str, functions: Sequence[casadi.Function],
+def build_library(folder: pathlib.Path, label: str, entry: str, functions: Sequence[casadi.Function],
            command: Sequence[str], max_source_bytes: int | None = None) -> None:
     """Generate, compile and record one library under a temporary name, then rename it into place."""
     library, record = _paths(folder, label, entry)
@@ -209,7 +209,7 @@ def compiled(label: str, names: Sequence[str], source: str, generate: Callable[[
     entry = entry_key(label, names, source, command)
     with _locked(folder, label, entry):
         try:
-            return dict(zip(names, _load(folder, label, entry, names)))
+            return dict(zip(names, load_library(folder, label, entry, names)))
         except FileNotFoundError:
             pass
         except CompileError as exc:
@@ -218,8 +218,8 @@ def compiled(label: str, names: Sequence[str], source: str, generate: Callable[[
         if [f.name() for f in functions] != names:
             raise CompileError(f"{label}: generated functions {[f.name() for f in functions]}, expected {names}")
         log.info("compiling %s (%s) into %s", label, ", ".join(names), folder)
-        _build(folder, label, entry, functions, command, max_source_bytes)
-        return dict(zip(names, _load(folder, label, entry, names)))
+        build_library(folder, label, entry, functions, command, max_source_bytes)
+        return dict(zip(names, load_library(folder, label, entry, names)))
 
 
 def compile_function(function: casadi.Function) -> casadi.Function:

@@ -47,7 +47,7 @@ class Module:
     mx_ready: ClassVar[bool] = False
     # An objective's least value (unweighted), where it is known: a number, or a method
     # `lower_bound(problem)` that returns one or None. A multistart stops at the first start that
-    # reaches the problem's bound (`Problem.lower_bound`, `spacetime.solvers.solver.solve_multistart`): a
+    # reaches the problem's bound (`Problem.lower_bound`, `spacetime.solvers.solve_multistart`): a
     # certified global optimum. None (the default): unknown, and every start runs.
     lower_bound: ClassVar = None
 

@@ -12,23 +12,21 @@ Every phase is built by its own `Problem.build`, unchanged, and its variables, c
 and objective terms are included in one NLP under the phase's name ("left/q", "left: heel_strike
 (...)"), so a violation names its phase. The transitions are constraint blocks
 "transition(a -> b)". The objective is the sum of the phases' objectives.
+
+The problem only describes the motion: `spacetime.solvers.solve_multiphase` solves it (the solver
+layer sits above this one) and returns a `spacetime.solvers.MultiphaseSolution`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import time
 from dataclasses import dataclass, field
 
 import casadi
-import numpy as np
 
-from spacetime.errors import ModelError, ProblemError, SolverError
+from spacetime.errors import ModelError, ProblemError
 from spacetime.model.mirror import mirror_map
 from spacetime.nlp.nlp import NLP
 from spacetime.problem.problem import Problem
-from spacetime.solvers.solver import (COMPILE_FROM_DOF, DEFAULT_IPOPT, _SOLVERS, Solution, _solution, objective_and_violations,
-                    refused_options, reported_iterations, run_nlpsol, with_discretisation_error)
 from spacetime.transcriptions.transcription import Guess, Nodes
 
 TRANSITIONS = ("heel_strike", "identity", "mirror")
@@ -153,75 +151,3 @@ class MultiphaseProblem:
             nlp.constrain(f"transition({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
         return nlp, parts, all_nodes
 
-
-@dataclass(frozen=True)
-class MultiphaseSolution:
-    """A solved multiphase motion: one `Solution` per phase (each on its own time grid from 0;
-    status, iterations and times are the whole solve's) and the totals."""
-
-    problem: str
-    status: str
-    success: bool
-    iterations: int
-    solve_time_s: float
-    build_time_s: float
-    objective: float  # the sum of the phases' objectives
-    max_constraint_violation: float
-    violations: list[dict]  # module names prefixed with the phase's name; transitions as "transition(a -> b)"
-    phases: tuple[Solution, ...]
-    phase_names: tuple[str, ...]
-    periodic: bool
-    x: np.ndarray = field(repr=False)
-    transitions: tuple[str, ...] = ()  # each phase's transition by name ("function" for a casadi.Function)
-
-    @property
-    def period(self) -> float:
-        """The whole motion's duration (s): the stride, when periodic."""
-        return float(sum(p.period for p in self.phases))
-
-    @property
-    def max_abs_torque(self) -> float:
-        return max(p.max_abs_torque for p in self.phases)
-
-    def phase(self, name: str) -> Solution:
-        if name not in self.phase_names:
-            raise ProblemError(f"{self.problem}: no phase '{name}'; phases: {', '.join(self.phase_names)}")
-        return self.phases[self.phase_names.index(name)]
-
-
-def solve_multiphase(problem: MultiphaseProblem, guesses: list[Guess], ipopt: dict | None = None,
-                     progress: bool = True, violation_tolerance: float = 1e-6, x0: np.ndarray | None = None,
-                     check_discretisation: bool = True, compiled: bool | None = None,
-                     symbols: type | None = None) -> MultiphaseSolution:
-    """Solve a multiphase problem from one guess per phase with IPOPT, as `spacetime.solvers.solver` does
-    a single phase (same options, warm start `x0` from a previous MultiphaseSolution's x, and
-    each phase's discretisation error). `symbols`: casadi.SX or MX (default `problem.symbols()`)."""
-    start = time.perf_counter()
-    nlp, parts, all_nodes = problem.build(guesses, symbols)
-    if x0 is not None and np.shape(x0) != np.shape(nlp.x0):
-        raise SolverError(f"{problem.name}: warm start x0 has {np.size(x0)} values, the problem {np.size(nlp.x0)}")
-    options = {**DEFAULT_IPOPT, "print_level": 5 if progress else 0, **(ipopt or {})}
-    largest = max(p.problem.model.nv for p in problem.phases)
-    solver, _ = _SOLVERS.solver(problem.name, nlp, options, compiled, worth_compiling=largest >= COMPILE_FROM_DOF)
-    build_time = time.perf_counter() - start
-    result, solve_time = run_nlpsol(f"{problem.name}: IPOPT", solver, nlp, nlp.x0 if x0 is None else x0)
-    stats = solver.stats()
-    refused_options(f"{problem.name}: IPOPT", solver, stats)
-    x = np.array(result["x"]).ravel()
-    run = (stats["return_status"], bool(stats["success"]), reported_iterations(stats), solve_time, build_time)
-    # The whole motion's objective and violations (f and g recomputed at x, as `solve` does), then
-    # each phase's own, from its slice of x: a phase's variables are contiguous (`NLP.include`).
-    whole = objective_and_violations(nlp, x, violation_tolerance)
-    phases, offset = [], 0
-    for phase, part, nodes in zip(problem.phases, parts, all_nodes):
-        size = part.x.numel()
-        solution = dataclasses.replace(
-            _solution(phase.problem, part, nodes, x[offset:offset + size], *run, violation_tolerance, "ipopt", ()),
-            problem=phase.name)
-        phases.append(with_discretisation_error(phase.problem, solution) if check_discretisation else solution)
-        offset += size
-    return MultiphaseSolution(
-        problem=problem.name, status=run[0], success=run[1], iterations=run[2], solve_time_s=solve_time,
-        build_time_s=build_time, **whole, phases=tuple(phases), phase_names=tuple(p.name for p in problem.phases),
-        periodic=problem.periodic, x=x,
-        transitions=tuple(p.transition if isinstance(p.transition, str) else "function" for p in problem.phases))

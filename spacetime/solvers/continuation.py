@@ -13,7 +13,9 @@ import dataclasses
 
 from spacetime.errors import ProblemError
 from spacetime.problem.problem import Problem
-from spacetime.solvers.solver import Solution, certifies, solve, solve_multistart
+from spacetime.solvers.multistart import certifies, solve_multistart
+from spacetime.solvers.single_phase import solve
+from spacetime.solvers.solution import Solution
 from spacetime.transcriptions.transcription import Guess
 
 
@@ -34,11 +36,11 @@ def solve_continuation(problem: Problem, guess: Guess, weights_schedule: list[di
                        certify: bool = True, **solve_options) -> list[Solution]:
     """Solve `problem` once per stage of `weights_schedule` (a list of {objective name: weight}),
     each stage warm-started from the previous one's solution; returns every stage's Solution,
-    the last being the answer. `solve_options` go to `spacetime.solvers.solver` (ipopt, progress, ...).
+    the last being the answer. `solve_options` go to `spacetime.solvers.solve` (ipopt, progress, ...).
 
     With `certify`, when the last stage's objective declares a lower bound (`Problem.lower_bound`)
     and its solution converged above it (a local minimum, where a sum of squares can reach 0),
-    that stage is solved again by the certified multistart (`spacetime.solvers.solver.solve_multistart`,
+    that stage is solved again by the certified multistart (`spacetime.solvers.solve_multistart`,
     from `guess`), whose Solution replaces it if it converged lower; its `multistart` record
     says why (`fallback`)."""
     if not weights_schedule:

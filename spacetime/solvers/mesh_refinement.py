@@ -19,7 +19,9 @@ import numpy as np
 
 from spacetime.errors import ProblemError
 from spacetime.problem.guesses import guess_from_solution
-from spacetime.solvers.solver import Solution, solve, with_discretisation_error
+from spacetime.solvers.multiphase import solve_multiphase
+from spacetime.solvers.single_phase import solve
+from spacetime.solvers.solution import Solution, with_discretisation_error
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +46,10 @@ def refined_mesh(knots: np.ndarray, errors: np.ndarray, tolerance: float, order:
     return fractions
 
 
-def _refined_transcription(transcription, errors: np.ndarray, tolerance: float, max_split: int):
+def refined_transcription(transcription, errors: np.ndarray, tolerance: float, max_split: int):
+    """`transcription` with a finer mesh: its intervals whose discretisation error (`errors`, one
+    per interval, rad) exceeds `tolerance` split by `refined_mesh` when it has a `mesh`, else its
+    intervals doubled evenly."""
     order = getattr(transcription, "order", 2)
     if any(field.name == "mesh" for field in dataclasses.fields(transcription)):
         knots = np.linspace(0.0, 1.0, transcription.nodes) if transcription.mesh is None \
@@ -83,7 +88,7 @@ def refine_mesh(problem, solution: Solution, tolerance: float = 1e-6, *, max_rou
                   f"(tolerance {tolerance:.3g}), {solution.status}", flush=True)
         if converged or not solution.success or round_ == max_rounds:
             break
-        transcription = _refined_transcription(problem.transcription, error.q, tolerance, max_split)
+        transcription = refined_transcription(problem.transcription, error.q, tolerance, max_split)
         if transcription.nodes > max_nodes:
             break
         problem = dataclasses.replace(problem, transcription=transcription)
@@ -112,8 +117,6 @@ def refine_multiphase_mesh(problem, solution, tolerance: float = 1e-4, *, max_ro
     `tolerance` (rad), re-solving the whole motion warm-started from the last solution, until none
     does, or `max_rounds` re-solves, or a failed solve (as `refine_mesh` does for one phase).
     `symbols`: as in `solve_multiphase`."""
-    from spacetime.problem.multiphase import solve_multiphase  # multiphase imports solve, as this module does
-
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
         raise ProblemError(f"mesh refinement: tolerance must be a positive number (rad), got {tolerance!r}")
     rounds = []
@@ -134,7 +137,7 @@ def refine_multiphase_mesh(problem, solution, tolerance: float = 1e-4, *, max_ro
         for phase in problem.phases:
             error = errors.get(phase.name)
             if error is not None and error.max_q > tolerance:
-                transcription = _refined_transcription(phase.problem.transcription, error.q, tolerance, max_split)
+                transcription = refined_transcription(phase.problem.transcription, error.q, tolerance, max_split)
                 phase = dataclasses.replace(phase, problem=dataclasses.replace(phase.problem,
                                                                                transcription=transcription))
             phases.append(phase)

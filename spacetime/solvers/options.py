@@ -182,7 +182,7 @@ PROBLEM_FILE_IPOPT = {name: _spec(text) for name, text in {
 FILE_OPTIONS = {"output_file": "a file IPOPT creates or truncates", "option_file_name": "a file IPOPT reads options from",
                 "hsllib": "a shared library IPOPT loads and runs", "pardisolib": "a shared library IPOPT loads and runs"}
 # Declared like the allowed ones, for the options spacetime or a user's command line set that a
-# problem file may not: known here without asking IPOPT (see _ipopt_registry).
+# problem file may not: known here without asking IPOPT (see ipopt_registry).
 OTHER_IPOPT = {**{name: OptionSpec("string") for name in FILE_OPTIONS}, **{name: _spec(text) for name, text in {
     "file_print_level": "integer >= 0, <= 12", "file_append": YES_NO, "print_options_documentation": YES_NO,
     "derivative_test": "none|first-order|second-order|only-second-order",
@@ -226,10 +226,10 @@ def check_ipopt(options: Mapping[str, Value], where: str, from_file: Callable[[s
             if key == "linear_solver" and str(value).lower() == "ma77":
                 raise error(key, f"{MA77_IN_FILES}; a problem file may not choose it (the command line may)")
         elif spec is None:
-            spec = OTHER_IPOPT.get(key) or _ipopt_registry().get(key)
+            spec = OTHER_IPOPT.get(key) or ipopt_registry().get(key)
             if spec is None:
-                if _ipopt_registry():  # known to be unknown (not just unknowable)
-                    raise error(key, f"IPOPT has no such option{_close(key, _ipopt_registry())}")
+                if ipopt_registry():  # known to be unknown (not just unknowable)
+                    raise error(key, f"IPOPT has no such option{_close(key, ipopt_registry())}")
                 checked[key] = value
                 continue
         try:
@@ -270,7 +270,7 @@ def _check_loadable(options: Mapping[str, Value], error: Callable[[str, str], Ex
             raise error(key, "'custom' needs a linear solver object that spacetime does not give IPOPT; "
                              f"available: {', '.join(available_linear_solvers(hsllib, pardisolib))}")
         available = available_linear_solvers(hsllib, pardisolib)
-        if value == "mc19" and "mc19" not in _probe(hsllib, pardisolib):
+        if value == "mc19" and "mc19" not in loadable_linear_solvers(hsllib, pardisolib):
             raise error(key, f"'mc19' is not available here: {_why(value, hsllib, pardisolib)}; "
                              "available: none, slack-based")
         if key == "linear_solver" and value not in available:
@@ -290,11 +290,11 @@ def _why(value: str, hsllib, pardisolib) -> str:
 
 def available_linear_solvers(hsllib: str | None = None, pardisolib: str | None = None) -> tuple[str, ...]:
     """The linear solvers IPOPT can use here (MUMPS always), with these hsllib and pardisolib."""
-    found = _probe(hsllib, pardisolib)
+    found = loadable_linear_solvers(hsllib, pardisolib)
     return ("mumps",) + tuple(name for name in RUNTIME_LINEAR_SOLVERS if name in found)
 
 
-# The child process of _probe: one small NLP per candidate, each solver kept alive and the process
+# The child process of loadable_linear_solvers: one small NLP per candidate, each solver kept alive and the process
 # left with os._exit, because IPOPT's interfaces to a library that failed to load crash when freed.
 _PROBE = r"""
 import json, os, sys
@@ -314,7 +314,7 @@ os._exit(0)
 
 
 @functools.cache
-def _probe(hsllib: str | None, pardisolib: str | None) -> frozenset[str]:
+def loadable_linear_solvers(hsllib: str | None, pardisolib: str | None) -> frozenset[str]:
     """Which of RUNTIME_LINEAR_SOLVERS and "mc19" solve a small NLP, asked of a child process
     (restarted after the candidate it died on, if it dies), in a temporary folder."""
     libraries = {key: value for key, value in (("hsllib", hsllib), ("pardisolib", pardisolib)) if value}
@@ -338,7 +338,7 @@ def _probe(hsllib: str | None, pardisolib: str | None) -> frozenset[str]:
 
 
 @functools.cache
-def _ipopt_registry() -> dict[str, OptionSpec]:
+def ipopt_registry() -> dict[str, OptionSpec]:
     """Every option IPOPT declares, from its documentation (printed by a child process); empty
     when that cannot be had (then IPOPT alone judges the options it does not know)."""
     code = (r"import casadi; x = casadi.SX.sym('x'); casadi.nlpsol('doc', 'ipopt', {'x': x, 'f': x**2}, "

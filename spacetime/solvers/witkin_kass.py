@@ -88,7 +88,7 @@ CHOICES = {"hessian": ("lagrangian", "objective"), "inequalities": ("barrier", "
 
 @dataclass(frozen=True)
 class WitkinKassOptions:
-    """Settings of the iteration; `spacetime.solvers.solver.solve(..., options={...})` takes these keys."""
+    """Settings of the iteration; `spacetime.solvers.solve(..., options={...})` takes these keys."""
 
     max_iter: int = 1000
     constr_viol_tol: float = 1e-10    # largest constraint violation at convergence

@@ -212,7 +212,7 @@ def _loaded(settings: dict[str, Any]):
 def solve_start(start: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
     """One start: a single local IPOPT solve from the reshaped guess. Never raises for a failed
     solve: the row says what happened. Returns {"row", "solution"} (the Solution when it succeeded)."""
-    from spacetime.solvers.solver import solve
+    from spacetime.solvers.single_phase import solve
 
     row = {**start, "status": "error", "success": False, "objective": None, "period_s": None,
            "max_abs_torque": None, "iterations": None, "optimum": None, "error": None}
@@ -411,7 +411,8 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
     _write_csv(out / "optima.csv", optima, OPTIMUM_COLUMNS)
     best = None
     if optima:
-        from spacetime.solvers.solver import DEFAULT_IPOPT, with_discretisation_error
+        from spacetime.solvers.ipopt import DEFAULT_IPOPT
+        from spacetime.solvers.solution import with_discretisation_error
 
         solution = with_discretisation_error(loaded.problem, optima[0]["solution"])
         ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}

@@ -14,7 +14,7 @@ velocities included); if that warm solve fails or the decision vectors differ in
 over `nodes`), the item is solved cold, as the file says. A warm solve that converges but misses
 the objective's lower bound (`Problem.lower_bound`: a local minimum, where a sum of squares can
 reach 0) is not taken: the item is solved by the certified multistart
-(`spacetime.solvers.solver.solve_multistart`), and its `start` says so. Each item is one engine task that
+(`spacetime.solvers.solve_multistart`), and its `start` says so. Each item is one engine task that
 depends on the previous one of its chain, so the chains run in parallel and an item starts as soon
 as its neighbour is done.
 
@@ -185,7 +185,9 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
     Never raises for a failed solve or a bad value: the row says what happened.
     """
     from spacetime.io.results import solution_results, write_results
-    from spacetime.solvers.solver import DEFAULT_IPOPT, certifies, solve
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT
+    from spacetime.solvers.multistart import certifies
+    from spacetime.solvers.single_phase import solve
 
     out = pathlib.Path(settings["out"])
     index, parameters = item["index"], item["parameters"]
@@ -239,7 +241,7 @@ def _certified_multistart(loaded):
     """The item solved cold by the multistart, whatever the file's [solver] says (its solver,
     options and durations kept): where a warm start missed the objective's lower bound, the
     multistart's starts look for the start that reaches it."""
-    from spacetime.solvers.solver import solve_multistart
+    from spacetime.solvers.multistart import solve_multistart
 
     settings = loaded.metadata["solver"]
     return solve_multistart(loaded.problem, loaded.guess, settings.get("durations"), loaded.ipopt, False,

@@ -1,0 +1,207 @@
+"""IPOPT as spacetime runs it: its default options, and the construction of its solvers, cached.
+
+Multistarts, polishing, sweeps and mesh refinement solve NLPs of one structure again and again
+from another guess or with another option: `CACHE` keeps each structure's derivative functions
+(generated once, compiled to C where that pays: the compile policy of `SolverCache.solver`) and
+one cheap nlpsol per option set built around them. `ipopt_solver` is the way in.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections import OrderedDict
+
+import casadi
+import numpy as np
+
+from spacetime.errors import CompileError, SolverError
+from spacetime.nlp import codegen
+from spacetime.nlp.checkpoint import IterateRecorder
+from spacetime.nlp.nlp import NLP
+from spacetime.solvers.options import check_ipopt
+
+log = logging.getLogger(__name__)
+
+DEFAULT_IPOPT = {
+    "tol": 1e-10,
+    "constr_viol_tol": 1e-10,
+    "max_iter": 1000,
+    "hessian_approximation": "exact",  # quasi-Newton finds far more local minima on walkers
+    "mu_strategy": "adaptive",
+    "sb": "yes",
+    "option_file_name": "",  # never ./ipopt.opt: the options in effect are those given, and recorded
+}
+# Resuming from a checkpoint: IPOPT starts from the saved multipliers too, and leaves the iterate
+# where it was (the default pushes, 1e-3, move it off the bounds as from a cold guess). Measured on
+# the 20-node downhill walk (31 iterations cold): resumed from any iterate of its second half it
+# ends at the same minimum in fewer iterations; from an early one it may end in another, as any
+# warm start may. IPOPT's other state (barrier parameter, filter) is not saved.
+RESUME_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9,
+                "warm_start_slack_bound_push": 1e-9}
+
+# The functions IPOPT calls, as nlpsol names them; built once per NLP structure and shared by
+# every solver of that structure, whatever its options.
+DERIVATIVES = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l", "nlp_grad")
+# compiled=None compiles a problem not yet in the disk cache when its model has this many degrees
+# of freedom: compiling takes seconds to minutes once, and plain CasADi's evaluation of a large
+# model's per-node derivatives then dominates every iteration (benchmarks/model_size.py).
+COMPILE_FROM_DOF = 12
+# ... unless its C is larger than this: gcc takes about a minute per 5 MB (a 30-DoF humanoid's
+# per-node Hessian is tens of MB); compiled=True compiles whatever the size.
+COMPILE_AT_MOST_BYTES = 5_000_000
+
+
+class SolverCache:
+    """IPOPT solvers by NLP fingerprint and options, and each structure's derivative functions.
+
+    Multistarts, polishing and sweeps solve NLPs of one structure again and again with another
+    guess or option: the derivatives (the Hessian above all) are generated once, and each option
+    set costs one cheap nlpsol built around them.
+    """
+
+    def __init__(self, size: int = 8):
+        self.size = size
+        self.derivatives: OrderedDict[tuple, dict[str, casadi.Function]] = OrderedDict()
+        self.solvers: OrderedDict[tuple, casadi.Function] = OrderedDict()
+        self.not_compiled: set[str] = set()  # fingerprints that failed to compile: not tried again unasked
+        # The iteration callbacks of checkpointed solves, by NLP size; kept alive as long as their solvers
+        self.recorders: dict[tuple[int, int], IterateRecorder] = {}
+        # Solvers whose options IPOPT refused when solving: never called again, never freed (IPOPT's
+        # interface to a linear solver it could not load crashes when freed)
+        self.refused: list[casadi.Function] = []
+
+    def recorder(self, nlp: NLP) -> IterateRecorder:
+        """The iteration callback that solvers built with `record` call, for NLPs of this size."""
+        size = (nlp.x.numel(), nlp.g.numel())
+        if size not in self.recorders:
+            self.recorders[size] = IterateRecorder(*size)
+        return self.recorders[size]
+
+    @staticmethod
+    def _remember(table: OrderedDict, key, value, size: int):
+        table[key] = value
+        table.move_to_end(key)
+        while len(table) > size:
+            table.popitem(last=False)
+        return value
+
+    def solver(self, name: str, nlp: NLP, options: dict, compiled: bool | None,
+               worth_compiling: bool = False, record: bool = False) -> tuple[casadi.Function, bool]:
+        """The solver of `nlp` with IPOPT `options`, and whether its functions are compiled.
+
+        compiled: True compiles (or loads from the disk cache), False never; None loads from the
+        cache, and compiles when `worth_compiling`. `record`: a solver (its own cache entry) that
+        calls `self.recorder(nlp)` at every iteration. The options are checked first
+        (`spacetime.solvers.options.check_ipopt`): a SolverError names a bad one."""
+        options = check_ipopt(options, name)
+        fingerprint = nlp.fingerprint()
+        for use_compiled in ((True, False) if compiled in (True, None) else (False,)):
+            key = (fingerprint, use_compiled, json.dumps(options, sort_keys=True, default=str)) + (("record",) if record else ())
+            if key in self.solvers:
+                self.solvers.move_to_end(key)
+                return self.solvers[key], use_compiled
+            functions = self.derivatives.get((fingerprint, use_compiled))
+            if use_compiled and functions is None:
+                functions = self._compiled(name, nlp, fingerprint, options, compiled is True, worth_compiling)
+                if functions is None:
+                    continue
+            solver = self._nlpsol(name, nlp, options, functions, self.recorder(nlp) if record else None)
+            if functions is None:
+                functions = {f: solver.get_function(f) for f in DERIVATIVES if solver.has_function(f)}
+            self._remember(self.derivatives, (fingerprint, use_compiled), functions, self.size)
+            return self._remember(self.solvers, key, solver, 2 * self.size), use_compiled
+        raise AssertionError("unreachable: the plain solver is always tried")  # pragma: no cover
+
+    def refuse(self, solver: casadi.Function) -> None:
+        """Take a solver whose options IPOPT refused out of use, keeping it alive (see `refused`)."""
+        self.refused.append(solver)
+        for key in [key for key, cached in self.solvers.items() if cached is solver]:
+            del self.solvers[key]
+
+    def _compiled(self, name: str, nlp: NLP, fingerprint: str, options: dict, required: bool,
+                  worth_compiling: bool):
+        """The compiled derivatives of `nlp` from the disk cache, built there when `required` or
+        `worth_compiling`; None when not cached and not worth it, or when compiling fails."""
+        def generate():
+            plain = self.derivatives.get((fingerprint, False))
+            if plain is None:
+                solver = self._nlpsol(name, nlp, options, None)
+                plain = {f: solver.get_function(f) for f in DERIVATIVES if solver.has_function(f)}
+                self._remember(self.derivatives, (fingerprint, False), plain, self.size)
+            return [plain[f] for f in DERIVATIVES]
+
+        if options.get("hessian_approximation", "exact") != "exact":
+            if required:
+                raise SolverError(f"{name}: compiled functions need hessian_approximation = exact")
+            return None
+        try:
+            if not required and (fingerprint in self.not_compiled or not (
+                    worth_compiling or codegen.is_cached("nlp", DERIVATIVES, fingerprint))):
+                return None
+            return codegen.compiled("nlp", DERIVATIVES, fingerprint, generate,
+                                    None if required else COMPILE_AT_MOST_BYTES)
+        except CompileError as exc:
+            if required:
+                raise SolverError(f"{name}: compiled functions unavailable: {exc}") from None
+            log.warning("%s: solving without compiled functions: %s", name, exc)
+            self.not_compiled.add(fingerprint)
+            return None
+
+    @staticmethod
+    def _nlpsol(name: str, nlp: NLP, options: dict, functions: dict | None,
+                recorder: IterateRecorder | None = None) -> casadi.Function:
+        settings = {"ipopt": options, "print_time": False, "error_on_fail": False}
+        if functions:
+            settings["cache"] = functions
+        if recorder is not None:
+            settings["iteration_callback"] = recorder
+        try:
+            return casadi.nlpsol("spacetime", "ipopt", {"x": nlp.x, "f": nlp.f, "g": nlp.g}, settings)
+        except RuntimeError as exc:
+            raise SolverError(f"{name}: IPOPT could not be set up: {str(exc).splitlines()[-1]}") from None
+
+
+# The solvers of this process. Read through the functions below at each call, so that a test (or a
+# benchmark measuring a cold start) may replace it with a fresh SolverCache().
+CACHE = SolverCache()
+
+
+def ipopt_solver(name: str, nlp: NLP, options: dict, compiled: bool | None, worth_compiling: bool = False,
+                 record: bool = False) -> tuple[casadi.Function, bool]:
+    """The IPOPT solver of `nlp` with `options` from `CACHE`, and whether its functions are
+    compiled (see `SolverCache.solver`)."""
+    return CACHE.solver(name, nlp, options, compiled, worth_compiling, record)
+
+
+def iteration_recorder(nlp: NLP) -> IterateRecorder:
+    """The iteration callback of the solvers built with `record` for NLPs of `nlp`'s size
+    (`SolverCache.recorder`): what checkpoints and progress bars read."""
+    return CACHE.recorder(nlp)
+
+
+def reported_iterations(stats: dict, solver: str = "ipopt") -> int:
+    """The iteration count of a CasADi solver's `stats`, as far as the solver reported it.
+
+    IPOPT's count is read from uninitialised memory when it stops before its first iterate
+    (Invalid_Option: a linear solver it could not load gave -2062072128 and the like): it is
+    trusted only within the iterates IPOPT passed to its intermediate callback (`iterations`,
+    one entry per iterate from the start, and one more per return from the restoration phase),
+    and is 0 when there were none."""
+    count = stats.get("iter_count")
+    if solver != "ipopt":
+        return int(count) if isinstance(count, (int, np.integer)) and count >= 0 else 0
+    record = stats.get("iterations")
+    seen = max(len(record.get("obj", ())) - 1, 0) if isinstance(record, dict) else 0
+    return int(count) if isinstance(count, (int, np.integer)) and 0 <= count <= seen else seen
+
+
+def refused_options(where: str, nlpsol: casadi.Function, stats: dict) -> None:
+    """A SolverError when IPOPT refused its options only when asked to solve (a library named by
+    them that it could not load); the solver is then never used again."""
+    if stats.get("return_status") == "Invalid_Option":
+        CACHE.refuse(nlpsol)
+        raise SolverError(f"{where}: IPOPT refused its options when solving (Invalid_Option: a library they name, "
+                          "hsllib or pardisolib, could not be loaded, or a choice this IPOPT lacks); "
+                          "spacetime.solvers.options.available_linear_solvers() lists the linear solvers here")
+
