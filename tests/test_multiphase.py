@@ -307,6 +307,55 @@ def test_period_two_gait_past_the_flip_is_the_simulators_attractor():
     assert periods[1] - periods[0] > 0.05  # not the period-one gait (0.7563 s twice)
 
 
+# --- one solve path -----------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def lone_step():
+    """One step of the seed's walk, small enough to solve in a second, and its guess."""
+    problem = walk_phase(st.walking.Walker.compass(), "lone", nodes=8, periodic=True)
+    return problem, st.walking.linear_walker_guess(problem, math.radians(30), math.radians(90))
+
+
+def test_a_one_phase_motion_is_solved_as_solve_solves_its_problem(lone_step):
+    """solve_multiphase takes the path of solve (spacetime.solvers.dispatch): a motion of one
+    non-periodic phase is that phase's NLP under the phase's labels, so IPOPT makes the same run
+    (equal iterations and status; x to 1e-12, the rounding of an identical sequence of operations)."""
+    problem, guess = lone_step
+    single = st.solve(problem, guess, progress=False, compiled=False)
+    multi = solve_multiphase(MultiphaseProblem([Phase(problem)], name="lone-motion"), [guess], progress=False,
+                             compiled=False)
+    assert single.success and multi.success, (single.status, multi.status)
+    assert (multi.iterations, multi.status, multi.phases[0].solver) == (single.iterations, single.status, "ipopt")
+    np.testing.assert_allclose(multi.x, single.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(multi.phases[0].q, single.q, rtol=0, atol=1e-12)
+    assert multi.objective == pytest.approx(single.objective, rel=1e-12, abs=1e-15)
+
+
+def test_a_multiphase_checkpoint_holds_the_solution_and_resumes_it(tmp_path, lone_step):
+    """A multiphase solve checkpoints as a single one does: the file holds the final iterate
+    (the solution's x, exactly), and resuming from it (its multipliers too) converges in fewer
+    iterations than the cold solve to the same minimum: IPOPT's tol 1e-10 on the scaled KKT error
+    leaves x to about 1e-7 (rad, rad/s, s) between runs from different iterates, the objective
+    (of order 1e-3 N^2 m^2 s) to a few 1e-9."""
+    problem, guess = lone_step
+    motion = MultiphaseProblem([Phase(problem, name="first"), Phase(walk_phase(st.walking.Walker.compass(), "second",
+                                                                               nodes=8))], name="two-steps")
+    guesses = [guess, guess]
+    path = tmp_path / "motion.npz"
+    solution = solve_multiphase(motion, guesses, progress=False, compiled=False, checkpoint=path)
+    assert solution.success, solution.status
+    saved = st.solvers.load_checkpoint(path)
+    assert saved.iteration == solution.iterations
+    np.testing.assert_array_equal(saved.x, solution.x)
+    again = solve_multiphase(motion, guesses, progress=False, compiled=False, resume_from=path)
+    assert again.success and again.iterations < solution.iterations, (again.status, again.iterations)
+    np.testing.assert_allclose(again.x, solution.x, rtol=0, atol=1e-6)
+    assert abs(again.objective - solution.objective) < 1e-8
+    with pytest.raises(st.SolverError, match="two-steps: checkpoints are for ipopt and sqpmethod, not witkin-kass"):
+        solve_multiphase(motion, guesses, progress=False, solver="witkin-kass", checkpoint=path)
+    with pytest.raises(ResultsError, match="not of 'other' as built now"):
+        solve_multiphase(MultiphaseProblem([Phase(problem)], name="other"), [guess], progress=False, resume_from=path)
+
+
 # --- bad input -------------------------------------------------------------------------------------------
 def test_errors_before_solving():
     compass = walk_phase(st.walking.Walker.compass(), "compass")
