@@ -67,6 +67,11 @@ def test_search_finds_the_passive_gait_and_others_and_groups_repeats(searched):
     cycle = find_limit_cycle(Walker.compass(slope=0.0525), *seed_initial_state())
     assert passive["period_s"] == pytest.approx(cycle.period, abs=PERIOD_TOLERANCE)
     assert all(o["max_abs_torque"] > 1e-2 and o["stability_of"] == "open-loop torque replay" for o in optima[1:])
+    # the passive gait reaches the objective's lower bound (0): certified; the others, with torques
+    # above 1e-2 N m over a step, lie far above the certificate's tolerance (1e-6)
+    assert passive["certified"] and not any(o["certified"] for o in optima[1:])
+    assert all(row["certified"] == (row["optimum"] == 0) for row in starts)
+    assert json.loads((searched.folder / "search.json").read_text())["certified"] is True
     # repeats agree far inside the tolerances (IPOPT's tol 1e-10 leaves ~1e-9), distinct optima do not
     tolerances = GroupingTolerances()
     for optimum in optima:
@@ -78,6 +83,7 @@ def test_search_finds_the_passive_gait_and_others_and_groups_repeats(searched):
     # the tables say the same as the result
     table = load_optima(searched.folder)
     assert [int(r["count"]) for r in table] == [o["count"] for o in optima]
+    assert [r["certified"] for r in table] == [str(o["certified"]) for o in optima]
     assert len(rows(searched.folder / "starts.csv")) == 8
 
 

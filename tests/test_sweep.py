@@ -93,6 +93,8 @@ def test_a_serial_slope_sweep_follows_the_passive_gait(tmp_path):
         results = load_results(result.folder / row["folder"])
         assert results["slope_rad"] == slope and results["sweep"]["parameters"] == {"slope": slope}
         assert row["success"] and row["max_abs_torque"] < 1e-8  # the passive gait
+        # at the objective's lower bound (0, a sum of squares), warm or cold: a certified global optimum
+        assert row["certified"] is True and results["sweep"]["certified"] is True
         assert results["limit_cycle"]["found"] and row["stable"]
         assert row["period_s"] == pytest.approx(results["limit_cycle"]["period_s"], abs=PERIOD_TOLERANCE)
     cold, *warm = result.column("iterations")
@@ -102,6 +104,7 @@ def test_a_serial_slope_sweep_follows_the_passive_gait(tmp_path):
     table = load_sweep(result.folder)
     assert [float(r["slope"]) for r in table] == slopes
     assert [float(r["period_s"]) for r in table] == list(periods)  # the CSV is the rows, exactly
+    assert [r["certified"] for r in table] == ["True"] * 3
     assert json.loads((result.folder / "sweep.json").read_text())["parameters"] == {"slope": slopes}
 
 

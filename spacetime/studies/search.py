@@ -82,9 +82,9 @@ DURATION_RANGE = (0.5, 1.5)  # times the guess's own duration, then clipped to t
 # The largest perturbation sigma (rad): pi, beyond which Gaussian angles say nothing more about a joint.
 MAX_PERTURBATION = math.pi
 
-START_COLUMNS = ("index", "amplitude_scale", "duration_s", "perturbation_rad", "status", "success", "objective",
-                 "period_s", "max_abs_torque", "iterations", "optimum", "error")
-OPTIMUM_COLUMNS = ("optimum", "count", "objective", "period_s", "step_length_m", "max_abs_torque",
+START_COLUMNS = ("index", "amplitude_scale", "duration_s", "perturbation_rad", "status", "success", "certified",
+                 "objective", "period_s", "max_abs_torque", "iterations", "optimum", "error")
+OPTIMUM_COLUMNS = ("optimum", "count", "objective", "certified", "period_s", "step_length_m", "max_abs_torque",
                    "stability_of", "stable", "largest_multiplier", "floquet_multipliers", "fixed_point_distance",
                    "stability_note", "first_start", "starts", "spread_period_s", "spread_state",
                    "spread_trajectory", "spread_objective_relative")
@@ -211,10 +211,13 @@ def _loaded(settings: dict[str, Any]):
 
 def solve_start(start: dict[str, Any], settings: dict[str, Any]) -> dict[str, Any]:
     """One start: a single local IPOPT solve from the reshaped guess. Never raises for a failed
-    solve: the row says what happened. Returns {"row", "solution"} (the Solution when it succeeded)."""
+    solve: the row says what happened. Returns {"row", "solution"} (the Solution when it succeeded).
+    The row's "certified": the start reached the objective's lower bound (`Problem.lower_bound`), so
+    its optimum is a global one (`spacetime.solvers.multistart.certifies`)."""
+    from spacetime.solvers.multistart import certifies
     from spacetime.solvers.single_phase import solve
 
-    row = {**start, "status": "error", "success": False, "objective": None, "period_s": None,
+    row = {**start, "status": "error", "success": False, "certified": False, "objective": None, "period_s": None,
            "max_abs_torque": None, "iterations": None, "optimum": None, "error": None}
     try:
         loaded = _loaded(settings)
@@ -223,7 +226,8 @@ def solve_start(start: dict[str, Any], settings: dict[str, Any]) -> dict[str, An
         solution = solve(loaded.problem, guess, loaded.ipopt, progress=False, check_discretisation=False)
     except SpacetimeError as exc:
         return {"row": {**row, "error": str(exc)}, "solution": None}
-    row.update(status=solution.status, success=solution.success, objective=solution.objective,
+    row.update(status=solution.status, success=solution.success,
+               certified=certifies(solution, loaded.problem.lower_bound()), objective=solution.objective,
                period_s=solution.period, max_abs_torque=solution.max_abs_torque, iterations=solution.iterations)
     return {"row": row, "solution": solution if solution.success else None}
 
@@ -259,7 +263,9 @@ def optimum_stability(optimum: dict[str, Any], settings: dict[str, Any]) -> dict
 def group_optima(rows: list[dict[str, Any]], solutions: Mapping[int, Any],
                  tolerances: GroupingTolerances = GroupingTolerances()) -> list[dict[str, Any]]:
     """The distinct optima among the successful starts (greedy, in start order), lowest objective
-    first; each row's "optimum" is set to its group's number (0: the lowest)."""
+    first; each row's "optimum" is set to its group's number (0: the lowest). An optimum is
+    "certified" (a global optimum) when the start that represents it reached the objective's lower
+    bound (its row's "certified")."""
     groups: list[dict[str, Any]] = []
     for row in sorted(rows, key=lambda r: r["index"]):
         solution = solutions.get(row["index"])
@@ -282,6 +288,7 @@ def group_optima(rows: list[dict[str, Any]], solutions: Mapping[int, Any],
             by_index[index]["optimum"] = number
         solution = group["solution"]
         optima.append({"optimum": number, "count": len(group["starts"]), "objective": solution.objective,
+                       "certified": bool(by_index[group["starts"][0]].get("certified")),
                        "period_s": solution.period, "max_abs_torque": solution.max_abs_torque,
                        "first_start": group["starts"][0], "starts": " ".join(map(str, group["starts"])),
                        "solution": solution, **_spread(group["members"])})
@@ -406,7 +413,8 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
     for optimum in optima:
         say(f"optimum {optimum['optimum']}: {optimum['count']} of {len(solutions)} successful starts, objective "
             f"{optimum['objective']:.4g}, period {optimum['period_s']:.4f} s, max |torque| "
-            f"{optimum['max_abs_torque']:.3g} N m; {_verdict(optimum)}", flush=True)
+            f"{optimum['max_abs_torque']:.3g} N m{'; certified global optimum' if optimum['certified'] else ''}; "
+            f"{_verdict(optimum)}", flush=True)
     _write_csv(out / "starts.csv", ordered, START_COLUMNS)
     _write_csv(out / "optima.csv", optima, OPTIMUM_COLUMNS)
     best = None
@@ -419,7 +427,8 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
         ipopt.pop("print_level", None)
         metadata, trajectory = solution_results(solution, walker, problem_file=loaded.metadata, ipopt=ipopt,
                                                 command=command, stability=stability)
-        metadata["search"] = {"optimum": 0, "count": optima[0]["count"], "starts": optima[0]["starts"]}
+        metadata["search"] = {"optimum": 0, "count": optima[0]["count"], "starts": optima[0]["starts"],
+                              "certified": optima[0]["certified"]}
         check_output_folder(out / "best", False)
         best = write_results(out / "best", metadata, trajectory)
     record = {"format": SEARCH_FORMAT, "format_version": 1, "problem": str(path.resolve()),
@@ -427,7 +436,8 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
               "starts": len(drawn), "seed": seed, "design": design, "perturbation_rad": perturbation,
               "perturbation_deg": math.degrees(perturbation), "amplitude_range": AMPLITUDE_RANGE,
               "duration_range": DURATION_RANGE, "tolerances": asdict(tolerances), "passive_torque": PASSIVE_TORQUE,
-              "successful": len(solutions), "optima": len(optima), "engine": engine.description,
+              "successful": len(solutions), "optima": len(optima), "lower_bound": loaded.problem.lower_bound(),
+              "certified": bool(optima and optima[0]["certified"]), "engine": engine.description,
               "wall_time_s": time.perf_counter() - started, "command": command}
     _atomic_write(out / "search.json", lambda target: target.write_text(json.dumps(record, indent=2) + "\n",
                                                                          encoding="utf-8"))

@@ -14,7 +14,8 @@ velocities included); if that warm solve fails or the decision vectors differ in
 over `nodes`), the item is solved cold, as the file says. A warm solve that converges but misses
 the objective's lower bound (`Problem.lower_bound`: a local minimum, where a sum of squares can
 reach 0) is not taken: the item is solved by the certified multistart
-(`spacetime.solvers.solve_multistart`), and its `start` says so. Each item is one engine task that
+(`spacetime.solvers.solve_multistart`), and its `start` says so. Its `certified` says whether the
+item reached the objective's lower bound (a global optimum, however it was solved). Each item is one engine task that
 depends on the previous one of its chain, so the chains run in parallel and an item starts as soon
 as its neighbour is done.
 
@@ -53,7 +54,7 @@ from spacetime.progress import Progress
 from spacetime.io.problem_file import find_problem, load_problem
 
 SWEEP_FORMAT = "spacetime-sweep"
-COLUMNS = ("index", "chain", "start", "status", "success", "objective", "period_s", "step_length_m",
+COLUMNS = ("index", "chain", "start", "status", "success", "certified", "objective", "period_s", "step_length_m",
            "max_abs_torque", "iterations", "solve_time_s", "stable", "largest_multiplier",
            "max_constraint_violation", "folder", "error")
 
@@ -198,14 +199,13 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
     try:
         loaded = load_problem(settings["problem"], parameters={**settings["fixed"], **parameters},
                               check=False)
-        solution = None
+        solution, bound = None, loaded.problem.lower_bound()
         if previous is not None and previous.get("x") is not None:
             try:
                 warm = solve(loaded.problem, loaded.guess, loaded.ipopt, progress=False, x0=previous["x"])
             except SpacetimeError as exc:  # decision vectors of different sizes, for one
                 start = f"cold (no warm start from item {previous['row']['index']}: {exc})"
             else:
-                bound = loaded.problem.lower_bound()
                 if warm.success and (bound is None or certifies(warm, bound)):
                     solution, start = warm, f"warm from item {previous['row']['index']}"
                 elif warm.success:  # a local minimum that is not the optimum the bound certifies
@@ -224,10 +224,11 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
                                                 stability=settings["stability"])
     except SpacetimeError as exc:
         row = {"index": index, "chain": item["chain"], **parameters, "start": start, "status": "error",
-               "success": False, "error": str(exc)}
+               "success": False, "certified": False, "error": str(exc)}
         return {"row": row, "x": None, "skipped": False}
+    # certified: the item reached the objective's lower bound, a global optimum however it was solved
     metadata["sweep"] = {"index": index, "chain": item["chain"], "parameters": dict(parameters), "start": start,
-                         "fixed": dict(settings["fixed"])}
+                         "certified": bound is not None and certifies(solution, bound), "fixed": dict(settings["fixed"])}
     _atomic_write(_warm_file(out, index), lambda path: _save_array(path, solution.x))
     try:
         write_results(folder, metadata, trajectory)
@@ -267,7 +268,8 @@ def _row(metadata: dict[str, Any], folder: pathlib.Path) -> dict[str, Any]:
     multipliers = metadata.get("floquet_multipliers")
     largest = max(math.hypot(re, im) for re, im in multipliers) if multipliers else None
     return {"index": sweep["index"], "chain": sweep["chain"], **sweep["parameters"], "start": sweep["start"],
-            "status": metadata["status"], "success": metadata["success"], "objective": metadata["objective"],
+            "status": metadata["status"], "success": metadata["success"], "certified": sweep.get("certified"),
+            "objective": metadata["objective"],
             "period_s": metadata["period_s"], "step_length_m": metadata["step_length_m"],
             "max_abs_torque": metadata["max_abs_torque"], "iterations": metadata["iterations"],
             "solve_time_s": metadata["solve_time_s"], "stable": metadata["stable"],
