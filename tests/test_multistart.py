@@ -6,7 +6,8 @@ about 1e-16 (N m)^2 before the polish); its other local minima at 20 nodes lie a
 So a start that converges to within CERTIFICATE_TOLERANCE (1e-6) of 0 is the global optimum, and
 the multistart may stop there. What is checked: the bound each objective declares; that the
 certified multistart ends on the gait the full multistart ends on; that worker processes change
-nothing but the time; that checkpoints of a certified multistart resume; what the display prints.
+nothing but the time; that checkpoints of a certified multistart resume; what the display prints;
+that a problem pickles, so that another process (a cluster's worker) can solve a start of it.
 """
 
 import dataclasses
@@ -15,6 +16,9 @@ import io
 import json
 import math
 import multiprocessing
+import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -23,6 +27,8 @@ import spacetime as st
 from spacetime.cli import main
 from spacetime.io.problem_file import load_problem
 from spacetime.progress import Progress
+
+from conftest import subprocess_environment
 
 multistart_module = importlib.import_module("spacetime.solvers.multistart")
 dispatch_module = importlib.import_module("spacetime.solvers.dispatch")
@@ -258,3 +264,39 @@ def test_a_continuation_ending_in_a_local_minimum_falls_back_to_the_certified_mu
     assert last.success and last.objective < 1e-12 and last.multistart["certified_start"] is not None
     assert last.multistart["fallback"].startswith("the continuation's last stage ended at objective 0.000667, above "
                                                   "the objective's lower bound 0: not certified")
+
+
+@pytest.mark.parametrize("name", st.io.available_problems())
+def test_every_shipped_problem_pickles_into_the_same_nlp(name):
+    """A Problem (and a MultiphaseProblem) pickles with its model's CasADi functions, and the copy
+    builds the very NLP of the original (the same fingerprint: every expression and bound)."""
+    loaded = load_problem(name)
+    copy = pickle.loads(pickle.dumps(loaded.problem))
+    guess = loaded.guesses if hasattr(loaded, "guesses") else loaded.guess
+    assert copy.build(guess)[0].fingerprint() == loaded.problem.build(guess)[0].fingerprint()
+
+
+CHILD = """
+import pickle, sys
+import numpy as np
+import spacetime as st
+with open(sys.argv[1], "rb") as stream:
+    problem, guess = pickle.load(stream)
+solution = st.solve(problem, guess, progress=False, check_discretisation=False, compiled=False)
+np.save(sys.argv[2], solution.x)
+print(solution.iterations)
+"""
+
+
+def test_a_pickled_problem_is_solved_by_another_process_as_here(tmp_path, walk):
+    """What a worker on a cluster does with a start: a fresh interpreter unpickles the problem and
+    its guess and solves it; it makes the same IPOPT run as this process (equal iterations, x to
+    1e-12: the same operations on the same machine)."""
+    here = st.solve(walk.problem, walk.guess, progress=False, check_discretisation=False, compiled=False)
+    sent = tmp_path / "start.pickle"
+    sent.write_bytes(pickle.dumps((walk.problem, walk.guess)))
+    run = subprocess.run([sys.executable, "-c", CHILD, str(sent), str(tmp_path / "x.npy")], capture_output=True,
+                         text=True, timeout=300, env=subprocess_environment())
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert int(run.stdout.split()[-1]) == here.iterations
+    np.testing.assert_allclose(np.load(tmp_path / "x.npy"), here.x, rtol=0, atol=1e-12)

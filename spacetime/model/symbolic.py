@@ -25,6 +25,12 @@ class CheckedFunction(casadi.Function):
         self.label = label
         self.source = source
 
+    def __reduce__(self):
+        # casadi.Function pickles as its serialization and unpickles through __init__(function),
+        # which this class's __init__ extends: rebuild it with its label and source (a Problem sent
+        # to another process, a Dask worker's, carries its model's functions this way)
+        return _restored, (self.serialize(), self.label, self.source)
+
     def __call__(self, *args, **kwargs):
         for i, arg in enumerate(args[: self.n_in()]):
             self._check(i, arg)
@@ -51,6 +57,10 @@ class CheckedFunction(casadi.Function):
         if shape not in accepted:
             raise ModelError(f"{self.label} of {self.source}: input '{self.name_in(i)}' has shape {shape}, "
                              f"expected {expected[0] if column else expected} entries")
+
+
+def _restored(serialized: str, label: str, source: str) -> CheckedFunction:
+    return CheckedFunction(casadi.Function.deserialize(serialized), label, source)
 
 
 def build_function(archive: str, name: str, frame_id: int, reference: str, label: str,
