@@ -10,6 +10,7 @@ nothing but the time; that checkpoints of a certified multistart resume; what th
 that a problem pickles, so that another process (a cluster's worker) can solve a start of it.
 """
 
+import concurrent.futures
 import dataclasses
 import importlib
 import io
@@ -153,6 +154,37 @@ def test_worker_processes_give_the_serial_answer(walk, certify):
 def test_bad_workers_are_refused(walk):
     with pytest.raises(st.SolverError, match=r"downhill-walk: multistart workers must be a positive integer, got 0"):
         st.solve_multistart(walk.problem, walk.guess, progress=False, workers=0)
+    with pytest.raises(st.SolverError, match=r"downhill-walk: multistart executor must be a concurrent.futures.Executor"):
+        st.solve_multistart(walk.problem, walk.guess, progress=False, executor="tcp://127.0.0.1:8786")
+
+
+def test_an_executor_of_fresh_processes_gives_the_serial_answer(walk):
+    """The starts sent to a pool of two spawned processes (nothing inherited: the problem travels
+    pickled, as to a cluster's workers): the same starts ending the same, and the same x to the
+    last bit; with the certificate, the starts after the certified one are not taken."""
+    serial = st.solve_multistart(walk.problem, walk.guess, progress=False)
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as executor:
+        remote = st.solve_multistart(walk.problem, walk.guess, progress=False, executor=executor)
+    assert remote.starts == serial.starts and remote.multistart == serial.multistart
+    assert serial.multistart["certified_start"] is not None and len(serial.starts) < len(serial.multistart["order"])
+    np.testing.assert_array_equal(remote.x, serial.x)
+    assert remote.objective == serial.objective and remote.iterations == serial.iterations
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_serial_answer(walk):
+    """The same through a local Dask cluster of two worker processes (`Client.get_executor()`):
+    what a scheduler address on a real cluster does, with every start run on a worker."""
+    distributed = pytest.importorskip("distributed")
+    durations = [0.5, 0.7]
+    serial = st.solve_multistart(walk.problem, walk.guess, durations, progress=False, certify=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = st.solve_multistart(walk.problem, walk.guess, durations, progress=False, certify=False,
+                                     executor=client.get_executor())
+    assert remote.starts == serial.starts
+    np.testing.assert_array_equal(remote.x, serial.x)
 
 
 def test_a_certified_multistart_resumes_without_solving_a_start_again(tmp_path, walk, monkeypatch):

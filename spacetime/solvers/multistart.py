@@ -7,6 +7,7 @@ finished.
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import os
 
@@ -74,7 +75,8 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
                      solver: str = "ipopt", options: dict | None = None,
                      checkpoint: str | os.PathLike | None = None,
                      resume_from: str | os.PathLike | None = None, workers: int = 1,
-                     certify: bool = True, certificate_tolerance: float = CERTIFICATE_TOLERANCE) -> Solution:
+                     certify: bool = True, certificate_tolerance: float = CERTIFICATE_TOLERANCE,
+                     executor: concurrent.futures.Executor | None = None) -> Solution:
     """Solve from `guess` stretched to several durations, with two barrier strategies each; stop at
     the first start that is a certified global optimum, else keep the lowest objective among the
     successful solves; then polish it.
@@ -107,11 +109,19 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
     result waits for the earlier ones, and the first certified start in the order wins (the
     others still running are stopped), so `starts` and the Solution are those of `workers = 1`.
 
+    `executor`, a `concurrent.futures.Executor`, solves the starts wherever it runs its tasks
+    instead: a `ProcessPoolExecutor` (any start method: the problem pickles), or a Dask cluster
+    through `distributed.Client(address).get_executor()`. Every start is submitted at once, in
+    order, as `solve_start` (the problem, the stretched guess and the options are sent to the
+    worker); the answer is again the serial one, and the starts not needed once one certified
+    are cancelled (those already running finish on their workers, unused). `workers` is then
+    only recorded. No live progress from remote workers: a line per start as it is taken.
+
     Every start has the same NLP structure, so its derivatives are generated once (see `solve`,
     whose `compiled` this passes on) and each start costs its IPOPT iterations.
 
     `checkpoint`: a file recording the finished starts and the running start's latest iterate
-    (with workers > 1, the finished starts only); `resume_from`: such a file (possibly the same),
+    (with workers > 1 or an executor, the finished starts only); `resume_from`: such a file (possibly the same),
     whose finished starts are not solved again and whose interrupted start goes on from its
     iterate (`spacetime.nlp.checkpoint`).
     """
@@ -128,6 +138,9 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
                 error=SolverError)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise SolverError(f"{problem.name}: multistart workers must be a positive integer, got {workers!r}")
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise SolverError(f"{problem.name}: multistart executor must be a concurrent.futures.Executor (with "
+                          f"submit), got {executor!r}")
     if not (isinstance(certificate_tolerance, (int, float)) and certificate_tolerance >= 0):
         raise SolverError(f"{problem.name}: certificate_tolerance must be a non-negative number, got "
                           f"{certificate_tolerance!r}")
@@ -155,7 +168,7 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
     max_iter = int({**DEFAULT_IPOPT, **(ipopt or {}), **(options or {})}.get("max_iter", 1000))
     display = Progress(progress, total=max_iter)
     # Forked workers need POSIX, and a process that may have children (not a daemonic pool worker)
-    parallel = workers > 1 and os.name == "posix" and not _daemonic()
+    parallel = executor is not None or (workers > 1 and os.name == "posix" and not _daemonic())
     resumed_start = None if resumed is None or resumed.x is None else resumed.multistart["start"]
 
     def run(index: int, on_iteration) -> Solution:  # one start, here or in a worker process
@@ -177,7 +190,15 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
                if not (index < len(starts) and (best is not None or index < len(plan) - 1))]
     if record["certified_start"] is not None:
         pending = []  # certified before the checkpoint: nothing left to run
-    pool = _Workers(workers, run, display, label, short) if parallel and len(pending) > 1 else None
+    def arguments(index: int) -> tuple:  # what solve_start needs for start `index`, sent to the executor
+        duration, _, barrier_options = plan[index]
+        return (problem, stretched(duration), {**(ipopt or {}), **barrier_options}, compiled, solver, options,
+                resumed if index == resumed_start else None)
+
+    if executor is not None:
+        pool = _Submitted(executor, arguments, display, label, short) if pending else None
+    else:
+        pool = _Workers(workers, run, display, label, short) if parallel and len(pending) > 1 else None
     solution = None
     try:
         for index in pending:
@@ -237,6 +258,42 @@ def solve_multistart(problem: Problem, guess: Guess, durations: list[float] | No
         polished, starts=tuple(starts), iterations=totals[0] + polished.iterations,
         solve_time_s=totals[1] + polished.solve_time_s, build_time_s=totals[2] + polished.build_time_s,
         multistart=record))
+
+
+def solve_start(problem: Problem, guess: Guess, ipopt: dict, compiled: bool | None, solver: str,
+                options: dict | None, resume_from: Checkpoint | None = None) -> Solution:
+    """One start of a multistart as an executor's worker solves it (`solve_multistart(...,
+    executor=...)`): `solve` without output or discretisation check. A module-level function, so
+    that it pickles by name."""
+    return solve(problem, guess, ipopt, progress=False, check_discretisation=False, compiled=compiled, solver=solver,
+                 options=options, resume_from=resume_from)
+
+
+class _Submitted:
+    """A multistart's starts submitted to a concurrent.futures.Executor, all at once and in order.
+
+    `result(index, order)` submits the starts of `order` from `index` on that are not yet
+    submitted and returns start `index`'s Solution (a worker's exception is raised again here);
+    `close` cancels the starts not taken. The same interface as `_Workers`."""
+
+    def __init__(self, executor: concurrent.futures.Executor, arguments, display: Progress, label, short):
+        self.executor, self.arguments, self.display, self.label, self.short = executor, arguments, display, label, short
+        self.futures: dict[int, concurrent.futures.Future] = {}
+
+    def result(self, index: int, order: list[int]) -> Solution:
+        for i in order[order.index(index):]:
+            if i not in self.futures:
+                self.futures[i] = self.executor.submit(solve_start, *self.arguments(i))
+        self.display.begin(index, self.label(index), short=self.short(index))
+        try:
+            return self.futures.pop(index).result()
+        finally:
+            self.display.end(index)
+
+    def close(self) -> None:
+        for future in self.futures.values():
+            future.cancel()
+        self.futures.clear()
 
 
 def _daemonic() -> bool:
