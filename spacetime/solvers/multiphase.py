@@ -19,7 +19,7 @@ from spacetime.problem.multiphase import MultiphaseProblem
 from spacetime.solvers.dispatch import check_solver, solve_nlp, start_point
 from spacetime.solvers.ipopt import COMPILE_FROM_DOF
 from spacetime.solvers.solution import MultiphaseSolution, objective_and_violations, solution_at, with_discretisation_error
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions import Guess
 
 
 def solve_multiphase(problem: MultiphaseProblem, guesses: list[Guess], ipopt: dict | None = None,

@@ -22,7 +22,7 @@ from spacetime.solvers.dispatch import SolverRun, check_solver
 from spacetime.solvers.ipopt import DEFAULT_IPOPT
 from spacetime.solvers.single_phase import solve
 from spacetime.solvers.solution import Solution, solution_at, with_discretisation_error
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions import Guess
 
 # The second barrier strategy of each multistart duration: a monotone barrier from a large mu
 # takes shorter first steps than the adaptive one and so often ends in a different basin. The

@@ -18,7 +18,7 @@ from spacetime.problem.problem import Problem
 from spacetime.solvers.dispatch import check_solver, solve_nlp, start_point
 from spacetime.solvers.ipopt import COMPILE_FROM_DOF
 from spacetime.solvers.solution import Solution, solution_at, with_discretisation_error
-from spacetime.transcriptions.transcription import Guess
+from spacetime.transcriptions import Guess
 
 
 def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: bool = True,

@@ -17,7 +17,7 @@ from spacetime.nlp.nlp import NLP
 from spacetime.problem.problem import Problem
 from spacetime.solvers.dispatch import SolverRun
 from spacetime.transcriptions.discretisation import DiscretisationError, discretisation_error
-from spacetime.transcriptions.transcription import Nodes
+from spacetime.transcriptions import Nodes
 
 log = logging.getLogger(__name__)
 
