@@ -18,8 +18,8 @@ import pytest
 from spacetime.errors import ProblemError
 from spacetime.problem.modules import create
 from spacetime.problem_files.loader import load_problem
-from spacetime.solvers.solver import solve
 from spacetime.transcriptions import Guess
+from spacetime.solvers.single_phase import solve
 
 NODES = 40
 ACTIVE = 1e-7  # IPOPT tol 1e-10 and constraint tolerance 1e-10: an active bound is met to far better

@@ -6,15 +6,20 @@ about 1e-16 (N m)^2 before the polish); its other local minima at 20 nodes lie a
 So a start that converges to within CERTIFICATE_TOLERANCE (1e-6) of 0 is the global optimum, and
 the multistart may stop there. What is checked: the bound each objective declares; that the
 certified multistart ends on the gait the full multistart ends on; that worker processes change
-nothing but the time; that checkpoints of a certified multistart resume; what the display prints.
+nothing but the time; that checkpoints of a certified multistart resume; what the display prints;
+that a problem pickles, so that another process (a cluster's worker) can solve a start of it.
 """
 
+import concurrent.futures
 import dataclasses
 import importlib
 import io
 import json
 import math
 import multiprocessing
+import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -24,7 +29,10 @@ from spacetime.cli import main
 from spacetime.problem_files.loader import load_problem
 from spacetime.progress import Progress
 
-solve_module = importlib.import_module("spacetime.solvers.solver")
+from conftest import subprocess_environment
+
+multistart_module = importlib.import_module("spacetime.solvers.multistart")
+dispatch_module = importlib.import_module("spacetime.solvers.dispatch")
 progress_module = importlib.import_module("spacetime.progress")
 
 
@@ -91,11 +99,11 @@ def test_the_certified_multistart_stops_at_the_passive_gait_the_full_one_finds(w
     certified = st.solve_multistart(walk.problem, walk.guess, progress=False)
     full = st.solve_multistart(walk.problem, walk.guess, progress=False, certify=False)
     record = certified.multistart
-    assert record["lower_bound"] == 0.0 and record["tolerance"] == solve_module.CERTIFICATE_TOLERANCE
+    assert record["lower_bound"] == 0.0 and record["tolerance"] == multistart_module.CERTIFICATE_TOLERANCE
     assert record["certified_start"] == len(certified.starts) - 1 < len(full.starts) == 10
     assert [barrier for _, barrier in record["order"]] == ["monotone"] * 5 + ["adaptive"] * 5
     own = walk.guess.dt * 19
-    assert [d for d, _ in record["order"][:5]] == pytest.approx([own * s for s in solve_module.STRETCH_ORDER])
+    assert [d for d, _ in record["order"][:5]] == pytest.approx([own * s for s in multistart_module.STRETCH_ORDER])
     assert full.multistart["certified_start"] is None and full.multistart["lower_bound"] is None
     assert certified.starts == full.starts[:len(certified.starts)]  # the same starts in the same order
     assert certified.success and certified.objective < 1e-12 and full.objective < 1e-12
@@ -116,11 +124,11 @@ def test_a_start_above_the_bound_does_not_certify(walk):
     feasible solve; a local minimum (the 20-node problem's 6.7e-4 one), or a solve stopped early
     near 0, is none."""
     certified = st.solve_multistart(walk.problem, walk.guess, progress=False)
-    assert solve_module.certifies(certified, 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, objective=6.7e-4), 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, success=False), 0.0)
-    assert not solve_module.certifies(dataclasses.replace(certified, max_constraint_violation=1e-3), 0.0)
-    assert not solve_module.certifies(certified, None)
+    assert multistart_module.certifies(certified, 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, objective=6.7e-4), 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, success=False), 0.0)
+    assert not multistart_module.certifies(dataclasses.replace(certified, max_constraint_violation=1e-3), 0.0)
+    assert not multistart_module.certifies(certified, None)
     # A bound that no motion reaches (2, where the least objective is 3): no start certifies, all run.
     offset = with_objectives(walk.problem, [OffsetEffort()])
     solution = st.solve_multistart(offset, walk.guess, durations=[0.5], progress=False)
@@ -146,6 +154,37 @@ def test_worker_processes_give_the_serial_answer(walk, certify):
 def test_bad_workers_are_refused(walk):
     with pytest.raises(st.SolverError, match=r"downhill-walk: multistart workers must be a positive integer, got 0"):
         st.solve_multistart(walk.problem, walk.guess, progress=False, workers=0)
+    with pytest.raises(st.SolverError, match=r"downhill-walk: multistart executor must be a concurrent.futures.Executor"):
+        st.solve_multistart(walk.problem, walk.guess, progress=False, executor="tcp://127.0.0.1:8786")
+
+
+def test_an_executor_of_fresh_processes_gives_the_serial_answer(walk):
+    """The starts sent to a pool of two spawned processes (nothing inherited: the problem travels
+    pickled, as to a cluster's workers): the same starts ending the same, and the same x to the
+    last bit; with the certificate, the starts after the certified one are not taken."""
+    serial = st.solve_multistart(walk.problem, walk.guess, progress=False)
+    context = multiprocessing.get_context("spawn")
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=context) as executor:
+        remote = st.solve_multistart(walk.problem, walk.guess, progress=False, executor=executor)
+    assert remote.starts == serial.starts and remote.multistart == serial.multistart
+    assert serial.multistart["certified_start"] is not None and len(serial.starts) < len(serial.multistart["order"])
+    np.testing.assert_array_equal(remote.x, serial.x)
+    assert remote.objective == serial.objective and remote.iterations == serial.iterations
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_serial_answer(walk):
+    """The same through a local Dask cluster of two worker processes (`Client.get_executor()`):
+    what a scheduler address on a real cluster does, with every start run on a worker."""
+    distributed = pytest.importorskip("distributed")
+    durations = [0.5, 0.7]
+    serial = st.solve_multistart(walk.problem, walk.guess, durations, progress=False, certify=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        remote = st.solve_multistart(walk.problem, walk.guess, durations, progress=False, certify=False,
+                                     executor=client.get_executor())
+    assert remote.starts == serial.starts
+    np.testing.assert_array_equal(remote.x, serial.x)
 
 
 def test_a_certified_multistart_resumes_without_solving_a_start_again(tmp_path, walk, monkeypatch):
@@ -155,11 +194,11 @@ def test_a_certified_multistart_resumes_without_solving_a_start_again(tmp_path, 
     for workers in (1, 2):
         path = tmp_path / f"certified-{workers}.npz"
         first = st.solve_multistart(walk.problem, walk.guess, progress=False, checkpoint=path, workers=workers)
-        solved, solve = [], solve_module.solve
-        monkeypatch.setattr(solve_module, "solve", lambda *a, **k: solved.append(k.get("x0")) or solve(*a, **k))
+        solved, solve = [], multistart_module.solve
+        monkeypatch.setattr(multistart_module, "solve", lambda *a, **k: solved.append(k.get("x0")) or solve(*a, **k))
         again = st.solve_multistart(walk.problem, walk.guess, progress=False, checkpoint=path, resume_from=path,
                                     workers=workers)
-        monkeypatch.setattr(solve_module, "solve", solve)
+        monkeypatch.setattr(multistart_module, "solve", solve)
         assert len(solved) == 1 and solved[0] is not None  # the polish, warm from the certified start
         assert again.starts == first.starts and again.multistart["certified_start"] == first.multistart["certified_start"]
         assert abs(again.objective - first.objective) < 1e-15
@@ -169,7 +208,7 @@ def test_iteration_records_are_the_solvers_own(walk, monkeypatch):
     """`on_iteration` gets IPOPT's record of each iteration (every one with PROGRESS_EVERY_S = 0):
     iterations 0 to N, the last objective the solution's (IPOPT's unscaled f), a positive barrier
     parameter, constraint violations that end below IPOPT's constr_viol_tol (1e-10)."""
-    monkeypatch.setattr(solve_module, "PROGRESS_EVERY_S", 0.0)
+    monkeypatch.setattr(dispatch_module, "PROGRESS_EVERY_S", 0.0)
     records = []
     solution = st.solve(walk.problem, walk.guess, progress=False, check_discretisation=False,
                         on_iteration=records.append)
@@ -230,7 +269,7 @@ def test_a_sweep_item_warm_started_into_a_local_minimum_falls_back_to_the_certif
     and its row says why."""
     from spacetime.studies.sweep import run_item
 
-    local = st.solve(walk.problem, st.Guess(q=walk.guess.q, dt=0.8333 / 19), solve_module.CAREFUL_BARRIER,
+    local = st.solve(walk.problem, st.Guess(q=walk.guess.q, dt=0.8333 / 19), multistart_module.CAREFUL_BARRIER,
                      progress=False, check_discretisation=False)
     assert local.success and 1e-4 < local.objective < 1e-3, local.objective
     settings = {"out": str(tmp_path), "problem": "downhill-walk", "fixed": {"transcription.nodes": 20},
@@ -257,3 +296,39 @@ def test_a_continuation_ending_in_a_local_minimum_falls_back_to_the_certified_mu
     assert last.success and last.objective < 1e-12 and last.multistart["certified_start"] is not None
     assert last.multistart["fallback"].startswith("the continuation's last stage ended at objective 0.000667, above "
                                                   "the objective's lower bound 0: not certified")
+
+
+@pytest.mark.parametrize("name", st.io.available_problems())
+def test_every_shipped_problem_pickles_into_the_same_nlp(name):
+    """A Problem (and a MultiphaseProblem) pickles with its model's CasADi functions, and the copy
+    builds the very NLP of the original (the same fingerprint: every expression and bound)."""
+    loaded = load_problem(name)
+    copy = pickle.loads(pickle.dumps(loaded.problem))
+    guess = loaded.guesses if hasattr(loaded, "guesses") else loaded.guess
+    assert copy.build(guess)[0].fingerprint() == loaded.problem.build(guess)[0].fingerprint()
+
+
+CHILD = """
+import pickle, sys
+import numpy as np
+import spacetime as st
+with open(sys.argv[1], "rb") as stream:
+    problem, guess = pickle.load(stream)
+solution = st.solve(problem, guess, progress=False, check_discretisation=False, compiled=False)
+np.save(sys.argv[2], solution.x)
+print(solution.iterations)
+"""
+
+
+def test_a_pickled_problem_is_solved_by_another_process_as_here(tmp_path, walk):
+    """What a worker on a cluster does with a start: a fresh interpreter unpickles the problem and
+    its guess and solves it; it makes the same IPOPT run as this process (equal iterations, x to
+    1e-12: the same operations on the same machine)."""
+    here = st.solve(walk.problem, walk.guess, progress=False, check_discretisation=False, compiled=False)
+    sent = tmp_path / "start.pickle"
+    sent.write_bytes(pickle.dumps((walk.problem, walk.guess)))
+    run = subprocess.run([sys.executable, "-c", CHILD, str(sent), str(tmp_path / "x.npy")], capture_output=True,
+                         text=True, timeout=300, env=subprocess_environment())
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert int(run.stdout.split()[-1]) == here.iterations
+    np.testing.assert_allclose(np.load(tmp_path / "x.npy"), here.x, rtol=0, atol=1e-12)

@@ -12,8 +12,8 @@ from spacetime.problem.constraints import Duration, FixedState, JointRange, Peri
 from spacetime.problem.objectives import TorqueSquared
 from spacetime.problem.problem import Problem
 from spacetime.walking.guesses import linear_walker_guess
-from spacetime.solvers.solver import solve
 from spacetime.transcriptions import FiniteDifferences, Guess, difference_matrices
+from spacetime.solvers.single_phase import solve
 from spacetime.walking.walker import Walker
 
 

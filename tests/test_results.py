@@ -15,7 +15,7 @@ from spacetime.problem_files.loader import load_problem
 from spacetime.io.metadata import solution_results
 from spacetime.io.results import Trajectory, load_results, write_results
 from spacetime.walking.results import limit_cycle_summary
-from spacetime.solvers.solver import solve
+from spacetime.solvers.single_phase import solve
 
 
 def synthetic(n: int = 7) -> tuple[dict, Trajectory]:

@@ -128,7 +128,9 @@ def _solve(args: argparse.Namespace) -> int:
     from spacetime.io.metadata import solution_results
     from spacetime.io.results import write_results
     from spacetime.io.summaries import actuation_summary
-    from spacetime.solvers.solver import CHECKPOINT_SOLVERS, DEFAULT_IPOPT, certificate_text
+    from spacetime.solvers.dispatch import CHECKPOINT_SOLVERS
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT
+    from spacetime.solvers.multistart import certificate_text
 
     options = dict(_solver_option(text) for text in args.solver_option)
     loaded = load_problem(args.problem, slope=_angle(args.slope, args.slope_deg), nodes=args.nodes,
@@ -227,7 +229,7 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     from spacetime.io.metadata import multiphase_results
     from spacetime.io.results import write_results
     from spacetime.io.summaries import force_words
-    from spacetime.solvers.solver import DEFAULT_IPOPT
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT
 
     if args.resume:
         raise _UsageError("--resume: a multiphase solve keeps no checkpoint")

@@ -159,7 +159,7 @@ def problem_file_schema() -> dict:
     import spacetime.problem.objectives  # noqa: F401
     from spacetime.model.model import ROOTS
     from spacetime.problem.multiphase import TRANSITIONS
-    from spacetime.solvers.solver import SOLVERS
+    from spacetime.solvers.dispatch import SOLVERS
 
     single, multiple = _clean(_model(declared.ProblemFile)), _clean(_model(declared.MultiphaseFile))
     definitions = {**single.pop("$defs"), **multiple.pop("$defs")}

@@ -74,14 +74,14 @@ is accepted as an alias. Problem names are file names and stay kebab-case (`down
     # point = [0.2, 0.1, 0.0]                 # optional: where (m); default its first-node position
 
     [solver]                                  # optional
-    name = "ipopt"                            # or "witkin_kass", "sqpmethod" (spacetime.solvers.solver.SOLVERS)
-    multistart = true                         # spacetime.solvers.solver.solve_multistart; default false
+    name = "ipopt"                            # or "witkin_kass", "sqpmethod" (spacetime.solvers.dispatch.SOLVERS)
+    multistart = true                         # spacetime.solvers.solve_multistart; default false
     durations = [0.4, 0.6, 0.8]               # optional: its start durations (s)
 
     [solver.options]                          # optional: the chosen solver's options (for IPOPT,
     max_iter = 300                            # laid over [ipopt])
 
-    [ipopt]                                   # options over spacetime.solvers.solver.DEFAULT_IPOPT, those of
+    [ipopt]                                   # options over spacetime.solvers.ipopt.DEFAULT_IPOPT, those of
                                               # spacetime.solvers.options.PROBLEM_FILE_IPOPT
     max_iter = 1000
 

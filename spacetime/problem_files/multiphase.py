@@ -62,7 +62,8 @@ from spacetime.errors import ProblemError, SpacetimeError
 from spacetime.problem_files.reader import Reader
 from spacetime.problem_files.schema import (MULTIPHASE_SECTIONS, PHASE_KEYS, REQUIRED_SECTIONS, MultiphaseFile,
                                          dotted, registry_key, spelled, validate)
-from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, MultiphaseSolution, Phase
+from spacetime.problem.multiphase import TRANSITIONS, MultiphaseProblem, Phase
+from spacetime.solvers.solution import MultiphaseSolution
 from spacetime.transcriptions.base import Guess
 
 PHASE_TABLES = ("model", "walker", "transcription", "guess")  # a phase's own replaces the shared one
@@ -79,7 +80,7 @@ class LoadedMultiphase(NamedTuple):
 
     def solve(self, progress: bool = True, compiled: bool | None = None) -> MultiphaseSolution:
         """One IPOPT solve of the whole motion (`spacetime.solve_multiphase`)."""
-        from spacetime.problem.multiphase import solve_multiphase
+        from spacetime.solvers.multiphase import solve_multiphase
 
         return solve_multiphase(self.problem, self.guesses, self.ipopt, progress, compiled=compiled)
 

@@ -57,10 +57,11 @@ class LoadedProblem(NamedTuple):
     def solve(self, progress: bool = True, compiled: bool | None = None, checkpoint: str | pathlib.Path | None = None,
               resume_from: str | pathlib.Path | None = None, workers: int = 1, certify: bool = True):
         """Solve as the file's [solver] section says (one solve, or the multistart);
-        `compiled`, `checkpoint` and `resume_from` as in `spacetime.solvers.solver.solve`, `workers` (the
+        `compiled`, `checkpoint` and `resume_from` as in `spacetime.solvers.solve`, `workers` (the
         multistart's worker processes) and `certify` (stop at a certified global optimum) as in
-        `spacetime.solvers.solver.solve_multistart`."""
-        from spacetime.solvers.solver import solve, solve_multistart
+        `spacetime.solvers.solve_multistart`."""
+        from spacetime.solvers.multistart import solve_multistart
+        from spacetime.solvers.single_phase import solve
 
         settings = self.metadata["solver"]
         chosen = {"solver": settings["name"], "options": settings["options"], "checkpoint": checkpoint,
@@ -410,7 +411,7 @@ class Reader:
         return GuessBuilder(self, self.load).build(dict(self.data["guess"]), problem, default)
 
     def solver(self) -> dict[str, Any]:
-        from spacetime.solvers.solver import SOLVERS
+        from spacetime.solvers.dispatch import SOLVERS
 
         settings = self.validated().solver
         name = registry_key(settings.name, SOLVERS)

@@ -198,14 +198,14 @@ class SolverSection(Table):
     """[solver]: which solver, one solve or a multistart, and the solver's options."""
 
     name: str = key("a string", "ipopt", "ipopt, witkin_kass, sqpmethod")
-    multistart: bool = key("true or false", False, "spacetime.solvers.solver.solve_multistart")
+    multistart: bool = key("true or false", False, "spacetime.solvers.solve_multistart")
     durations: Positives | None = key("an array of positive numbers (s)", None, "the multistart's start durations (s)")
     options: dict[str, Value | bool] = Field(
         default_factory=dict, description="the chosen solver's options",
         json_schema_extra={"accepts": "a table ([solver.options])", "values": "a number, a string or a boolean"})
 
 
-IPOPT = Field(default_factory=dict, description="IPOPT options over spacetime.solvers.solver.DEFAULT_IPOPT",
+IPOPT = Field(default_factory=dict, description="IPOPT options over spacetime.solvers.ipopt.DEFAULT_IPOPT",
               json_schema_extra={"accepts": "a table ([ipopt])", "values": "a number or a string",
                                  "boolean": " (IPOPT takes \"yes\" or \"no\")"})
 CONSTRAINTS = key("an array of tables ([[constraints]])", [], "constraint modules")
