@@ -298,7 +298,7 @@ def test_a_continuation_ending_in_a_local_minimum_falls_back_to_the_certified_mu
                                                   "the objective's lower bound 0: not certified")
 
 
-@pytest.mark.parametrize("name", st.io.available_problems())
+@pytest.mark.parametrize("name", st.problem_files.available_problems())
 def test_every_shipped_problem_pickles_into_the_same_nlp(name):
     """A Problem (and a MultiphaseProblem) pickles with its model's CasADi functions, and the copy
     builds the very NLP of the original (the same fingerprint: every expression and bound)."""

@@ -221,7 +221,7 @@ def test_a_free_flyer_model_is_refused_by_the_new_transcriptions():
 
 def test_the_problem_file_names_the_transcription(tmp_path):
     """[transcription] name and its parameters (mesh, substeps) from a file; the override wins."""
-    text = st.io.problem_file.find_problem("downhill-walk").read_text()
+    text = st.problem_files.loader.find_problem("downhill-walk").read_text()
     path = tmp_path / "walk.toml"
     path.write_text(text.replace('name = "trapezoidal"\nnodes = 100',
                                  'name = "multiple-shooting"\nnodes = 5\nsubsteps = 3\nmesh = [0, 0.1, 0.5, 0.9, 1]'))
@@ -248,7 +248,7 @@ def test_the_problem_file_names_the_transcription(tmp_path):
      r"multiple_shooting, trapezoidal"),
 ])
 def test_bad_transcriptions_in_problem_files_are_refused(tmp_path, change, message):
-    text = st.io.problem_file.find_problem("downhill-walk").read_text()
+    text = st.problem_files.loader.find_problem("downhill-walk").read_text()
     path = tmp_path / "walk.toml"
     path.write_text(text.replace('name = "trapezoidal"\nnodes = 100', change))
     with pytest.raises(st.ProblemError, match=message) as caught:
