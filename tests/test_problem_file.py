@@ -286,3 +286,23 @@ def test_a_linear_configuration_guess_lasts_its_duration_with_midpoints_too():
     guess = load_problem("five-link-walk").guess
     assert guess.q.shape == (5, 51)
     assert guess.dt * (guess.q.shape[1] - 1) == pytest.approx(0.7, rel=1e-12)
+
+
+def test_parameters_of_an_overriding_transcription_are_its_own():
+    # `spacetime solve FILE --transcription b_spline --set transcription.control_points=12`: the
+    # parameter belongs to the transcription the override names, not to the file's own (finite
+    # differences has no control points)
+    loaded = st.load_problem("downhill-walk", transcription="b_spline", nodes=40,
+                             parameters={"transcription.control_points": 12}, check=False)
+    assert loaded.problem.transcription.name == "b-spline"
+    assert loaded.problem.transcription.control_points == 12
+    with pytest.raises(st.ProblemError, match="no parameter 'transcription.control_points'"):
+        st.load_problem("downhill-walk", parameters={"transcription.control_points": 12}, check=False)
+
+
+def test_solve_takes_set_parameters_in_one_line_errors(capsys):
+    from spacetime.cli import main
+
+    assert main(["solve", "downhill-walk", "--set", "transcription.no_such_key=3"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "no parameter 'transcription.no_such_key'" in error[0]

@@ -137,7 +137,7 @@ def _solve(args: argparse.Namespace) -> int:
                           guess_amplitude=_angle(None, args.guess_amplitude_deg),
                           guess_rate=_angle(None, args.guess_rate_deg_per_s), solver=args.solver,
                           solver_options=options, transcription=args.transcription,
-                          allow_modules=args.allow_module)
+                          parameters=_fixed_parameters(args.set) or None, allow_modules=args.allow_module)
     if loaded.metadata.get("kind") == "multiphase":
         return _solve_multiphase(args, loaded)
     problem = loaded.problem
@@ -602,6 +602,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "trapezoidal, hermite-simpson, multiple-shooting, b-spline, an installed "
                          "`spacetime.transcriptions` entry point or 'MODULE:Class' (with --allow-module)")
     solving.add_argument("--nodes", type=int, help="number of nodes of the transcription (>= 4)")
+    solving.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                         help="a problem parameter (repeatable; SI, or NAME_deg), as `spacetime sweep --set` takes, "
+                         "e.g. transcription.control_points=12 with --transcription b_spline")
     solving.add_argument("--guess-amplitude-deg", type=float, help="initial guess: leg angles from -A to +A")
     solving.add_argument("--guess-rate-deg-per-s", type=float, help="initial guess: leg angular speed")
     solving.add_argument("--solver", help="ipopt (default), witkin-kass or sqpmethod (default: the file's "

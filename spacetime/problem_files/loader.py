@@ -162,7 +162,10 @@ def load_problem(path_or_name: str | pathlib.Path, *, slope: float | None = None
         raise ProblemError(f"{path}: parameters (sweep, search) are for single-phase problems; this file has "
                            "[[phases]] (the keyword overrides apply to every phase)")
     if parameters:
-        overrides.update(_resolve_parameters(path, data, parameters, allow_modules))
+        named = data
+        if transcription is not None and isinstance(data.get("transcription"), dict):  # its parameters, not the file's
+            named = {**data, "transcription": {"name": transcription}}
+        overrides.update(_resolve_parameters(path, named, parameters, allow_modules))
     outermost = SOLUTIONS.depth == 0
     SOLUTIONS.depth += 1
     try:
