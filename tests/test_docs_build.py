@@ -4,6 +4,7 @@ the generated reference pages (API, problem-file modules, command line) and the 
 (benchmarks/*.json) find what they read."""
 
 import importlib.util
+import importlib
 import os
 import pathlib
 import subprocess
@@ -37,8 +38,20 @@ def test_the_documentation_builds_without_warnings(tmp_path):
     api = (out / "reference" / "api.html").read_text(encoding="utf-8")
     import spacetime as st
 
-    missing = [name for name in st.__all__ if f'id="spacetime.{name}"' not in api]
+    missing = [name for name in st.__all__ if name not in st.NAMESPACES and f'id="spacetime.{name}"' not in api]
     assert not missing, f"public names without an API entry: {missing}"
+    # each namespace has its section, and each name a namespace package exports has its entry (the
+    # names also at the top level are documented there once)
+    sections = [space for space in st.NAMESPACES
+                if f'id="reference-api-api-namespace-{space.replace("_", "-")}"' not in api]
+    assert not sections, f"namespaces without an API section: {sections}"
+    entries = []
+    for space, path in st.NAMESPACES.items():
+        namespace = importlib.import_module(path)
+        if hasattr(namespace, "_PUBLIC"):  # a namespace package (constraints and objectives: modules, listed whole)
+            entries += [f"{space}.{name}" for name in namespace.__all__
+                        if name not in st.__all__ and f'id="spacetime.{space}.{name}"' not in api]
+    assert not entries, f"namespace names without an API entry: {entries}"
     cli = (out / "reference" / "cli.html").read_text(encoding="utf-8")
     for command in ("solve", "simulate", "sweep", "search", "bifurcation", "report", "view"):
         assert f"spacetime {command}" in cli
