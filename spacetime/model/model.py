@@ -151,6 +151,16 @@ class Model:
         return cls.from_urdf(path, root=root, package_dirs=robots.package_dirs(), mimic=mimic)
 
     @classmethod
+    def from_osim(cls, path: str | pathlib.Path) -> Model:
+        """Load an OpenSim 4 model file (.osim): bodies, joints, coordinates and gravity, without the
+        opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
+        is a one-degree-of-freedom joint of its name; its range is the position limit and its default
+        value is `pinocchio.referenceConfigurations["default"]`."""
+        from spacetime.model.osim import read_osim
+
+        return cls(read_osim(path).pinocchio, source=str(path))
+
+    @classmethod
     def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:
         """Wrap an existing Pinocchio model (copied, so the caller's object stays independent)."""
         if not isinstance(pinocchio_model, pin.Model):
