@@ -419,14 +419,16 @@ class _Reader:
                            self.axes(joint, owner, names)))
         coordinates: dict[str, OsimCoordinate] = {}
         defaults: dict[str, float] = {}
-        remaining = parsed
-        while remaining:  # the first joint in the file's order whose parent is placed: q in OpenSim's order
-            ready = next((entry for entry in remaining if entry[2] in attached), None)
-            if ready is None:
-                joint, owner, parent = remaining[0][:3]
+        # Depth first, children in the file's order: Pinocchio's algorithms (CRBA, Jacobians) need
+        # each joint's subtree to be contiguous in v; a breadth-first or file order breaks them.
+        order = _depth_first(parsed)
+        placed = {entry[4] for entry in order} | {"ground"}
+        for entry in parsed:
+            if entry[2] not in placed:
+                joint, owner, parent = entry[:3]
                 self.fail(joint, f"{owner}: its parent body '{parent}' is not connected to the ground "
                           "(or the joints form a loop)")
-            remaining = [entry for entry in remaining if entry is not ready]
+        for ready in order:
             for joint, owner, parent, parent_offset, child, child_offset, elements, axes in (ready,):
                 parent_joint, parent_in_joint, parent_frame = attached[parent]
                 placement = parent_in_joint * parent_offset
@@ -472,6 +474,21 @@ class _Reader:
                               motion="rotational" if axis.kind == "R" else "translational",
                               default=default, range=(lower, upper), clamped=_flag(element, "clamped"),
                               locked=_flag(element, "locked"), index=-1)
+
+
+def _depth_first(parsed: list[tuple]) -> list[tuple]:
+    """The joints (entries whose [2] is the parent body and [4] the child) in depth-first order from
+    the ground, siblings in the file's order; joints not reached from the ground are left out."""
+    order: list[tuple] = []
+
+    def visit(body: str) -> None:
+        for entry in parsed:
+            if entry[2] == body:
+                order.append(entry)
+                visit(entry[4])
+
+    visit("ground")
+    return order
 
 
 def _fixed(axis: _Axis, value: float) -> pin.SE3:
