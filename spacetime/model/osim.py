@@ -145,7 +145,7 @@ def _numbers(document: _Document, element: ElementTree.Element | None, tag: str,
     except ValueError:
         values = ()
     if len(values) != count or not all(math.isfinite(v) for v in values):
-        raise ModelError(f"{document.where(child)}: {owner} <{tag}> must be {count} finite numbers, "
+        raise ModelError(f"{document.where(child)}: {owner} <{tag}> must be {count} finite number{'s' * (count > 1)}, "
                          f"got '{child.text.strip()}'")
     return values
 
@@ -258,6 +258,10 @@ class _Reader:
             center = np.array(_numbers(self.document, body, "mass_center", 3, (0.0, 0.0, 0.0), owner))
             ixx, iyy, izz, ixy, ixz, iyz = _numbers(self.document, body, "inertia", 6, (0.0,) * 6, owner)
             about_center = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+            eigenvalues = np.linalg.eigvalsh(about_center)
+            if eigenvalues.min() < -1e-12 * max(1.0, np.abs(eigenvalues).max()):
+                self.fail(body.find("inertia"), f"{owner} inertia is not physical: not positive semi-definite "
+                          f"(principal moments {', '.join(f'{e:.6g}' for e in eigenvalues)} kg m^2)")
             inertias[name] = pin.Inertia(mass, center, about_center)
         return inertias
 
@@ -288,6 +292,7 @@ class _Reader:
                 reference = "" if parent is None else (parent.text or "").strip()
                 if not reference:
                     self.fail(frame, f"{frame_owner} has no <socket_parent>")
+                element, owner, socket = parent, frame_owner, "socket_parent"
                 continue
             if name == "ground" or name in bodies:
                 return name, placement
