@@ -317,3 +317,35 @@ def test_every_unsupported_element_listed_at_once(tmp_path):
     problems = unsupported_elements(path)
     assert len(problems) == 3
     assert ["SimmSpline" in problems[2], "WeldConstraint" in problems[0], "WrapSphere" in problems[1]] == [True] * 3
+
+
+def test_locked_coordinates_are_said_to_be_free(tmp_path, caplog):
+    path = tmp_path / "locked.osim"
+    path.write_text(edited(PENDULUM, "<locked>false</locked>", "<locked>true</locked>"))
+    with caplog.at_level(logging.WARNING, logger="spacetime.model.osim"):
+        reading = read_osim(path)
+    assert reading.coordinate("angle").locked
+    assert any("coordinates angle are locked in the file but free in this model" in r.getMessage() for r in caplog.records)
+
+
+def test_a_solve_on_an_osim_model_tosses_the_planar_block():
+    """The whole pipeline on a model read from .osim: the PlanarJoint block thrown at (1, 3) m/s and
+    spinning at 2 rad/s, least squared torques over 0.6 s. The optimum is no torque at all: a parabola
+    and a constant spin, which the trapezoidal rule integrates exactly (constant acceleration), so the
+    nodes equal the closed form to the solver's tolerance (1e-8 on the constraints, hence 1e-7)."""
+    model = st.Model.from_osim(DATA / "planar.osim")
+    index = {name: model.configuration_index(name) for name in ("tx", "ty", "rz")}
+    q0, v0 = np.zeros(3), np.zeros(3)
+    v0[index["tx"]], v0[index["ty"]], v0[index["rz"]] = 1.0, 3.0, 2.0
+    duration, n = 0.6, 7
+    problem = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(nodes=n),
+                         objectives=[st.objectives.TorqueSquared()],
+                         constraints=[st.constraints.FixedState("initial", q=q0.tolist(), v=v0.tolist()),
+                                      st.constraints.Duration(duration, duration)], name="toss")
+    guess = st.Guess(q=np.zeros((3, n)), dt=duration / (n - 1))
+    solution = st.solve(problem, guess, progress=False, compiled=False, check_discretisation=False)
+    assert solution.success
+    t = solution.t
+    np.testing.assert_allclose(solution.q[:, index["tx"]], t, atol=1e-7)
+    np.testing.assert_allclose(solution.q[:, index["ty"]], 3.0 * t - G * t ** 2 / 2, atol=1e-7)
+    np.testing.assert_allclose(solution.q[:, index["rz"]], 2.0 * t, atol=1e-7)

@@ -11,10 +11,16 @@ coordinate, with the coordinate's sign and units (rad, m): `Model.velocity_index
 finds it. Bodies are frames named after the body. A WeldJoint adds its child's inertia to the
 parent body's joint at the fixed placement, and the child stays a frame.
 
-Order: a joint that both translates and rotates (PlanarJoint, FreeJoint, a CustomJoint) has its
-translations in the parent's offset frame and its rotations after them (Simbody's convention), so
-in a kinematic chain its translation coordinates come first: PlanarJoint's (rz, tx, ty) is
-(tx, ty, rz) in q. `OsimModel.coordinates` gives each coordinate's index in q.
+Order: Pinocchio's algorithms need each joint's subtree contiguous in q and v, so the coordinates
+are in depth-first order from the ground (siblings in the file's order), and a joint that both
+translates and rotates (PlanarJoint, FreeJoint, a CustomJoint) has its translations, which are in the
+parent's offset frame (Simbody's convention), before its rotations: 2D_gait.osim's q is (pelvis_tx,
+pelvis_ty, pelvis_tilt, hip_flexion_l, knee_angle_l, ankle_angle_l, hip_flexion_r, knee_angle_r,
+ankle_angle_r, lumbar). `OsimModel.coordinates` gives each coordinate's index in q (and v).
+
+Speeds: v is the rate of every coordinate. On a BallJoint and a FreeJoint OpenSim's coordinates are
+body-fixed X-Y-Z angles too, but Simbody's speeds there are angular velocities, not the angles' rates:
+the configurations agree, the velocities differ by the angles' kinematic map (qdot = N(q) u).
 
 What is refused, in one line naming the element, its name, its path and its line in the file:
 spline-coupled or otherwise nonlinear CustomJoint axes, a coordinate driving more than one axis,
@@ -465,6 +471,10 @@ class _Reader:
         for name, coordinate in coordinates.items():
             q[coordinate.index] = defaults[name]
         robot.referenceConfigurations["default"] = q
+        locked = [c.name for c in coordinates.values() if c.locked]
+        if locked:
+            log.warning("%s: coordinates %s are locked in the file but free in this model (a lock is a "
+                        "constraint): bound them to their defaults to hold them", self.source, ", ".join(locked))
         ordered = tuple(sorted(coordinates.values(), key=lambda c: c.index))
         return robot, ordered
 
