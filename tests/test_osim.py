@@ -263,6 +263,8 @@ def edited(text: str, old: str, new: str) -> str:
 @pytest.mark.parametrize("text, message", [
     ("<OpenSimDocument Version=\"40000\">\n<Model name=\"m\">\n</Modle>", r"malformed XML at line 3, column 3: mismatched tag"),
     ("<robot/>", r":1: not an OpenSim model: the root element is <robot>"),
+    ('<!DOCTYPE m [<!ENTITY a "b">]>\n<OpenSimDocument Version="40000"/>', r":1: a <!DOCTYPE> declaration is not accepted"),
+    ("", r"malformed XML at line 1, column 1: no element found"),
     (PENDULUM.replace('Version="40000"', 'Version="30000"'), r":3: OpenSimDocument Version '30000' is not the OpenSim 4 format"),
     (edited(PENDULUM, "PinJoint name=\"pin\"", "UniversalJoint name=\"pin\"").replace("</PinJoint>", "</UniversalJoint>"),
      r":17: UniversalJoint 'pin' \(/jointset/pin\) is not supported \(joint types: PinJoint, "),

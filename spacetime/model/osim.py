@@ -553,7 +553,9 @@ def unsupported_elements(path: str | pathlib.Path) -> list[str]:
     reader = _Reader(_document(path), strict=False)
     try:
         reader.read()
-    except ModelError:
+    except ModelError as exc:
         if not reader.problems:
             raise
+        if str(exc) != "\n".join(reader.problems):  # an error that stopped the reading: the last line
+            return [*reader.problems, str(exc)]
     return reader.problems
