@@ -243,6 +243,7 @@ def test_gravity_defaults_to_opensims(tmp_path):
 # --- refusals, each in one line ---------------------------------------------------------------------
 PENDULUM = (DATA / "pendulum.osim").read_text()
 CUSTOM = (DATA / "custom_pendulum.osim").read_text()
+DOUBLE = (DATA / "double_pendulum.osim").read_text()
 SPLINE = """<SimmSpline name="function">
 								<x> -2 0 2</x>
 								<y> 0 0.01 0</y>
@@ -290,6 +291,10 @@ def edited(text: str, old: str, new: str) -> str:
      r":\d+: Body 'link' \(/bodyset/link\) <mass> must be 1 finite number, got 'two'"),
     (edited(PENDULUM, "<inertia>0.02 0.01 0.05", "<inertia>0.02 -0.01 0.05"),
      r"Body 'link' \(/bodyset/link\) inertia is not physical"),
+    (edited(DOUBLE, '<Coordinate name="q2">', '<Coordinate name="q1">'),
+     r":\d+: PinJoint 'elbow' \(/jointset/elbow\): coordinate 'q1' needs a name of its own"),
+    (edited(DOUBLE, '<Body name="link2">', '<Body name="link1">'),
+     r":\d+: Body 'link1' \(/bodyset/link1\): a body needs a name of its own"),
     (edited(PENDULUM, "<range>-3 3</range>", "<range>3 -3</range>"),
      r"Coordinate 'angle' of PinJoint 'pin' range 3.0 -3.0 has its lower end above its upper end"),
 ])

@@ -258,6 +258,8 @@ class _Reader:
             for wrap in self.objects(body, "WrapObjectSet"):
                 self.refuse(wrap, f"{wrap.tag} '{wrap.get('name', '')}' on {owner} is not supported "
                             "(no wrapping surfaces yet)")
+            if name in inertias or name == "ground" or not name:
+                self.fail(body, f"{owner}: a body needs a name of its own, not the ground's or another body's")
             mass = _numbers(self.document, body, "mass", 1, None, owner)[0]
             if mass < 0:
                 self.fail(body, f"{owner} has a negative mass {mass} kg")
@@ -413,6 +415,7 @@ class _Reader:
         attached: dict[str, tuple[int, pin.SE3, int]] = {"ground": (0, pin.SE3.Identity(), 0)}
         parsed = []
         children: dict[str, ElementTree.Element] = {}
+        seen_coordinates: set[str] = set()
         for joint in joints:
             name = joint.get("name", "")
             owner = f"{joint.tag} '{name}' (/jointset/{name})"
@@ -426,6 +429,11 @@ class _Reader:
             children[child] = joint
             coordinate_elements = self.coordinates(joint, owner)
             names = [c.get("name", "") for c in coordinate_elements]
+            for element, coordinate in zip(coordinate_elements, names):
+                if not coordinate or coordinate in seen_coordinates:
+                    self.fail(element, f"{owner}: coordinate '{coordinate}' needs a name of its own (coordinate "
+                              "names are unique in a model)")
+                seen_coordinates.add(coordinate)
             parsed.append((joint, owner, parent, parent_offset, child, child_offset, coordinate_elements,
                            self.axes(joint, owner, names)))
         coordinates: dict[str, OsimCoordinate] = {}
