@@ -97,6 +97,7 @@ def reference(path: pathlib.Path, rng: np.random.Generator) -> dict:
 
 
 def main() -> None:
+    opensim.Logger.removeFileSink()  # no opensim.log beside the models
     rng = np.random.default_rng(18)
     for path in [*MODELS, EXAMPLE]:
         data = reference(path, rng)
