@@ -5,15 +5,7 @@ from __future__ import annotations
 import pathlib
 
 from spacetime.errors import ProblemError
-from spacetime._paths import PACKAGE_FOLDER  # shipped problems and models are found from it
-
-
-def data_folder() -> pathlib.Path:
-    """The folder holding problems/ and models/: the installed package, or a checkout's project folder."""
-    for folder in (PACKAGE_FOLDER, PACKAGE_FOLDER.parent):
-        if (folder / "problems").is_dir():
-            return folder
-    return PACKAGE_FOLDER
+from spacetime._paths import data_folder  # noqa: F401  (the shipped problems and models; imported from here too)
 
 
 def problems_folder() -> pathlib.Path:
