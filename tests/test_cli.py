@@ -247,3 +247,21 @@ def test_a_problem_path_the_system_cannot_look_up_is_one_line(capsys, problem, m
     assert main(["solve", problem]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and re.search(message, err), err
+
+
+@pytest.mark.parametrize("argv", [["problems"], ["demo"], ["schema"]])
+def test_a_reader_that_goes_away_ends_the_command_quietly(argv):
+    # `spacetime problems | head -1`: the reader closes the pipe; the command stops as shell tools
+    # do (status 141, SIGPIPE's), with no traceback. The read end is closed before the child writes,
+    # so its first write fails whatever the timing.
+    import subprocess
+    import sys
+
+    from conftest import subprocess_environment
+
+    child = subprocess.Popen([sys.executable, "-P", "-m", "spacetime.cli", *argv], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, env=subprocess_environment())
+    child.stdout.close()
+    error = child.stderr.read().decode()
+    assert child.wait(timeout=120) == 141, error
+    assert error == ""

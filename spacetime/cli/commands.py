@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import math
+import os
 import pathlib
 import re
 import shlex
@@ -724,6 +725,31 @@ def _one_line(message: str) -> str:
     return message.replace("\r", "\\r").replace("\n", "\\n")
 
 
+def _stdout_gone() -> bool:
+    """Whether standard output is a pipe whose reader has closed it: the kernel reports POLLERR on
+    the write end of a pipe with no reader (a failed write may leave nothing buffered to flush)."""
+    import select
+
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
+        return any(events & select.POLLERR for _, events in poller.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll (Windows), or no file behind sys.stdout
+        try:
+            sys.stdout.flush()
+        except BrokenPipeError:
+            return True
+        return False
+
+
+def _reader_went_away() -> int:
+    """Stop quietly, as shell tools do when the reader of their output exits (`| head`): 141, the
+    status of a process ended by SIGPIPE, and no traceback, also not when Python flushes at exit."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 128 + 13
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     interrupts.imported()  # the console command's start-up is over: Ctrl-C before here exited 130
@@ -733,8 +759,13 @@ def main(argv: list[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
         args.command_line = ["spacetime", *argv]
         status = args.run(args)
+        sys.stdout.flush()  # a reader that went away (`spacetime problems | head -1`) shows here, not at exit
         interrupts.check()
         return status
+    except BrokenPipeError:
+        if not _stdout_gone():
+            raise  # another pipe (a worker's, a socket): a failure of the command, not of its reader
+        return _reader_went_away()
     except (KeyboardInterrupt, Exception) as exc:
         # An error raised while a Ctrl-C is pending is that Ctrl-C, turned into another error by
         # compiled code (CasADi's wrappers raise SystemError "returned a result with an exception set")
