@@ -73,13 +73,8 @@ class GuessBuilder:
 
     # --- values given in SI or in degrees -----------------------------------------------------------
     def angle(self, table: dict, key: str, suffix: str, unit: str) -> float:
-        """An angle (or rate) of [guess] as `key` in SI or `key + suffix` in degrees."""
-        if key in table and key + suffix in table:
-            raise self.error(f"guess.{key}", f"give {key} ({unit}) or {key}{suffix}, not both")
-        name, factor = (key, 1.0) if key in table else (key + suffix, DEGREE)
-        if name not in table:
-            raise self.error(f"guess.{key}", f"missing; give {key} ({unit}) or {key}{suffix}")
-        return float(table[name]) * factor
+        """An angle (or rate) of [guess] as `key` in SI or `key + suffix` in degrees (the reader's rule)."""
+        return self.reader.angle(table, "guess", key, suffix, unit)
 
     def vector(self, table: dict, key: str, suffix: str, unit: str, size: int) -> np.ndarray | None:
         """A vector of `size` angles (or rates) as `key` (SI) or `key + suffix` (degrees)."""
