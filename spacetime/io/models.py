@@ -25,11 +25,14 @@ WALKER_TYPE = "spacetime.walking.walker.Walker"
 
 def model_record(model=None, walker=None, *, system=None) -> dict[str, Any] | None:
     """result.json's `model`: enough to rebuild the Model (`results_model`): its URDF text, source,
-    root, package folders and whether its mimic joints follow. `system` (0.1's `walker`) gives the
+    root, package folders and whether its mimic joints follow; or, for a model read from OpenSim,
+    its .osim text and source. `system` (0.1's `walker`) gives the
     model when `model` is None."""
     system = walker if system is None else system
     if model is None and system is not None:
         model = system.model
+    if model is not None and getattr(model, "osim", None) is not None:
+        return {"osim": model.osim, "source": model.source}
     if model is None or model.urdf is None:
         return None
     return {"urdf": model.urdf, "source": model.source, "root": root_name(model),
@@ -80,6 +83,8 @@ def from_records(model: dict[str, Any], system: dict[str, Any] | None, where: st
         from_record = getattr(system_class(system["type"], where), "from_record", None)
         if from_record is not None:
             return from_record(system, model)
+    if "osim" in model:
+        return Model.from_osim(model["osim"])
     return Model.from_urdf(model["urdf"], root=model["root"], package_dirs=model["package_dirs"],
                            mimic=bool(model.get("mimic", False)))
 

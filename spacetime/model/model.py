@@ -92,10 +92,11 @@ class Model:
     """
 
     def __init__(self, pinocchio_model: pin.Model, *, source: str = "<pinocchio model>",
-                 urdf: str | None = None, package_dirs: Sequence[str] = ()):
+                 urdf: str | None = None, package_dirs: Sequence[str] = (), osim: str | None = None):
         self.pinocchio = pinocchio_model
         self.source = source
         self.urdf = urdf  # the URDF text, when the model came from one (views draw its geometry)
+        self.osim = osim  # the .osim text, when the model came from OpenSim (results rebuild it from it)
         self.package_dirs = tuple(package_dirs)
         self._cache: dict[tuple, CheckedFunction] = {}
         # Pinocchio's data holds nv x nv x nv tensors and building a symbolic function costs more:
@@ -152,13 +153,14 @@ class Model:
 
     @classmethod
     def from_osim(cls, path: str | pathlib.Path) -> Model:
-        """Load an OpenSim 4 model file (.osim): bodies, joints, coordinates and gravity, without the
+        """Load an OpenSim 4 model file (.osim, or its text): bodies, joints, coordinates and gravity, without the
         opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
         is a one-degree-of-freedom joint of its name; its range is the position limit and its default
         value is `pinocchio.referenceConfigurations["default"]`."""
         from spacetime.model.osim import read_osim
 
-        return cls(read_osim(path).pinocchio, source=str(path))
+        read = read_osim(path)
+        return cls(read.pinocchio, source=read.source, osim=read.text)
 
     @classmethod
     def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:

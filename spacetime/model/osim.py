@@ -81,6 +81,7 @@ class OsimModel:
     source: str
     coordinates: tuple[OsimCoordinate, ...]
     skipped: tuple[str, ...]
+    text: str = ""  # the file's text (a results folder records it to rebuild the model)
 
     def coordinate(self, name: str) -> OsimCoordinate:
         """The coordinate named `name`, or ModelError listing them."""
@@ -96,6 +97,7 @@ class _Document:
 
     def __init__(self, text: str, source: str):
         self.source = source
+        self.text = text
         self.lines: dict[int, int] = {}
         self.root = self._parse(text)
 
@@ -226,7 +228,7 @@ class _Reader:
         pinocchio_model.gravity = pin.Motion(np.array(gravity), np.zeros(3))
         if self.problems:
             raise ModelError("\n".join(self.problems))
-        return OsimModel(pinocchio_model, self.source, coordinates, skipped)
+        return OsimModel(pinocchio_model, self.source, coordinates, skipped, self.document.text)
 
     def objects(self, model: ElementTree.Element, set_tag: str) -> list[ElementTree.Element]:
         found = model.find(set_tag)
@@ -537,6 +539,8 @@ def _joint_model(axis: _Axis):
 
 
 def _document(path: str | pathlib.Path) -> _Document:
+    if isinstance(path, str) and path.lstrip().startswith("<"):  # the text itself (a results record's)
+        return _Document(path, "<osim string>")
     path = pathlib.Path(path)
     if not path.is_file():
         raise ModelError(f"{path}: no such OpenSim model file")
@@ -548,7 +552,7 @@ def _document(path: str | pathlib.Path) -> _Document:
 
 
 def read_osim(path: str | pathlib.Path) -> OsimModel:
-    """Read an OpenSim 4 model file into a Pinocchio model (see the module's docstring for what
+    """Read an OpenSim 4 model file (or its text) into a Pinocchio model (see the module's docstring for what
     is read and what is refused); ModelError in one line at the first unsupported element."""
     return _Reader(_document(path), strict=True).read()
 

@@ -249,10 +249,10 @@ class Reader:
         return LoadedProblem(problem, guess, ipopt, metadata)
 
     def model_table(self) -> tuple[dict, pathlib.Path]:
-        """[model] and its URDF file."""
+        """[model] and its model file (the URDF, or the .osim file with `osim`)."""
         self.validated()
         table = self.data["model"]
-        return table, self.urdf(table)
+        return table, self.osim(table) if "osim" in table else self.urdf(table)
 
     def root(self) -> str:
         """[model] root as Model.from_urdf names it; default: a walker's root with a [walker], else fixed."""
@@ -276,7 +276,10 @@ class Reader:
         objectives = self.modules("objectives", "objective")
         contacts = self.contacts()
         try:
-            if self.file.walker is not None:
+            if "osim" in model_table:
+                walker, walker_settings = None, None
+                model = Model.from_osim(urdf)
+            elif self.file.walker is not None:
                 walker, walker_settings = self.walker(urdf, root, landing)
                 model = None
             else:
@@ -288,13 +291,33 @@ class Reader:
                               system=walker, model=model, actuated=actuated, name=name, contacts=contacts)
         except SpacetimeError as exc:
             raise self.located(exc) from None
+        model_settings = ({"osim": str(urdf)} if "osim" in model_table else {"urdf": str(urdf), "root": root})
         return problem, {
-            "model": {"urdf": str(urdf), "root": root, "actuated": list(problem.actuated)},
+            "model": {**model_settings, "actuated": list(problem.actuated)},
             "walker": walker_settings, "transcription": transcription_settings,
             "constraints": list(self.data.get("constraints", [])),
             "objectives": list(self.data.get("objectives", [])),
             "contacts": list(self.data.get("contacts", [])),
         }
+
+    def osim(self, table: dict) -> pathlib.Path:
+        """[model] osim: the OpenSim model file, alone in [model] but for `actuated`; no [walker]."""
+        for other in ("urdf", "robot", "root"):
+            if other in table:
+                raise self.error(f"model.{other}", "does not go with osim (an .osim file is the whole model, "
+                                                   "its root joint included): give one of urdf, robot or osim")
+        if self.file.walker is not None:
+            raise self.error("walker", "a [walker] needs a URDF model ([model] urdf); this [model] is an .osim file")
+        return self.model_file(table["osim"], "model.osim", "OpenSim model file")
+
+    def model_file(self, given: str, key: str, kind: str) -> pathlib.Path:
+        """A model file named in [model]: absolute, or beside the problem file, else in the data folder."""
+        path = pathlib.Path(given).expanduser()
+        candidates = [path] if path.is_absolute() else [self.path.parent / path, data_folder() / path]
+        for candidate in candidates:
+            if candidate.is_file():
+                return candidate.resolve()
+        raise self.error(key, f"no such {kind} '{given}' (looked for {' and '.join(str(c) for c in candidates)})")
 
     def urdf(self, table: dict) -> pathlib.Path:
         if "robot" in table:
@@ -306,14 +329,7 @@ class Reader:
                 raise self.error("model.robot", str(exc)) from None
         if "urdf" not in table:
             raise self.error("model.urdf", "missing (a string is required: the URDF file, or robot = a robot's name)")
-        given = table["urdf"]
-        path = pathlib.Path(given).expanduser()
-        candidates = [path] if path.is_absolute() else [self.path.parent / path, data_folder() / path]
-        for candidate in candidates:
-            if candidate.is_file():
-                return candidate.resolve()
-        raise self.error("model.urdf", f"no such URDF file '{given}' (looked for "
-                                       f"{' and '.join(str(c) for c in candidates)})")
+        return self.model_file(table["urdf"], "model.urdf", "URDF file")
 
     def walker(self, urdf: pathlib.Path, root: str, landing: pathlib.Path | None = None) -> tuple[Walker, dict]:
         table, settings = self.data["walker"], self.file.walker

@@ -90,10 +90,13 @@ Value = int | float | str
 
 
 class ModelSection(Table):
-    """[model]: the URDF (or a robot of example-robot-data), how its root is attached, the actuated joints."""
+    """[model]: the URDF (or a robot of example-robot-data, or an OpenSim model), how its root is attached,
+    the actuated joints."""
 
     urdf: str | None = key("a string", None, "URDF path; relative: beside the problem file, else in the data folder")
     robot: str | None = key("a string", None, "instead of urdf: a robot of example-robot-data (solo12, talos, ...)")
+    osim: str | None = key("a string", None, "instead of urdf: an OpenSim 4 model file (.osim), found as urdf is; "
+                                              "its joints say how its root is attached")
     root: str | None = key("a string", None, "how the root link is attached: fixed, revolute_x/y/z, planar_xz, "
                                               "free_flyer (default: revolute_y with a [walker], else fixed)")
     actuated: list[str] | None = key("an array of joint names", None, "joints with a torque; default: every one-DoF joint")
