@@ -8,6 +8,7 @@ Exit codes: 0 success; 1 the solve or simulation failed (its results folder is s
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import math
 import os
@@ -166,9 +167,10 @@ def _solve(args: argparse.Namespace) -> int:
     say(f"spacetime: solving {problem.name} ({loaded.metadata['path']}): "
         f"{problem.transcription.name}, {problem.transcription.nodes} nodes{slope}", flush=True)
     args.checkpoint = (out, checkpoint)  # from here on, Ctrl-C says how to resume (main)
-    solution = loaded.solve(progress=not args.quiet, checkpoint=checkpoint,
-                            resume_from=checkpoint if args.resume else None, workers=args.workers,
-                            certify=not args.all_starts)
+    with _start_executor(args, loaded, say) as executor:
+        solution = loaded.solve(progress=not args.quiet, checkpoint=checkpoint,
+                                resume_from=checkpoint if args.resume else None, workers=args.workers,
+                                certify=not args.all_starts, executor=executor)
     if (solution.success and problem.walker is not None and problem.periodic
             and solution.max_abs_torque < PASSIVE_TORQUE):
         say("spacetime: searching the passive limit cycle from the solved gait's first node", flush=True)
@@ -458,6 +460,27 @@ def _fixed_parameters(texts: list[str]) -> dict[str, float]:
     return fixed
 
 
+@contextlib.contextmanager
+def _start_executor(args: argparse.Namespace, loaded, say):
+    """The executor of `solve --scheduler`: the Dask cluster's, for the multistart's starts; None
+    without --scheduler. A file without a multistart solves here, and says so."""
+    if args.scheduler is None:
+        yield None
+        return
+    if not loaded.metadata["solver"]["multistart"]:
+        say(f"spacetime: --scheduler: {loaded.problem.name} is one solve, not a multistart; it runs here",
+            flush=True)
+        yield None
+        return
+    from spacetime.studies.engine import Engine
+
+    engine = Engine(scheduler=args.scheduler, connect_timeout=args.connect_timeout, tls_ca_file=args.tls_ca_file,
+                    tls_cert=args.tls_cert, tls_key=args.tls_key)
+    with engine.connect() as runner:
+        say(f"spacetime: the starts run on {engine.description} ({runner.workers} workers)", flush=True)
+        yield runner.client.get_executor()
+
+
 def _engine(args: argparse.Namespace):
     from spacetime.studies.engine import Engine
 
@@ -467,8 +490,6 @@ def _engine(args: argparse.Namespace):
 
 def _engine_options(command: argparse.ArgumentParser) -> None:
     """Where the solves run: a local Dask cluster (default), a scheduler, or this process."""
-    from spacetime.studies.engine import DEFAULT_CONNECT_TIMEOUT
-
     where = command.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="local Dask worker processes (default: one per core, "
                        "at most 4), listening on 127.0.0.1 only")
@@ -476,6 +497,13 @@ def _engine_options(command: argparse.ArgumentParser) -> None:
                        "(tcp://HOST:PORT or tls://HOST:PORT); its workers must import spacetime and "
                        "share the output folder's file system")
     where.add_argument("--serial", action="store_true", help="solve in this process, without Dask")
+    _remote_options(command)
+
+
+def _remote_options(command: argparse.ArgumentParser) -> None:
+    """How to reach a --scheduler: the wait and the TLS files."""
+    from spacetime.studies.engine import DEFAULT_CONNECT_TIMEOUT
+
     command.add_argument("--connect-timeout", type=float, default=DEFAULT_CONNECT_TIMEOUT, metavar="S",
                          help=f"seconds to wait for --scheduler (default {DEFAULT_CONNECT_TIMEOUT:g})")
     command.add_argument("--tls-ca-file", help="TLS: the CA certificate of a tls:// scheduler")
@@ -617,9 +645,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "submodule of it), for example --allow-module my_modules (repeatable); without it a "
                          "file uses registered modules and installed `spacetime.problem.modules` entry points only")
     solving.add_argument("--quiet", action="store_true", help="no progress; print only the results folder")
-    solving.add_argument("--workers", type=int, default=1,
-                         help="worker processes for the multistart's starts (default 1; the answer is the same "
-                              "whatever the number)")
+    where = solving.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1,
+                       help="worker processes for the multistart's starts (default 1; the answer is the same "
+                            "whatever the number)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="solve the multistart's starts on an existing "
+                       "Dask cluster (tcp://HOST:PORT or tls://HOST:PORT), whose workers import spacetime; the "
+                       "answer is the serial one")
+    _remote_options(solving)
     solving.add_argument("--all-starts", action="store_true",
                          help="run every start of the multistart, even after one reached the objective's lower "
                               "bound (a certified global optimum)")

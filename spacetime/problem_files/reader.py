@@ -55,11 +55,13 @@ class LoadedProblem(NamedTuple):
     metadata: dict[str, Any]  # JSON-ready: the file (path, sha256, text), overrides, settings in SI
 
     def solve(self, progress: bool = True, compiled: bool | None = None, checkpoint: str | pathlib.Path | None = None,
-              resume_from: str | pathlib.Path | None = None, workers: int = 1, certify: bool = True):
+              resume_from: str | pathlib.Path | None = None, workers: int = 1, certify: bool = True,
+              executor=None):
         """Solve as the file's [solver] section says (one solve, or the multistart);
         `compiled`, `checkpoint` and `resume_from` as in `spacetime.solvers.solve`, `workers` (the
-        multistart's worker processes) and `certify` (stop at a certified global optimum) as in
-        `spacetime.solvers.solve_multistart`."""
+        multistart's worker processes), `executor` (a concurrent.futures.Executor that runs them
+        instead, a Dask cluster's) and `certify` (stop at a certified global optimum) as in
+        `spacetime.solvers.solve_multistart`. A single solve runs here whatever the executor."""
         from spacetime.solvers.multistart import solve_multistart
         from spacetime.solvers.single_phase import solve
 
@@ -68,7 +70,7 @@ class LoadedProblem(NamedTuple):
                   "resume_from": resume_from}
         if settings["multistart"]:
             return solve_multistart(self.problem, self.guess, settings["durations"], self.ipopt, progress,
-                                    compiled=compiled, workers=workers, certify=certify,
+                                    compiled=compiled, workers=workers, certify=certify, executor=executor,
                                     **chosen)
         return solve(self.problem, self.guess, self.ipopt, progress, compiled=compiled, **chosen)
 
