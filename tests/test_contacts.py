@@ -355,3 +355,41 @@ def test_a_falling_rod_lands_through_the_impact_transition():
     assert after.forces["foot"][0][1] > 0
     for q in after.q:
         assert _frame_position(model, q, "foot")[[0, 2]] == pytest.approx([0, 0], abs=1e-9)
+
+
+def test_an_opensim_model_stands_on_its_feet_with_y_up():
+    """OpenSim models have y up (gravity along -y): a contact's normal is then y, and a frame of the
+    sagittal (x, y) plane gets an (x, y) force. 2D_gait held at rest on its heels and toes
+    (calcn and toes frames) for 0.3 s: it stands still, so at every node the vertical forces carry
+    the whole weight, m |g| (Newton's second law with a = 0: exact up to IPOPT's tolerance, 1e-6
+    relative), the horizontal ones cancel, and every normal force pushes (>= 0). Before, "up" was
+    z for every model: the friction cone bounded nothing along y, a silently wrong force."""
+    model = st.Model.from_osim(st.model.models_folder() / "opensim" / "2D_gait.osim")
+    assert model.up_axis == 1
+    assert st.problem.contact_axes(model, "calcn_r") == (0, 1)
+    q0 = np.array(model.pinocchio.referenceConfigurations["default"])
+    problem = st.Problem(
+        model=model, transcription=st.transcriptions.Trapezoidal(6),
+        actuated=[j for j in model.joint_names if not j.startswith("pelvis")],
+        contacts=[st.Contact(f"{part}_{side}", mu=1.0) for part in ("calcn", "toes") for side in "rl"],
+        constraints=[st.constraints.Rest(node="initial"), st.constraints.Rest(node="final"),
+                     st.constraints.Duration(0.3, 0.3)],
+        objectives=[st.objectives.TorqueSquared()])
+    solution = st.solve(problem, st.Guess(q=np.tile(q0[:, None], 6), dt=0.06), progress=False)
+    assert solution.success
+    weight = pin.computeTotalMass(model.pinocchio) * 9.80665
+    total = sum(solution.forces.values())  # (n, axes x y)
+    np.testing.assert_allclose(total[:, 1], weight, rtol=1e-6)
+    np.testing.assert_allclose(total[:, 0], 0.0, atol=1e-6 * weight)
+    assert min(force[:, 1].min() for force in solution.forces.values()) >= -1e-6 * weight
+
+
+def test_the_up_axis_is_the_model_s_choice(five_link):
+    """Up is a model's declaration, not gravity's direction: a walker's slope tilts gravity while
+    the ground stays z = 0. A planar (x, z) model told that y is up gets (x, y) contact axes, the
+    vertical always among them; a bad axis is one line."""
+    assert five_link.up_axis == 2 and st.problem.contact_axes(five_link, "swing_foot") == (0, 2)
+    sideways = st.Model(five_link.pinocchio, up_axis=1)
+    assert st.problem.contact_axes(sideways, "swing_foot") == (0, 1, 2)
+    with pytest.raises(st.ModelError, match=r"up_axis must be 0, 1 or 2 \(the world x, y or z axis\), got 3"):
+        st.Model(five_link.pinocchio, up_axis=3)

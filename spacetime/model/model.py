@@ -92,9 +92,16 @@ class Model:
     """
 
     def __init__(self, pinocchio_model: pin.Model, *, source: str = "<pinocchio model>",
-                 urdf: str | None = None, package_dirs: Sequence[str] = (), osim: str | None = None):
+                 urdf: str | None = None, package_dirs: Sequence[str] = (), osim: str | None = None,
+                 up_axis: int = 2):
+        if up_axis not in (0, 1, 2):
+            raise ModelError(f"{source}: up_axis must be 0, 1 or 2 (the world x, y or z axis), got {up_axis!r}")
         self.pinocchio = pinocchio_model
         self.source = source
+        # The world axis normal to the ground, pointing up: z for URDF models (a walker's slope
+        # tilts gravity, not the ground), y for OpenSim's. Contacts, frame_above_ground and the
+        # centre of mass's height read it.
+        self.up_axis = up_axis
         self.urdf = urdf  # the URDF text, when the model came from one (views draw its geometry)
         self.osim = osim  # the .osim text, when the model came from OpenSim (results rebuild it from it)
         self.package_dirs = tuple(package_dirs)
@@ -156,11 +163,12 @@ class Model:
         """Load an OpenSim 4 model file (.osim, or its text): bodies, joints, coordinates and gravity, without the
         opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
         is a one-degree-of-freedom joint of its name; its range is the position limit and its default
-        value is `pinocchio.referenceConfigurations["default"]`."""
+        value is `pinocchio.referenceConfigurations["default"]`. Up is y (`up_axis` 1), OpenSim's
+        convention."""
         from spacetime.model.osim import read_osim
 
         read = read_osim(path)
-        return cls(read.pinocchio, source=read.source, osim=read.text)
+        return cls(read.pinocchio, source=read.source, osim=read.text, up_axis=1)  # OpenSim's ground: y up
 
     @classmethod
     def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:

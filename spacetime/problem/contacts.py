@@ -19,6 +19,8 @@ zero up to the transcription's discretisation error (second order in dt for the 
 Force limits: a unilateral normal force f_z >= 0, and friction |f_t| <= mu f_z, either as the
 linearised pyramid (|f_x| <= mu f_z and |f_y| <= mu f_z: the square around the cone, which
 allows up to sqrt(2) mu f_z along a diagonal) or as the exact cone mu^2 f_z^2 >= f_x^2 + f_y^2.
+"Up" (z here) is the model's `up_axis`, the world axis normal to the ground: z for URDF
+models, y for OpenSim's, whose sagittal plane is then (x, y).
 """
 
 from __future__ import annotations
@@ -37,7 +39,6 @@ from spacetime.transcriptions.base import Nodes
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
 
 FRICTION_MODELS = ("pyramid", "cone")
-VERTICAL = 2  # index of z among the world axes
 
 
 @dataclass(frozen=True)
@@ -68,18 +69,22 @@ class Contact:
 
 
 def contact_axes(model, frame: str) -> tuple[int, ...]:
-    """The world axes a contact force at `frame` acts along: (0, 2) when the frame moves in the
-    sagittal (x, z) plane only (a planar-xz model: a y force would do no work and be
-    undetermined), else (0, 1, 2). Decided from the frame's Jacobian at random configurations."""
+    """The world axes a contact force at `frame` acts along: those the frame moves along, which
+    always include the vertical (`Model.up_axis`): (0, 2) for a frame in the sagittal (x, z)
+    plane of a URDF model (a y force would do no work and be undetermined), (0, 1) in an OpenSim
+    model's (x, y) plane, else (0, 1, 2). Decided from the frame's Jacobian at random configurations."""
     frame_id = model.frame_id(frame)  # ModelError listing the frames
+    vertical = model.up_axis
     data = model.pinocchio.createData()
     rng = np.random.default_rng(1)
+    moving = {vertical}
     for _ in range(3):
         q, _ = model.random_state(rng)
         J = pin.computeFrameJacobian(model.pinocchio, data, q, frame_id, pin.LOCAL_WORLD_ALIGNED)
-        if np.abs(J[1]).max() > 1e-12:
-            return (0, 1, 2)
-    return (0, 2)
+        moving |= {axis for axis in range(3) if np.abs(J[axis]).max() > 1e-12}
+    if len(moving) == 1:  # a frame that does not move: a sagittal-plane force, as for a planar model
+        moving.add(0 if vertical != 0 else 2)
+    return tuple(sorted(moving))
 
 
 def _generalized_force(model, frame: str, axes: tuple[int, ...]) -> casadi.Function:
@@ -117,23 +122,24 @@ def add_contacts(problem, nodes: Nodes, nlp: NLP) -> Nodes:
     q_dynamics = nodes.q[:, dynamics]
     weight = float(pin.computeTotalMass(model.pinocchio) * np.linalg.norm(model.gravity))
     tau, forces = nodes.tau, {}
+    vertical = model.up_axis
     for contact in problem.contacts:
         axes = contact_axes(model, contact.frame)
         guess = np.zeros((len(axes), 1))
-        guess[axes.index(VERTICAL)] = weight / len(problem.contacts)  # the weight shared evenly
+        guess[axes.index(vertical)] = weight / len(problem.contacts)  # the weight shared evenly
         lower = np.full((len(axes), 1), -np.inf)
-        lower[axes.index(VERTICAL)] = 0.0  # unilateral: the ground pushes, never pulls
+        lower[axes.index(vertical)] = 0.0  # unilateral: the ground pushes, never pulls
         f = nlp.variable(f"force({contact.frame})", (len(axes), len(dynamics)), lower, np.inf, guess)
         tau = tau - _generalized_force(model, contact.frame, axes).map(len(dynamics))(q_dynamics, f)
         forces[contact.frame] = f
-        _friction(contact, axes, f, nlp, dynamics)
+        _friction(contact, axes, vertical, f, nlp, dynamics)
         _hold(model, contact, nodes, nlp)
     return dataclasses.replace(nodes, tau=tau, forces=forces)
 
 
-def _friction(contact: Contact, axes: tuple[int, ...], f, nlp: NLP, dynamics: list[int]) -> None:
-    normal = f[axes.index(VERTICAL), :]
-    tangential = [f[i, :] for i, axis in enumerate(axes) if axis != VERTICAL]
+def _friction(contact: Contact, axes: tuple[int, ...], vertical: int, f, nlp: NLP, dynamics: list[int]) -> None:
+    normal = f[axes.index(vertical), :]
+    tangential = [f[i, :] for i, axis in enumerate(axes) if axis != vertical]
     label = f"contact({contact.frame} friction {contact.friction})"
     if contact.friction == "pyramid":
         rows = casadi.vertcat(*[contact.mu * normal + sign * t for t in tangential for sign in (1, -1)])

@@ -13,7 +13,8 @@ from spacetime.problem.modules import Constraint, register
 @register
 @dataclass(frozen=True)
 class FrameAboveGround(Constraint):
-    """A frame's origin at or above the ground (z >= 0) at every node: the foot in flight."""
+    """A frame's origin at or above the ground (z >= 0, or y >= 0 for a y-up model: the model's
+    `up_axis`) at every node: the foot in flight."""
 
     frame: str = ""
     name = "frame_above_ground"
@@ -27,4 +28,4 @@ class FrameAboveGround(Constraint):
     def add(self, problem, nodes, nlp):
         check_frame(self.name, problem.model, self.frame)
         position = problem.model.frame_placement(self.frame).map(nodes.n)(nodes.q)[0]
-        nlp.constrain(f"{self.name}({self.frame})", position[2, :], 0.0, math.inf)
+        nlp.constrain(f"{self.name}({self.frame})", position[problem.model.up_axis, :], 0.0, math.inf)

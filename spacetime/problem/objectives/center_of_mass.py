@@ -18,7 +18,7 @@ CENTER_OF_MASS_TERMS = ("velocity", "height")
 class CenterOfMass(Objective):
     """Center-of-mass terms (`model.center_of_mass`), integrated over the motion:
     `term = "velocity"`: the squared speed of the whole body's center of mass (m^2/s^2 times s),
-    which favours a steady body; `"height"`: the squared deviation of its height z from `height`
+    which favours a steady body; `"height"`: the squared deviation of its height (z, or the model's `up_axis`) from `height`
     (m; m^2 s), which holds the body at a level (a squat's depth, a walker's bobbing)."""
 
     term: str = "velocity"
@@ -44,6 +44,6 @@ class CenterOfMass(Objective):
         model = problem.model
         q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
         position, velocity = model.center_of_mass(q, v)
-        value = casadi.sumsqr(velocity) if self.term == "velocity" else (position[2] - self.height) ** 2
+        value = casadi.sumsqr(velocity) if self.term == "velocity" else (position[model.up_axis] - self.height) ** 2
         per_node = casadi.Function(f"center_of_mass_{self.term}", [q, v], [value]).map(nodes.n)
         return per_node(nodes.q, nodes.v)
