@@ -13,6 +13,7 @@ import numpy as np
 from spacetime.problem import constraints as _constraints  # noqa: F401  (registers the built-in modules)
 from spacetime.problem import objectives as _objectives  # noqa: F401
 from spacetime.problem.contacts import Contact, add_contacts, check_contacts
+from spacetime.problem.forces.base import ForceElement, check_elements, force_dynamics
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, check_bound
 from spacetime.model.model import Model
@@ -33,6 +34,12 @@ class Problem:
 
     `walker=` is 0.1's name for `system=`, accepted with a DeprecationWarning until 0.3;
     `problem.walker` stays readable: the system when it is a Walker, else None.
+
+    `forces`: force elements (`spacetime.problem.forces`: muscles, actuators with activation
+    dynamics, springs), whose generalized forces join Newton's laws: inverse dynamics = the
+    `actuated` joints' motor torques + the elements' forces (+ contact forces). Modules that read
+    torques (`Nodes.tau`) see the motor torques; `actuated=[]` with muscles is a purely
+    muscle-driven problem.
     """
 
     constraints: list[Module] = field(default_factory=list)
@@ -44,6 +51,7 @@ class Problem:
     name: str = "problem"
     contacts: list[Contact] = field(default_factory=list)  # frames held on the ground (spacetime.problem.contacts)
     system: System | None = None
+    forces: list[ForceElement] = field(default_factory=list)
 
     def __post_init__(self, walker):
         if walker is not None and walker is not self.system:
@@ -73,6 +81,14 @@ class Problem:
             raise ProblemError(f"{self.name}: {self.transcription!r} is not a transcription (a subclass of "
                                "spacetime.transcriptions.Transcription)")
         check_contacts(self)
+        if not isinstance(self.forces, (list, tuple)):
+            raise ProblemError(f"{self.name}: forces must be a list of force elements, got {type(self.forces).__name__}")
+        self.forces = list(self.forces)
+        check_elements(self)
+        if self.forces and not self.transcription.supports_forces:
+            raise ProblemError(f"{self.name}: transcription '{self.transcription.name}' does not integrate force "
+                               "elements' states; the built-in transcriptions do (finite-differences, trapezoidal, "
+                               "hermite-simpson, multiple-shooting, b-spline)")
         if not self.objectives:
             raise ProblemError(f"{self.name}: no objective; add one, for example TorqueSquared()")
 
@@ -123,6 +139,11 @@ class Problem:
             total += weight * float(value)
         return total
 
+    def force_dynamics(self):
+        """The force elements joined into one `spacetime.transcriptions.base.ForceDynamics` (their
+        states, controls, bounds and (q, v, x, u) -> (xdot, tau)), checked; None without elements."""
+        return force_dynamics(self)
+
     def symbols(self) -> type:
         """casadi.MX when the transcription and every module work on MX (`mx_ready`), else SX.
 
@@ -138,12 +159,16 @@ class Problem:
         """The NLP of this problem, with its node-wise quantities (casadi.SX or MX symbols,
         by default `self.symbols()`; the same NLP either way)."""
         nlp = NLP(symbols=self.symbols() if symbols is None else symbols)
-        nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf))
+        forces = self.force_dynamics()
+        if forces is None:  # a transcription written before force elements takes no `forces`
+            nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf))
+        else:
+            nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf), forces=forces)
         if self.contacts:
             nodes = add_contacts(self, nodes, nlp)
         unactuated = [i for i in range(self.model.nv)
                       if i not in {self.model.velocity_index(j) for j in self.actuated}]
-        if unactuated:
+        if unactuated:  # with force elements tau is already inverse dynamics minus their forces
             nlp.constrain("unactuated", nodes.tau[unactuated, :], nodes=nodes.dynamics_nodes)
         for module in self.constraints + self.objectives:
             module.add(self, nodes, nlp)

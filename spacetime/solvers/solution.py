@@ -54,6 +54,25 @@ class Solution:
     forces: dict[str, np.ndarray] = field(default_factory=dict)
     # with solve_multistart: the starts' order, the objective's lower bound and which start certified
     multistart: dict = field(default_factory=dict)
+    # Force elements (spacetime.problem.forces): each state and control by name, (n,) at every node,
+    # and the generalized forces they apply, (n, nv) on the grid like tau; empty without elements
+    states: dict[str, np.ndarray] = field(default_factory=dict)
+    controls: dict[str, np.ndarray] = field(default_factory=dict)
+    element_tau: np.ndarray | None = None
+
+    def state(self, name: str) -> np.ndarray:
+        """A force element's state at every node, (n,), by its name."""
+        if name not in self.states:
+            raise ProblemError(f"{self.problem}: no force-element state '{name}'; states: "
+                               f"{', '.join(self.states) or 'none'}")
+        return self.states[name]
+
+    def control(self, name: str) -> np.ndarray:
+        """A force element's control at every node, (n,), by its name."""
+        if name not in self.controls:
+            raise ProblemError(f"{self.problem}: no force-element control '{name}'; controls: "
+                               f"{', '.join(self.controls) or 'none'}")
+        return self.controls[name]
 
     @property
     def period(self) -> float:
@@ -120,12 +139,19 @@ def solution_at(problem: Problem, nlp: NLP, nodes: Nodes, run: SolverRun, violat
     tau = _on_grid(tau[actuated, :].T, nodes.dynamics_nodes, nodes.n)
     forces = {frame: _on_grid(np.array(casadi.Function("force", [nlp.x], [f])(x)).T, nodes.dynamics_nodes, nodes.n)
               for frame, f in nodes.forces.items()}
+    elements = {}
+    if nodes.x is not None:
+        states, controls, element_tau = (np.array(value) for value in casadi.Function(
+            "elements", [nlp.x], [nodes.x, nodes.u, nodes.element_tau])(x))
+        elements = {"states": {name: states[i].copy() for i, name in enumerate(nodes.state_names)},
+                    "controls": {name: controls[i].copy() for i, name in enumerate(nodes.control_names)},
+                    "element_tau": _on_grid(element_tau.T, nodes.dynamics_nodes, nodes.n)}
     return Solution(
         problem=problem.name, status=run.status, success=run.success,
         iterations=run.iterations, solve_time_s=run.solve_time_s, build_time_s=run.build_time_s,
         **objective_and_violations(nlp, x, violation_tolerance), t=t.ravel(), q=q.T, v=v.T, a=a.T, tau=tau, dt=dt,
         joint_names=problem.model.joint_names, actuated=list(problem.actuated),
-        dynamics_nodes=nodes.dynamics_nodes, x=x, solver=run.solver, log=run.log, forces=forces)
+        dynamics_nodes=nodes.dynamics_nodes, x=x, solver=run.solver, log=run.log, forces=forces, **elements)
 
 
 def objective_and_violations(nlp: NLP, x: np.ndarray, tolerance: float) -> dict:

@@ -21,10 +21,20 @@ how they were obtained. A scheme is a frozen dataclass deriving from `Transcript
 An implicit-collocation scheme derives from `ImplicitCollocation` and gives only its `defects`:
 the residuals that link a state to its rate over each interval (OpenSim Moco's CasOCTranscription
 with CasOCTrapezoidal and CasOCHermiteSimpson is the same pattern).
+
+Force elements (`spacetime.problem.forces`: muscles, smooth contact, actuators with dynamics)
+reach a transcription as one `ForceDynamics`: their states x, controls u and the function
+(q, v, x, u) -> (xdot, generalized forces). A scheme that declares `supports_forces` takes it as
+`transcribe(..., forces=...)`: x and u become decisions at every node (`force_decisions`), the
+scheme integrates xdot = f(q, v, x, u) by its own rule, and `Nodes.tau` is the motor torque,
+inverse dynamics minus the elements' generalized forces (`Nodes.element_tau`). Without force
+elements `transcribe` is called without `forces`, as before, so a scheme written outside the
+package keeps working.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -32,6 +42,7 @@ from typing import ClassVar
 import casadi
 import numpy as np
 
+from spacetime.errors import ProblemError
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.helpers import (check_count, check_mesh, duration_and_q, interval_lengths, node_shares,
                                               rates_guess, require_vector_space)
@@ -56,10 +67,34 @@ class Nodes:
     weights: tuple[float, ...] | None = None
     # Contact forces by frame (spacetime.problem.contacts), (axes, len(dynamics_nodes)); empty without contacts
     forces: dict = field(default_factory=dict)
+    # Force elements (spacetime.problem.forces); None and () without them. With them `tau` is the
+    # motor torque: inverse dynamics minus `element_tau`.
+    x: object = None  # (states, n) the elements' states at every node
+    u: object = None  # (controls, n) the elements' controls at every node
+    element_tau: object = None  # (nv, len(dynamics_nodes)) the elements' generalized forces, summed
+    state_names: tuple[str, ...] = ()
+    control_names: tuple[str, ...] = ()
+    # name -> casadi.Function (q, v, x, u) -> values, the elements' named outputs (`quantity`)
+    quantities: dict = field(default_factory=dict)
 
     @property
     def duration(self) -> casadi.SX:
         return (self.n - 1) * self.dt
+
+    def state(self, name: str):
+        """A force element's state at every node, (1, n), by its name ("soleus_r/activation")."""
+        return self.x[_index(name, self.state_names, "state"), :]
+
+    def control(self, name: str):
+        """A force element's control at every node, (1, n), by its name ("soleus_r/excitation")."""
+        return self.u[_index(name, self.control_names, "control"), :]
+
+    def quantity(self, name: str):
+        """A force element's named output at every node, (rows, n) ("soleus_r/fiber_velocity")."""
+        if name not in self.quantities:
+            raise ProblemError(f"no force-element quantity '{name}'; quantities: "
+                               f"{', '.join(sorted(self.quantities)) or 'none (no force element declares one)'}")
+        return self.quantities[name].map(self.n)(self.q, self.v, self.x, self.u)
 
     @property
     def fractions(self) -> np.ndarray:
@@ -81,6 +116,12 @@ class Nodes:
         return self.duration * casadi.mtimes(values, casadi.DM(weights))
 
 
+def _index(name: str, names: tuple[str, ...], kind: str) -> int:
+    if name not in names:
+        raise ProblemError(f"no force-element {kind} '{name}'; {kind}s: {', '.join(names) or 'none'}")
+    return names.index(name)
+
+
 @dataclass(frozen=True)
 class Guess:
     """An initial guess on the node grid: q (nq, n) and the time increment dt."""
@@ -88,6 +129,68 @@ class Guess:
     q: np.ndarray
     dt: float  # duration / (columns - 1): the increment on an even grid, the mean one otherwise
     v: np.ndarray | None = None  # (nv, n) velocities; None: transcriptions differentiate q
+    x: np.ndarray | None = None  # (states, n) force elements' states; None: each element's state_guess
+    u: np.ndarray | None = None  # (controls, n) force elements' controls; None: the elements' control_guess
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: array fields
+class ForceDynamics:
+    """The force elements of a phase as a transcription sees them (built from the elements by
+    `spacetime.problem.forces.force_dynamics`): names, bounds and guesses of their states x and
+    controls u, and `dynamics`, a casadi.Function (q, v, x, u) -> (xdot, tau): the states' rates
+    and the generalized forces (nv) the elements apply, summed."""
+
+    states: tuple[str, ...]
+    controls: tuple[str, ...]
+    state_lower: np.ndarray
+    state_upper: np.ndarray
+    control_lower: np.ndarray
+    control_upper: np.ndarray
+    state_guess: np.ndarray  # (states,) a constant guess
+    control_guess: np.ndarray  # (controls,)
+    dynamics: casadi.Function
+    quantities: dict = field(default_factory=dict)  # name -> casadi.Function (q, v, x, u) -> values
+
+
+def force_decisions(nlp: NLP, forces: ForceDynamics, guess: Guess, n: int):
+    """The force elements' states and controls as decisions at the n nodes, (states, n) and
+    (controls, n), bounded as the elements say, from the guess's x and u or the elements' own."""
+    blocks = []
+    for key, names, lower, upper, constant in (("x", forces.states, forces.state_lower, forces.state_upper,
+                                                forces.state_guess),
+                                               ("u", forces.controls, forces.control_lower, forces.control_upper,
+                                                forces.control_guess)):
+        given = getattr(guess, key)
+        if given is None:
+            start = np.repeat(np.asarray(constant, dtype=float).reshape(-1, 1), n, axis=1)
+        else:
+            start = np.asarray(given, dtype=float)
+            if start.shape != (len(names), n):
+                raise ProblemError(f"initial guess {key} has shape {start.shape}, expected ({len(names)}, {n}): "
+                                   f"one row per force-element {'state' if key == 'x' else 'control'}")
+        start = np.clip(start, np.reshape(lower, (-1, 1)), np.reshape(upper, (-1, 1)))
+        blocks.append(nlp.variable(key, (len(names), n), np.reshape(lower, (-1, 1)), np.reshape(upper, (-1, 1)), start)
+                      if names else nlp.symbols(0, n))
+    return blocks[0], blocks[1]
+
+
+def force_nodes(nodes: "Nodes", forces: ForceDynamics, x, u, element_tau) -> "Nodes":
+    """`nodes` with the force elements' states, controls and generalized forces; tau becomes the
+    motor torque (its inverse dynamics minus `element_tau`, at the dynamics nodes)."""
+    return dataclasses.replace(nodes, tau=nodes.tau - element_tau, x=x, u=u, element_tau=element_tau,
+                               state_names=tuple(forces.states), control_names=tuple(forces.controls),
+                               quantities=dict(forces.quantities))
+
+
+def trapezoidal_state_defects(nlp: NLP, label: str, x, xdot, fractions: np.ndarray, duration) -> None:
+    """x' = xdot by the trapezoidal rule over each interval between nodes at `fractions` of the
+    (symbolic) duration: x[k+1] - x[k] = h_k (xdot[k] + xdot[k+1]) / 2. Second order, exact for a
+    linear x, stable for stiff first-order dynamics (an activation's short time constant)."""
+    if x.shape[0] == 0:
+        return
+    h = interval_lengths(duration, fractions, x.shape[0])
+    nlp.constrain(label, x[:, 1:] - x[:, :-1] - h / 2 * (xdot[:, 1:] + xdot[:, :-1]),
+                  nodes=range(1, fractions.size))
 
 
 @dataclass(frozen=True)
@@ -102,6 +205,8 @@ class Transcription:
     mx_ready: ClassVar[bool] = False  # works on casadi.MX decisions too (spacetime.problem.modules.Module.mx_ready)
     supports_contacts: ClassVar[bool] = True  # tau is inverse dynamics, so contact forces can enter it
     lie_group: ClassVar[bool] = False  # works on a configuration that is not a vector space (nq != nv)
+    # transcribe(..., forces=ForceDynamics) integrates force elements' states (see the module docstring)
+    supports_forces: ClassVar[bool] = False
     min_nodes: ClassVar[int] = 2
     # The mesh points as fractions of the duration, None: even. A scheme that takes an uneven mesh
     # declares it as a dataclass field, `mesh: tuple[float, ...] | None = None`; the base checks it.
@@ -176,8 +281,10 @@ class ImplicitCollocation(Transcription):
     """
 
     mx_ready = True
+    supports_forces = True  # the force elements' states x' = f(q, v, x, u) get the same defects
 
-    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
+    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float],
+                   forces: ForceDynamics | None = None) -> Nodes:
         self.check_model(model)
         n = self.fractions().size
         dt, q, guess_dt = duration_and_q(model, nlp, guess, dt_bounds, n, self.name)
@@ -189,15 +296,23 @@ class ImplicitCollocation(Transcription):
             for label, residual, nodes in self.defects(model, state, x, rate, h):
                 nlp.constrain(f"{self.name}({label})", residual, nodes=nodes)
         tau = model.inverse_dynamics.map(n)(q, v, a)
-        return self.assemble(q, v, a, tau, dt)
+        nodes = self.assemble(q, v, a, tau, dt)
+        if forces is None:
+            return nodes
+        x, u = force_decisions(nlp, forces, guess, n)
+        xdot, element_tau = forces.dynamics.map(n)(q, v, x, u)
+        if x.shape[0]:
+            for label, residual, at in self.defects(model, "x", x, xdot, self.steps(dt, x.shape[0])):
+                nlp.constrain(f"{self.name}({label})", residual, nodes=at)
+        return force_nodes(nodes, forces, x, u, element_tau)
 
     def steps(self, dt, rows: int):
         """The intervals' lengths h: dt on an even mesh, else (rows, intervals) (`interval_lengths`)."""
         return dt if self.mesh is None else interval_lengths(dt * (self.fractions().size - 1), self.knots(), rows)
 
     def defects(self, model, state: str, x, rate, h) -> Iterable[tuple[str, object, Iterable[int] | None]]:
-        """The residuals, zero at a solution, that make `rate` (nv, n) the derivative of `x` (q or v,
-        as `state` says) over every interval of lengths `h` (`steps`): (label, residual
+        """The residuals, zero at a solution, that make `rate` (rows, n) the derivative of `x` (q, v or
+        the force elements' states "x", as `state` says) over every interval of lengths `h` (`steps`): (label, residual
         (rows, columns), the node of each column or None for every node). Labels name the NLP's
         blocks as "<name>(label)"."""
         raise NotImplementedError(f"{type(self).__name__} does not implement defects")

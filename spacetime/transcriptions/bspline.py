@@ -12,7 +12,8 @@ import numpy as np
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_NODES, check_bound, check_memory
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.base import Guess, Nodes, Transcription
+from spacetime.transcriptions.base import (ForceDynamics, Guess, Nodes, Transcription, force_decisions, force_nodes,
+                                           trapezoidal_state_defects)
 from spacetime.transcriptions.helpers import check_count, check_nlp_size
 
 
@@ -40,6 +41,9 @@ class BSpline(Transcription):
     a motion the spline cannot represent (the passive gait, exactly) costs some torque. q' = v (no
     free-flyer quaternion). `order` is the base's 2: the error is set by the control points
     rather than the nodes, and mesh refinement doubles the nodes.
+
+    Force elements' states and controls are decisions at the nodes (not splines: an activation
+    may change faster than the motion), x' = f(q, v, x, u) by the trapezoidal rule between nodes.
     """
 
     nodes: int = 100
@@ -47,6 +51,7 @@ class BSpline(Transcription):
     degree: int = 5
     name = "b-spline"
     min_nodes = 3
+    supports_forces = True
 
     def __post_init__(self):
         super().__post_init__()
@@ -65,7 +70,8 @@ class BSpline(Transcription):
         check_memory(self.name, f"its bases of {self.nodes} nodes x {self.control_points} control points",
                      6 * 8.0 * self.nodes * self.control_points)
 
-    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
+    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float],
+                   forces: ForceDynamics | None = None) -> Nodes:
         self.check_model(model)
         n = self.nodes
         if guess.q.shape != (model.nq, n):
@@ -81,4 +87,10 @@ class BSpline(Transcription):
         v = casadi.mtimes(control, casadi.DM(B1.T)) / duration
         a = casadi.mtimes(control, casadi.DM(B2.T)) / duration**2
         tau = model.inverse_dynamics.map(n)(q, v, a)
-        return self.assemble(q, v, a, tau, duration / (n - 1))
+        nodes = self.assemble(q, v, a, tau, duration / (n - 1))
+        if forces is None:
+            return nodes
+        x, u = force_decisions(nlp, forces, guess, n)
+        xdot, element_tau = forces.dynamics.map(n)(q, v, x, u)
+        trapezoidal_state_defects(nlp, f"{self.name}(x)", x, xdot, nodes.fractions, duration)
+        return force_nodes(nodes, forces, x, u, element_tau)

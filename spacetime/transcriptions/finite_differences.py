@@ -10,7 +10,8 @@ import numpy as np
 
 from spacetime.errors import ProblemError
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.base import Guess, Nodes, Transcription
+from spacetime.transcriptions.base import (ForceDynamics, Guess, Nodes, Transcription, force_decisions, force_nodes,
+                                           trapezoidal_state_defects)
 from spacetime.transcriptions.helpers import duration_and_q
 
 
@@ -54,6 +55,10 @@ class FiniteDifferences(Transcription):
     velocities (one-sided differences) enter the impact map, and no dynamics is imposed there, so
     the discrete problem has an exact zero-torque orbit when the continuous one has a passive gait.
     Second-order accurate in dt, on an even mesh only; q' = v (no free-flyer quaternion).
+
+    Force elements' states x and controls u are decisions at every node; x' = f(q, v, x, u) holds
+    by the trapezoidal rule over each interval (second order, like the differences of q), with v
+    the differences' velocity, so the end nodes' states follow from the motion as well.
     """
 
     nodes: int = 100
@@ -61,12 +66,14 @@ class FiniteDifferences(Transcription):
     order = 2
     mx_ready = True  # works on casadi.MX decisions too (see spacetime.problem.modules.Module.mx_ready)
     min_nodes = 4
+    supports_forces = True
 
     def dynamics_nodes(self) -> tuple[int, ...]:
         """The interior nodes: the ends' one-sided differences enter the impact map, not dynamics."""
         return tuple(range(1, self.nodes - 1))
 
-    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float]) -> Nodes:
+    def transcribe(self, model, nlp: NLP, guess: Guess, dt_bounds: tuple[float, float],
+                   forces: ForceDynamics | None = None) -> Nodes:
         self.check_model(model)
         n = self.nodes
         dt, q, _ = duration_and_q(model, nlp, guess, dt_bounds, n, self.name)
@@ -75,4 +82,10 @@ class FiniteDifferences(Transcription):
         v = (q @ D1) / dt
         a = (q @ D2) / dt**2
         tau = model.inverse_dynamics.map(n - 2)(q[:, 1:-1], v[:, 1:-1], a[:, 1:-1])
-        return self.assemble(q, v, a, tau, dt)
+        nodes = self.assemble(q, v, a, tau, dt)
+        if forces is None:
+            return nodes
+        x, u = force_decisions(nlp, forces, guess, n)
+        xdot, element_tau = forces.dynamics.map(n)(q, v, x, u)
+        trapezoidal_state_defects(nlp, f"{self.name}(x)", x, xdot, nodes.fractions, nodes.duration)
+        return force_nodes(nodes, forces, x, u, element_tau[:, 1:-1])

@@ -10,6 +10,7 @@ from spacetime import _deprecated
 from spacetime.problem.constraints.ballistic_center_of_mass import BallisticCenterOfMass
 from spacetime.problem.constraints.center_of_mass_position import CenterOfMassPosition
 from spacetime.problem.constraints.conserved_angular_momentum import ConservedAngularMomentum
+from spacetime.problem.constraints.control_bounds import ControlBounds
 from spacetime.problem.constraints.duration import Duration
 from spacetime.problem.constraints.fixed_state import FixedState
 from spacetime.problem.constraints.frame_above_ground import FrameAboveGround
@@ -23,14 +24,16 @@ from spacetime.problem.constraints.periodicity import PERIODICITY_TRANSITIONS, P
 from spacetime.problem.constraints.rest import Rest
 from spacetime.problem.constraints.segment_angle_range import SegmentAngleRange
 from spacetime.problem.constraints.segment_angular_velocity_range import SegmentAngularVelocityRange
+from spacetime.problem.constraints.state_bounds import StateBounds
 from spacetime.problem.constraints.torque_range import TorqueRange
 from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
 
 __all__ = [
-    "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "Duration", "FixedState",
+    "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "ControlBounds", "Duration",
+    "FixedState",
     "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
-    "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits",
+    "SegmentAngleRange", "SegmentAngularVelocityRange", "StateBounds", "TorqueRange", "UrdfJointLimits",
 ]
 
 
