@@ -43,7 +43,7 @@ _PUBLIC = {
 # attribute -> the module or package it names: the vocabulary of the layout
 NAMESPACES = {
     "model": "spacetime.model", "problem": "spacetime.problem", "constraints": "spacetime.problem.constraints",
-    "objectives": "spacetime.problem.objectives", "transcriptions": "spacetime.transcriptions",
+    "objectives": "spacetime.problem.objectives", "forces": "spacetime.problem.forces", "transcriptions": "spacetime.transcriptions",
     "nlp": "spacetime.nlp", "solvers": "spacetime.solvers", "io": "spacetime.io", "views": "spacetime.views",
     "walking": "spacetime.walking", "problem_files": "spacetime.problem_files", "studies": "spacetime.studies",
     "cli": "spacetime.cli",

@@ -70,7 +70,19 @@ def _solo() -> Case:
                 q)
 
 
-CASES = {"compass-walker": _compass, "solo12": _solo}
+def _compass_with_motor() -> Case:
+    """The compass walker with its hip driven through a first-order motor as well: a force element
+    with a state and a control, so that every module also builds beside element decisions."""
+    walker = st.walking.Walker.compass()
+    motor = [st.forces.FirstOrderTorque("hip_motor", joint="hip_joint", peak=2.0)]
+    return Case("compass-walker-motor", frozenset({"walker", "joint", "frame", "flight", "forces"}), "hip_joint",
+                "swing_foot", walker.model,
+                lambda c, o, t: st.Problem(system=walker, constraints=c, objectives=o, transcription=t, name="factory",
+                                           forces=motor),
+                np.array([0.2, -0.4]))
+
+
+CASES = {"compass-walker": _compass, "compass-walker-motor": _compass_with_motor, "solo12": _solo}
 
 
 @pytest.fixture(scope="module", params=sorted(CASES))
@@ -85,6 +97,8 @@ EXAMPLES: dict[str, Callable[[Case, Any], dict]] = {
     "center_of_mass_position": lambda case, model: {"z": 0.5},
     "tracking": lambda case, model: {"joints": [case.joint], "times": [0.0, 1.0], "values": [[0.0], [0.1]]},
     "frame_tracking": lambda case, model: {"axes": "xz", "times": [0.0, 1.0], "values": [[0.0, 0.0], [0.1, 0.1]]},
+    "state_bounds": lambda case, model: {"pattern": ".*/activation", "lower": -0.5, "upper": 0.5},
+    "control_bounds": lambda case, model: {"pattern": "hip_motor/.*", "lower": -0.5, "upper": 0.5},
 }
 
 

@@ -1,6 +1,7 @@
 """The problem layer: what to solve, independent of how. A Problem (or the phases of a MultiphaseProblem)
 is a model, a transcription, constraint and objective modules (`spacetime.constraints`,
-`spacetime.objectives`, registered by name for problem files), contacts, and initial guesses.
+`spacetime.objectives`, registered by name for problem files), contacts, force elements
+(`spacetime.forces`: muscles, actuators with dynamics, springs), and initial guesses.
 """
 
 from spacetime import _deprecated
@@ -14,6 +15,7 @@ _PUBLIC = {
     "spacetime.problem.flight": ("centroidal_angular_momentum",),
     "spacetime.problem.guesses": ("guess_from_solution", "guess_from_trajectory"),
     "spacetime.problem.system": ("System",),
+    "spacetime.problem.forces.base": ("ForceElement",),
 }
 _public, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
 

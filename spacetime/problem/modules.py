@@ -69,6 +69,7 @@ NEEDS = {
     "floating_base": "a floating base (free-flyer or planar root)",
     "flight": "a phase without contacts",
     "mirror": "a model that is its own left/right mirror image",
+    "forces": "force elements with states and controls (Problem.forces)",
 }
 
 

@@ -26,6 +26,7 @@ class StateBounds(Constraint):
     node: str = "all"
     name = "state_bounds"
     mx_ready = True
+    needs = ("forces",)
     of = "state"
 
     def __post_init__(self):

@@ -14,18 +14,20 @@ from spacetime.problem.modules import Objective, motion_integral, register
 @register
 @dataclass(frozen=True)
 class ControlSquared(Objective):
-    """Effort: sum over the controls matching `pattern` (default all) of the time integral of
+    """Effort: sum over the controls matching `pattern` (a regular expression over their whole
+    names, ".*/excitation"; default None: every control) of the time integral of
     |u|^exponent, by the transcription's quadrature over every node (the controls are decisions at
     every node). `exponent` is an integer >= 2 (Moco's effort exponent; 2: squared excitations);
     with `divide_by_displacement` the integral is divided by that coordinate's change over the
     motion, q[joint](end) - q[joint](start) (the distance travelled, for a cost per metre: keep
     it positive with a constraint). Lower bound 0 when not divided."""
 
-    pattern: str = ".*"
+    pattern: str | None = None
     exponent: int = 2
     divide_by_displacement: str | None = None
     name = "control_squared"
     mx_ready = True
+    needs = ("forces",)
     integrand_nodes = "all"
 
     def __post_init__(self):
@@ -37,11 +39,12 @@ class ControlSquared(Objective):
         return 0.0 if self.divide_by_displacement is None else None  # a sum of non-negative powers
 
     def label(self):
-        return self.name if self.pattern == ".*" else f"{self.name}({self.pattern})"
+        return self.name if self.pattern is None else f"{self.name}({self.pattern})"
 
     def integrand(self, problem, nodes):
         """|u|^exponent, one row per matching control, at every node."""
-        u = nodes.u[matching(self.name, "control", self.pattern, nodes.control_names), :]
+        u = nodes.u[matching(self.name, "control", ".*" if self.pattern is None else self.pattern,
+                             nodes.control_names), :]
         return u**self.exponent if self.exponent % 2 == 0 else (u**2) ** (self.exponent / 2)
 
     def add(self, problem, nodes, nlp):
