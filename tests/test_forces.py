@@ -342,3 +342,49 @@ def test_no_elements_leaves_the_nodes_as_they_were(pendulum):
     _, nodes = problem.build(st.problem.linear_configuration_guess(problem, [0.0], [1.0], 1.0))
     assert calls and nodes.x is None and nodes.element_tau is None and nodes.state_names == ()
     assert isinstance(Guess(q=np.zeros((1, 2)), dt=1.0).x, type(None))
+
+
+def test_results_folders_and_exports_carry_states_and_controls(pendulum, tmp_path):
+    """A solve's results folder holds the element states and controls by name (trajectory.npz x and
+    u, result.json's arrays naming the columns, trajectory.csv's x[...] and u[...] columns), read
+    back equal to the solution's, and the .mot export has a column for each after the
+    coordinates; the discretisation error's record gains the states' error."""
+    from spacetime.io.export import opensim_motion
+    from spacetime.io.metadata import solution_results
+
+    solution = driven_release(pendulum, Trapezoidal(11))
+    solution = st.solvers.solution.with_discretisation_error(
+        st.Problem(model=pendulum, transcription=Trapezoidal(11), actuated=[], forces=[motor()],
+                   objectives=[st.objectives.ControlSquared()]), solution)
+    metadata, trajectory = solution_results(solution, model=pendulum)
+    assert "max_x" in metadata["discretisation_error"]
+    folder = st.write_results(tmp_path / "run", metadata, trajectory)
+    results = st.load_results(folder)
+    assert list(results.states) == ["motor/activation"] and list(results.controls) == ["motor/excitation"]
+    assert np.array_equal(results.states["motor/activation"], solution.state("motor/activation"))
+    assert np.array_equal(results.controls["motor/excitation"], solution.control("motor/excitation"))
+    assert results["arrays"]["x"]["columns"] == ["motor/activation"]
+    header = (folder / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[-2:] == ["x[motor/activation] (1)", "u[motor/excitation] (1)"]
+    motion = opensim_motion(results.trajectory, pendulum).splitlines()
+    labels = motion[motion.index("endheader") + 1].split("\t")
+    assert labels == ["time", "pivot", "motor/activation", "motor/excitation"]
+    last = [float(value) for value in motion[-1].split("\t")]
+    assert last[2] == pytest.approx(solution.state("motor/activation")[-1], rel=1e-11)
+    assert math.radians(last[1]) == pytest.approx(solution.q[-1, 0], rel=1e-10)
+
+
+def test_results_without_elements_have_no_element_arrays(pendulum, tmp_path):
+    """A folder of a problem without force elements is as before: no x or u in trajectory.npz or
+    result.json's arrays, and reading it gives no states."""
+    from spacetime.io.metadata import solution_results
+
+    problem = st.Problem(model=pendulum, transcription=Trapezoidal(8),
+                         constraints=[st.constraints.Duration(1.0, 1.0)], objectives=[st.objectives.TorqueSquared()])
+    solution = st.solvers.solve(problem, st.problem.linear_configuration_guess(problem, [0.0], [1.0], 1.0),
+                                progress=False)
+    folder = st.write_results(tmp_path / "run", *solution_results(solution, model=pendulum))
+    with np.load(folder / "trajectory.npz") as stored:
+        assert sorted(stored.files) == ["a", "q", "t", "tau", "v"]
+    results = st.load_results(folder)
+    assert "x" not in results["arrays"] and results.states == {} and results.trajectory.x is None

@@ -17,7 +17,9 @@ after the joint: rotational coordinates in degrees (inDegrees=yes), translationa
 A joint with several coordinates gets suffixes: `planar-xz` roots `_tx`, `_tz`, `_ry`; free-flyer
 roots `_rx`, `_ry`, `_rz` (body-fixed X-Y-Z Euler angles, as OpenSim's FreeJoint) then `_tx`,
 `_ty`, `_tz`; spherical joints `_rx`, `_ry`, `_rz`. To play the motion on an OpenSim model, its
-coordinates must carry these names (rename the columns otherwise).
+coordinates must carry these names (rename the columns otherwise). A trajectory with force
+elements (`Problem.forces`) has, after the coordinates, one column per element state and then
+per control, named as in spacetime ("soleus_r/activation", "soleus_r/excitation"), unconverted.
 """
 
 from __future__ import annotations
@@ -86,6 +88,10 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
             values = reader(block)
             labels.append(label)
             columns.append(np.degrees(values) if kind == "rotation" else values)
+    for elements in (getattr(trajectory, "states", None) or {}, getattr(trajectory, "controls", None) or {}):
+        for label, values in elements.items():
+            labels.append(label)
+            columns.append(np.asarray(values, dtype=float))
     table = np.column_stack(columns) if len(trajectory.t) else np.zeros((0, len(labels)))
     if not np.all(np.isfinite(table)):
         raise ResultsError("OpenSim export: the trajectory has non-finite values")

@@ -125,8 +125,20 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
     metadata["units"] = units
     trajectory = Trajectory(t=solution.t, q=solution.q, v=solution.v, a=solution.a, tau=solution.tau,
                             joint_names=list(solution.joint_names), actuated=list(solution.actuated),
-                            units=column_units(model, solution.actuated))
+                            units=column_units(model, solution.actuated), **element_columns(solution))
     return metadata, trajectory
+
+
+def element_columns(solution) -> dict[str, Any]:
+    """A Solution's force-element states and controls as Trajectory fields (x, u and their names);
+    none without elements."""
+    if getattr(solution, "element_tau", None) is None:
+        return {}
+    n = len(solution.t)
+    states, controls = dict(solution.states), dict(solution.controls)
+    return {"x": np.column_stack(list(states.values())) if states else np.zeros((n, 0)),
+            "u": np.column_stack(list(controls.values())) if controls else np.zeros((n, 0)),
+            "state_names": list(states), "control_names": list(controls)}
 
 
 def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None = None,

@@ -50,8 +50,13 @@ A results folder holds three files, written together or not at all:
   column's unit, `arrays.NAME.unit` and `units.NAME` the array's ("N or N m" for a mix). Rows are the nodes (a
   solve) or the samples of one step (a simulation). In a solve's first and last rows (where no
   dynamics is imposed) tau is extrapolated from its neighbours.
+  With force elements (`Problem.forces`) a solve's folder also has `x` (n, states), the elements'
+  states, and `u` (n, controls), their controls, each column named by its state or control
+  (`arrays.x.columns`: "motor/activation", ...), unit "1" (activations and excitations are
+  unitless); folders without elements have neither, and readers take their absence as none.
 - `trajectory.csv`: the same numbers, one row per node, a header naming each column with its
-  unit (`t (s)`, `q[hip_joint] (rad)`, `tau[hip_joint] (N m)`, `tau[slider] (N)`, ...).
+  unit (`t (s)`, `q[hip_joint] (rad)`, `tau[hip_joint] (N m)`, `tau[slider] (N)`, ...,
+  `x[motor/activation] (1)`, `u[motor/excitation] (1)`).
 
 Version 1 folders (spacetime 0.1) are read as they are: they hold every walking key (null
 without a walker), `period_s` for the duration, and the walker inside `model` (`model.walker`).
@@ -72,7 +77,7 @@ import pathlib
 import shutil
 import tempfile
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -85,6 +90,7 @@ from spacetime.io.schema import check_types
 FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
 ARRAYS = {"t": "s", "q": "rad", "v": "rad/s", "a": "rad/s^2", "tau": "N m"}
+ELEMENT_ARRAYS = {"x": "1", "u": "1"}  # force elements' states and controls, only in folders that have them
 # The units of result.json's generic numbers; a system adds its own (spacetime.walking.results.UNITS).
 UNITS = {"t": "s", "q": "rad", "v": "rad/s", "a": "rad/s^2", "tau": "N m", "duration_s": "s", "period_s": "s",
          "gravity": "m/s^2", "max_abs_torque": "N m", "solve_time_s": "s", "build_time_s": "s", "dt_s": "s"}
@@ -115,6 +121,11 @@ class Trajectory:
     # The unit of each column of q, v, a and tau (`column_units`, from `Model.units`); None: those
     # of ARRAYS, for folders written before the units followed the joint types.
     units: dict[str, list[str]] | None = None
+    # Force elements' states (n, len(state_names)) and controls (n, len(control_names)); None without
+    x: np.ndarray | None = None
+    u: np.ndarray | None = None
+    state_names: list[str] = field(default_factory=list)
+    control_names: list[str] = field(default_factory=list)
 
     def __post_init__(self):
         n = np.shape(self.t)[0] if np.ndim(self.t) == 1 else None
@@ -126,6 +137,26 @@ class Trajectory:
         if self.tau.shape[1] != len(self.actuated):
             raise ResultsError(f"trajectory: tau has {self.tau.shape[1]} columns for {len(self.actuated)} "
                                "actuated joints")
+        for name, names in (("x", self.state_names), ("u", self.control_names)):
+            value = getattr(self, name)
+            if value is not None and np.shape(value) != (n, len(names)):
+                raise ResultsError(f"trajectory: {name} has shape {np.shape(value)}, expected ({n}, {len(names)}): "
+                                   f"one column per force-element {'state' if name == 'x' else 'control'}")
+
+    @property
+    def elements(self) -> dict[str, np.ndarray]:
+        """The force elements' arrays this trajectory has: x and u, or none."""
+        return {name: getattr(self, name) for name in ELEMENT_ARRAYS if getattr(self, name) is not None}
+
+    @property
+    def states(self) -> dict[str, np.ndarray]:
+        """Each force-element state by name, (n,); empty without elements."""
+        return {} if self.x is None else {name: self.x[:, i] for i, name in enumerate(self.state_names)}
+
+    @property
+    def controls(self) -> dict[str, np.ndarray]:
+        """Each force-element control by name, (n,); empty without elements."""
+        return {} if self.u is None else {name: self.u[:, i] for i, name in enumerate(self.control_names)}
 
     @property
     def columns(self) -> dict[str, list[str]]:
@@ -171,10 +202,13 @@ class Results:
             if phase["name"] == name:
                 first, end = phase["rows"]
                 rows = slice(first, end)
-                return Trajectory(t=self.trajectory.t[rows], q=self.trajectory.q[rows], v=self.trajectory.v[rows],
-                                  a=self.trajectory.a[rows], tau=self.trajectory.tau[rows],
-                                  joint_names=self.trajectory.joint_names, actuated=self.trajectory.actuated,
-                                  units=self.trajectory.units)
+                whole = self.trajectory
+                return Trajectory(t=whole.t[rows], q=whole.q[rows], v=whole.v[rows],
+                                  a=whole.a[rows], tau=whole.tau[rows],
+                                  joint_names=whole.joint_names, actuated=whole.actuated,
+                                  units=whole.units, x=None if whole.x is None else whole.x[rows],
+                                  u=None if whole.u is None else whole.u[rows], state_names=whole.state_names,
+                                  control_names=whole.control_names)
         raise ResultsError(f"{self.folder}: no phase '{name}'; phases: "
                            f"{', '.join(p['name'] for p in phases) or 'none (not a multiphase result)'}")
 
@@ -183,6 +217,8 @@ class Results:
     v = property(lambda self: self.trajectory.v, doc="(n, nv) rad/s")
     a = property(lambda self: self.trajectory.a, doc="(n, nv) rad/s^2")
     tau = property(lambda self: self.trajectory.tau, doc="(n, len(actuated)) N m")
+    states = property(lambda self: self.trajectory.states, doc="force-element states by name, (n,) each")
+    controls = property(lambda self: self.trajectory.controls, doc="force-element controls by name, (n,) each")
 
     @property
     def version(self) -> int:
@@ -213,6 +249,10 @@ def write_results(folder: str | pathlib.Path, metadata: dict[str, Any], trajecto
                                  **({"columns": trajectory.columns[name], "column_units": units[name]}
                                     if name != "t" else {})}
                           for name in ARRAYS}
+    for name, names in (("x", trajectory.state_names), ("u", trajectory.control_names)):
+        if getattr(trajectory, name) is not None:
+            metadata["arrays"][name] = {"shape": list(getattr(trajectory, name).shape), "unit": ELEMENT_ARRAYS[name],
+                                        "columns": list(names), "column_units": [ELEMENT_ARRAYS[name]] * len(names)}
     if metadata.get("units") is None:
         metadata["units"] = units_of(metadata)
     metadata["units"] = {**metadata["units"], **{name: array_unit(name, units) for name in ("q", "v", "a", "tau")}}
@@ -227,7 +267,8 @@ def write_results(folder: str | pathlib.Path, metadata: dict[str, Any], trajecto
         raise ResultsError(f"{folder}: cannot create the results folder ({exc})") from None
     try:
         np.savez(temporary / "trajectory.npz", **{name: np.asarray(getattr(trajectory, name), dtype=float)
-                                                  for name in ARRAYS})
+                                                  for name in ARRAYS},
+                 **{name: np.asarray(value, dtype=float) for name, value in trajectory.elements.items()})
         write_csv(temporary / "trajectory.csv", trajectory)
         (temporary / "result.json").write_text(text, encoding="utf-8")  # last: the folder is whole
         _files.ordinary_permissions(temporary, folder=True)
@@ -265,6 +306,10 @@ def write_csv(path: pathlib.Path, trajectory: Trajectory) -> None:
     for name in ("q", "v", "a", "tau"):
         header += [f"{name}[{column}] ({unit})" for column, unit in zip(trajectory.columns[name], units[name])]
         blocks.append(np.asarray(getattr(trajectory, name), dtype=float))
+    for name, names in (("x", trajectory.state_names), ("u", trajectory.control_names)):
+        if getattr(trajectory, name) is not None:
+            header += [f"{name}[{column}] ({ELEMENT_ARRAYS[name]})" for column in names]
+            blocks.append(np.asarray(getattr(trajectory, name), dtype=float))
     table = np.hstack(blocks)
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv.writer(stream)
@@ -352,12 +397,22 @@ def load_results(folder: str | pathlib.Path) -> Results:
     try:
         with np.load(folder / "trajectory.npz", allow_pickle=False) as stored:
             arrays = {name: stored[name] for name in ARRAYS}
+            arrays.update({name: stored[name] for name in ELEMENT_ARRAYS if name in stored.files})
     except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
         raise ResultsError(f"{folder}/trajectory.npz: incomplete or unreadable ({exc}); it needs "
                            f"arrays {', '.join(ARRAYS)}") from None
+    element_names = {}
+    for name, key in (("x", "state_names"), ("u", "control_names")):
+        if name in arrays:
+            record = (metadata.get("arrays") or {}).get(name)
+            columns = record.get("columns") if isinstance(record, dict) else None
+            if not (isinstance(columns, list) and all(isinstance(c, str) for c in columns)):
+                raise ResultsError(f"{folder}/result.json: arrays.{name}.columns must list the force elements' "
+                                   f"{'states' if name == 'x' else 'controls'} of trajectory.npz's {name}")
+            element_names[key] = columns
     try:
         trajectory = Trajectory(**arrays, joint_names=list(metadata["joint_names"]),
-                                actuated=list(metadata["actuated"]), units=stored_units(metadata))
+                                actuated=list(metadata["actuated"]), units=stored_units(metadata), **element_names)
     except ResultsError as exc:
         raise ResultsError(f"{folder}/trajectory.npz: {exc}") from None
     if trajectory.t.shape[0] != metadata["nodes"]:
