@@ -388,3 +388,16 @@ def test_results_without_elements_have_no_element_arrays(pendulum, tmp_path):
         assert sorted(stored.files) == ["a", "q", "t", "tau", "v"]
     results = st.load_results(folder)
     assert "x" not in results["arrays"] and results.states == {} and results.trajectory.x is None
+
+
+def test_a_guess_from_a_solution_carries_states_and_controls(pendulum):
+    """guess_from_solution resamples the element states and controls onto another transcription's
+    nodes (linear interpolation of the solved values: exact at coinciding instants), so that a
+    re-solve (mesh refinement, another scheme) starts from the solved activation."""
+    solution = driven_release(pendulum, Trapezoidal(11))
+    problem = st.Problem(model=pendulum, transcription=HermiteSimpson(11), actuated=[], forces=[motor()],
+                         objectives=[st.objectives.ControlSquared()])
+    guess = st.problem.guess_from_solution(solution, problem)
+    assert guess.x.shape == (1, 21) and guess.u.shape == (1, 21)
+    assert np.allclose(guess.x[0, 0::2], solution.state("motor/activation"), rtol=0, atol=1e-15)
+    assert np.allclose(guess.u, EXCITATION, atol=1e-9)

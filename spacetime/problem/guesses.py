@@ -11,6 +11,8 @@ so a guess from a converged solution is within the interpolation's O(h^4) of it.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from spacetime import _deprecated
@@ -63,10 +65,24 @@ def check_joints(problem, joint_names, source: str) -> None:
 
 
 def guess_from_solution(solution, problem) -> Guess:
-    """A guess from a `Solution` (of this or another transcription or node count of the same model)."""
+    """A guess from a `Solution` (of this or another transcription or node count of the same model).
+    Force elements' states and controls that the solution has under the same names as the
+    problem's elements are resampled too (linearly: they need not be smooth); the others start
+    from the elements' own guesses."""
     source = f"the solution of '{solution.problem}'"
     check_joints(problem, solution.joint_names, source)
-    return guess_from_trajectory(problem, solution.t, solution.q, solution.v, solution.a, source=source)
+    guess = guess_from_trajectory(problem, solution.t, solution.q, solution.v, solution.a, source=source)
+    if not getattr(problem, "forces", None) or getattr(solution, "element_tau", None) is None:
+        return guess
+    forces = problem.force_dynamics()
+    t = np.asarray(solution.t, dtype=float)
+    at = t[0] + (t[-1] - t[0]) * node_fractions(problem.transcription)
+    found = {}
+    for key, names, solved, constant in (("x", forces.states, solution.states, forces.state_guess),
+                                         ("u", forces.controls, solution.controls, forces.control_guess)):
+        found[key] = np.array([np.interp(at, t, solved[name]) if name in solved else np.full(at.size, constant[i])
+                               for i, name in enumerate(names)]).reshape(len(names), at.size)
+    return dataclasses.replace(guess, **found)
 
 
 def __getattr__(name: str):

@@ -33,10 +33,12 @@ class JointSpring(ForceElement):
         if self.joint not in one_dof:
             raise ProblemError(f"force element '{self.name}': joint '{self.joint}' is not a one-DoF joint of the "
                                f"model; joints: {', '.join(one_dof)}")
+        joint = model.pinocchio.joints[model.joint_id(self.joint)]
+        if joint.nq != 1:
+            raise ProblemError(f"force element '{self.name}': joint '{self.joint}' has {joint.nq} configuration "
+                               "entries (a continuous joint's cos, sin); a spring needs an angle or a length")
         q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
-        row = model.velocity_index(self.joint)
-        # a one-DoF joint's q index equals its v index on the vector-space models transcribed here
-        index = model.pinocchio.joints[model.joint_id(self.joint)].idx_q
+        row, index = model.velocity_index(self.joint), joint.idx_q
         torque = -self.stiffness * (q[index] - self.rest) - self.damping * v[row]
         return q, v, row, torque
 
