@@ -401,3 +401,39 @@ def test_a_guess_from_a_solution_carries_states_and_controls(pendulum):
     assert guess.x.shape == (1, 21) and guess.u.shape == (1, 21)
     assert np.allclose(guess.x[0, 0::2], solution.state("motor/activation"), rtol=0, atol=1e-15)
     assert np.allclose(guess.u, EXCITATION, atol=1e-9)
+
+
+def test_state_periodicity_plain_and_mirrored(pendulum):
+    """StatePeriodicity makes each matching state end where it starts, or with `mirror` where its
+    left/right partner starts (found by the mirror map's name rules): the block's rows are
+    x_r(last) - x_l(first) and x_l(last) - x_r(first), checked at a random decision vector; a
+    state without a partner is its own."""
+    elements = [FirstOrderTorque(name, joint="pivot") for name in ("hip_r", "hip_l", "trunk")]
+    for mirror, partners in ((False, [0, 1, 2]), (True, [1, 0, 2])):
+        problem = st.Problem(model=pendulum, transcription=Trapezoidal(6), actuated=[], forces=elements,
+                             constraints=[st.constraints.StatePeriodicity(mirror=mirror)],
+                             objectives=[st.objectives.ControlSquared()])
+        nlp, nodes = problem.build(st.problem.linear_configuration_guess(problem, [0.0], [1.0], 1.0))
+        (block,) = [b for b in nlp.blocks if b.module == "state_periodicity"]
+        decision = np.random.default_rng(2).uniform(-1, 1, nlp.x.shape[0])
+        g, x = (np.array(value) for value in casadi.Function("g", [nlp.x], [nlp.g, nodes.x])(decision))
+        assert np.allclose(g[block.start:block.start + block.rows, 0], x[:, -1] - x[partners, 0], rtol=0, atol=1e-15)
+
+
+def test_multiphase_results_concatenate_the_phases_states():
+    """A multiphase results folder stacks the phases' element states and controls like q (phases
+    with the same names), and leaves them out when the phases' names differ."""
+    from spacetime.io.metadata import element_columns, phase_element_columns
+
+    class Phase:
+        def __init__(self, n, names):
+            self.t = np.arange(n, dtype=float)
+            self.states = {name: np.full(n, i + 1.0) for i, name in enumerate(names)}
+            self.controls = {"c": np.zeros(n)}
+            self.element_tau = np.zeros((n, 1))
+
+    stacked = phase_element_columns([Phase(3, ["a", "b"]), Phase(2, ["a", "b"])])
+    assert stacked["x"].shape == (5, 2) and stacked["state_names"] == ["a", "b"]
+    assert np.array_equal(stacked["x"][:, 1], np.full(5, 2.0))
+    assert phase_element_columns([Phase(3, ["a"]), Phase(2, ["b"])]) == {}
+    assert element_columns(Phase(2, ["a"]))["u"].shape == (2, 1)

@@ -195,8 +195,19 @@ def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None =
     trajectory = Trajectory(t=np.concatenate([p.t + offset for p, offset in zip(phases, offsets)]),
                             **{name: np.concatenate([getattr(p, name) for p in phases]) for name in ("q", "v", "a", "tau")},
                             joint_names=list(phases[0].joint_names), actuated=list(phases[0].actuated),
-                            units=column_units(unit_model, phases[0].actuated))
+                            units=column_units(unit_model, phases[0].actuated), **phase_element_columns(phases))
     return metadata, trajectory
+
+
+def phase_element_columns(phases) -> dict[str, Any]:
+    """The phases' force-element states and controls stacked like q (`element_columns`), when
+    every phase has the same names; none otherwise (a folder has one set of columns)."""
+    columns = [element_columns(phase) for phase in phases]
+    if not columns[0] or any(not c or (c["state_names"], c["control_names"]) !=
+                             (columns[0]["state_names"], columns[0]["control_names"]) for c in columns):
+        return {}
+    return {"x": np.concatenate([c["x"] for c in columns]), "u": np.concatenate([c["u"] for c in columns]),
+            "state_names": columns[0]["state_names"], "control_names": columns[0]["control_names"]}
 
 
 def phase_contact_forces(phases) -> dict[str, dict[str, Any]]:

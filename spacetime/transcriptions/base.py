@@ -152,14 +152,16 @@ class ForceDynamics:
     quantities: dict = field(default_factory=dict)  # name -> casadi.Function (q, v, x, u) -> values
 
 
-def force_decisions(nlp: NLP, forces: ForceDynamics, guess: Guess, n: int):
-    """The force elements' states and controls as decisions at the n nodes, (states, n) and
-    (controls, n), bounded as the elements say, from the guess's x and u or the elements' own."""
-    blocks = []
-    for key, names, lower, upper, constant in (("x", forces.states, forces.state_lower, forces.state_upper,
-                                                forces.state_guess),
-                                               ("u", forces.controls, forces.control_lower, forces.control_upper,
-                                                forces.control_guess)):
+def _element_blocks(forces: ForceDynamics):
+    return (("x", forces.states, forces.state_lower, forces.state_upper, forces.state_guess),
+            ("u", forces.controls, forces.control_lower, forces.control_upper, forces.control_guess))
+
+
+def force_guess(forces: ForceDynamics, guess: Guess, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The starting states (states, n) and controls (controls, n): the guess's x and u, or the
+    elements' constant guesses, clipped to the elements' bounds."""
+    starts = []
+    for key, names, lower, upper, constant in _element_blocks(forces):
         given = getattr(guess, key)
         if given is None:
             start = np.repeat(np.asarray(constant, dtype=float).reshape(-1, 1), n, axis=1)
@@ -168,7 +170,15 @@ def force_decisions(nlp: NLP, forces: ForceDynamics, guess: Guess, n: int):
             if start.shape != (len(names), n):
                 raise ProblemError(f"initial guess {key} has shape {start.shape}, expected ({len(names)}, {n}): "
                                    f"one row per force-element {'state' if key == 'x' else 'control'}")
-        start = np.clip(start, np.reshape(lower, (-1, 1)), np.reshape(upper, (-1, 1)))
+        starts.append(np.clip(start, np.reshape(lower, (-1, 1)), np.reshape(upper, (-1, 1))))
+    return starts[0], starts[1]
+
+
+def force_decisions(nlp: NLP, forces: ForceDynamics, guess: Guess, n: int):
+    """The force elements' states and controls as decisions at the n nodes, (states, n) and
+    (controls, n), bounded as the elements say, started from `force_guess`."""
+    blocks = []
+    for (key, names, lower, upper, _), start in zip(_element_blocks(forces), force_guess(forces, guess, n)):
         blocks.append(nlp.variable(key, (len(names), n), np.reshape(lower, (-1, 1)), np.reshape(upper, (-1, 1)), start)
                       if names else nlp.symbols(0, n))
     return blocks[0], blocks[1]

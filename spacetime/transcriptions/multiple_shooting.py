@@ -11,7 +11,7 @@ import numpy as np
 
 from spacetime.limits import MAX_SUBSTEPS, check_bound
 from spacetime.nlp.nlp import NLP
-from spacetime.transcriptions.base import ForceDynamics, Guess, Nodes, Transcription, force_decisions
+from spacetime.transcriptions.base import ForceDynamics, Guess, Nodes, Transcription, force_decisions, force_guess
 from spacetime.transcriptions.helpers import check_count, duration_and_q, interval_lengths, rates_guess
 
 
@@ -55,7 +55,7 @@ class MultipleShooting(Transcription):
         v = nlp.variable("v", (model.nv, n), -np.inf, np.inf, v_guess)
         if forces is not None:
             x, u = force_decisions(nlp, forces, guess, n)
-            x_guess, u_guess = (np.array(casadi.Function("guess", [nlp.x], [block])(nlp.x0)) for block in (x, u))
+            x_guess, u_guess = force_guess(forces, guess, n)
             tau_guess = tau_guess - np.array(forces.dynamics.map(n)(guess.q, v_guess, x_guess, u_guess)[1])
         tau = nlp.variable("tau", (model.nv, n), -np.inf, np.inf, tau_guess)
         h = interval_lengths(dt * (n - 1), self.knots(), 1)

@@ -25,6 +25,7 @@ from spacetime.problem.constraints.rest import Rest
 from spacetime.problem.constraints.segment_angle_range import SegmentAngleRange
 from spacetime.problem.constraints.segment_angular_velocity_range import SegmentAngularVelocityRange
 from spacetime.problem.constraints.state_bounds import StateBounds
+from spacetime.problem.constraints.state_periodicity import StatePeriodicity
 from spacetime.problem.constraints.torque_range import TorqueRange
 from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
 
@@ -33,7 +34,8 @@ __all__ = [
     "FixedState",
     "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
-    "SegmentAngleRange", "SegmentAngularVelocityRange", "StateBounds", "TorqueRange", "UrdfJointLimits",
+    "SegmentAngleRange", "SegmentAngularVelocityRange", "StateBounds", "StatePeriodicity",
+    "TorqueRange", "UrdfJointLimits",
 ]
 
 

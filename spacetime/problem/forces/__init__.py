@@ -3,8 +3,11 @@ of their own (`ForceElement`, base.py); `Problem(forces=[...])` adds them to New
 every built-in transcription integrates their states. Built-ins: `FirstOrderTorque` (a motor
 with activation dynamics), `JointSpring` (a passive spring-damper)."""
 
-from spacetime.problem.forces.base import ForceElement, force_dynamics
-from spacetime.problem.forces.first_order_torque import FirstOrderTorque
-from spacetime.problem.forces.joint_spring import JointSpring
+from spacetime._lazy import lazy_exports
 
-__all__ = ["FirstOrderTorque", "ForceElement", "JointSpring", "force_dynamics"]
+_PUBLIC = {
+    "spacetime.problem.forces.base": ("ForceElement", "force_dynamics", "middle"),
+    "spacetime.problem.forces.first_order_torque": ("FirstOrderTorque",),
+    "spacetime.problem.forces.joint_spring": ("JointSpring",),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
