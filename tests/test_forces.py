@@ -437,3 +437,19 @@ def test_multiphase_results_concatenate_the_phases_states():
     assert np.array_equal(stacked["x"][:, 1], np.full(5, 2.0))
     assert phase_element_columns([Phase(3, ["a"]), Phase(2, ["b"])]) == {}
     assert element_columns(Phase(2, ["a"]))["u"].shape == (2, 1)
+
+
+@pytest.mark.parametrize("scheme", [Trapezoidal, HermiteSimpson, MultipleShooting],
+                         ids=["trapezoidal", "hermite-simpson", "multiple-shooting"])
+def test_activation_on_an_uneven_mesh_follows_each_interval_s_own_step(pendulum, scheme):
+    """On an uneven mesh each interval of length h_k advances the activation by its own factor:
+    a_k+1 - e = (a_k - e) r(h_k / T), the product over the intervals in closed form (to IPOPT's
+    tolerance, 1e-7), so the element states use the mesh's interval lengths, not the mean dt."""
+    mesh = tuple(float(x) for x in np.linspace(0.0, 1.0, 13) ** 1.5)
+    solution = driven_release(pendulum, scheme(13, mesh=mesh))
+    assert solution.success
+    activation = solution.state("motor/activation")
+    on_mesh = activation[0::2] if scheme is HermiteSimpson else activation
+    factors = STEP_FACTORS[scheme.name](np.diff(mesh) / TIME_CONSTANT)
+    expected = EXCITATION * (1 - np.concatenate([[1.0], np.cumprod(factors)]))
+    assert np.abs(on_mesh - expected).max() < 1e-7

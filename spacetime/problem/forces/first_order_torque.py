@@ -59,10 +59,9 @@ class FirstOrderTorque(ForceElement):
         return np.array([self.lower]), np.array([self.upper])
 
     def state_guess(self, model):
+        """At rest: zero activation (the nearest bound when zero is out of bounds). The controls'
+        guess is the base's, the middle of their bounds (Moco's default guess)."""
         return np.array([min(max(0.0, self.lower), self.upper)])
-
-    def control_guess(self, model):
-        return self.state_guess(model)
 
     def dynamics(self, model):
         row = self._row(model)
