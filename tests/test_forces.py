@@ -453,3 +453,50 @@ def test_activation_on_an_uneven_mesh_follows_each_interval_s_own_step(pendulum,
     factors = STEP_FACTORS[scheme.name](np.diff(mesh) / TIME_CONSTANT)
     expected = EXCITATION * (1 - np.concatenate([[1.0], np.cumprod(factors)]))
     assert np.abs(on_mesh - expected).max() < 1e-7
+
+
+ROD = """<robot name="rod"><link name="rod"><inertial><origin xyz="0 0 0.5"/><mass value="1"/>
+<inertia ixx="0.08" iyy="0.08" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="foot"/><joint name="foot_mount" type="fixed"><parent link="rod"/><child link="foot"/>
+<origin xyz="0 0 0"/></joint></robot>"""
+
+
+@dataclasses.dataclass(frozen=True)
+class TiltSpring(ForceElement):
+    """A torsional spring on a planar base's rotation (tau = -k q_ry), written outside the package:
+    an element need not act on a one-DoF joint."""
+
+    stiffness: float = 0.0
+
+    def dynamics(self, model):
+        q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
+        tau = casadi.vertcat(0, 0, -self.stiffness * q[2])
+        return casadi.Function("tilt_spring", [q, v, casadi.SX.sym("x", 0), casadi.SX.sym("u", 0)],
+                               [casadi.SX(0, 1), tau])
+
+
+def test_an_element_beside_a_contact_holds_a_tilted_rod_in_equilibrium():
+    """Newton's laws with both: a 1 m rod (1 kg, centre of mass 0.5 m up) standing on its foot
+    (a contact), tilted by 0.3 rad, no motors, held by a torsional spring element whose stiffness
+    balances gravity's moment about the foot, k theta = m g l_c sin(theta) (closed form). Left at
+    rest it stays there (to IPOPT's tolerance, 1e-8 rad) and the ground carries its weight, f_z =
+    m g, with no friction force; with half that stiffness it falls."""
+    model = st.Model.from_urdf(ROD, root="planar-xz")
+    tilt, g = 0.3, 9.81
+    stiffness = 1.0 * g * 0.5 * math.sin(tilt) / tilt
+
+    def solve(k):
+        problem = st.Problem(model=model, transcription=Trapezoidal(8), contacts=[st.Contact("foot", mu=1.0)],
+                             forces=[TiltSpring("spring", stiffness=k)], objectives=[st.objectives.TorqueSquared()],
+                             constraints=[st.constraints.FixedState("initial", q=[0.0, 0.0, tilt], v=[0.0, 0.0, 0.0]),
+                                          st.constraints.Duration(0.5, 0.5)])
+        guess = st.Guess(q=np.repeat(np.array([[0.0], [0.0], [tilt]]), 8, axis=1), dt=0.5 / 7)
+        return st.solve(problem, guess, progress=False, check_discretisation=False)
+
+    held = solve(stiffness)
+    assert held.success
+    assert np.abs(held.q[:, 2] - tilt).max() < 1e-8
+    np.testing.assert_allclose(held.forces["foot"], np.tile([0.0, g], (8, 1)), atol=1e-7)
+    np.testing.assert_allclose(held.element_tau[:, 2], -stiffness * tilt, atol=1e-8)
+    falling = solve(stiffness / 2)
+    assert falling.success and falling.q[-1, 2] > tilt + 0.01
