@@ -500,3 +500,28 @@ def test_an_element_beside_a_contact_holds_a_tilted_rod_in_equilibrium():
     np.testing.assert_allclose(held.element_tau[:, 2], -stiffness * tilt, atol=1e-8)
     falling = solve(stiffness / 2)
     assert falling.success and falling.q[-1, 2] > tilt + 0.01
+
+
+def test_element_states_carry_over_multiphase_transitions(pendulum):
+    """The driven release cut into two phases of 0.5 s joined by the identity: the activation
+    carries over the transition by name, so over both phases it is the trapezoidal rule's one
+    discrete solution e (1 - r^k) (to IPOPT's tolerance); without the carry-over the second
+    phase's initial activation would be free."""
+    def half(name):
+        problem = st.Problem(model=pendulum, transcription=Trapezoidal(11), actuated=[], forces=[motor()], name=name,
+                             constraints=[st.constraints.Duration(0.5, 0.5),
+                                          st.constraints.ControlBounds(".*", EXCITATION, EXCITATION)]
+                             + ([st.constraints.StateBounds(".*", 0.0, 0.0, node="initial"),
+                                 st.constraints.FixedState("initial", q=[0.0], v=[0.0])] if name == "first" else []),
+                             objectives=[st.objectives.ControlSquared()])
+        return problem, st.problem.linear_configuration_guess(problem, [0.0], [0.3], 0.5)
+
+    (first, g1), (second, g2) = half("first"), half("second")
+    motion = st.MultiphaseProblem([st.Phase(first, transition="identity"), st.Phase(second, transition="identity")])
+    nlp, _, _ = motion.build([g1, g2])
+    assert [b.module for b in nlp.blocks if b.module.startswith("transition states")] == ["transition states(first -> second)"]
+    solution = st.solvers.solve_multiphase(motion, [g1, g2], progress=False)
+    assert solution.success
+    activation = np.concatenate([solution.phases[0].state("motor/activation"), solution.phases[1].state("motor/activation")[1:]])
+    r = STEP_FACTORS["trapezoidal"](0.05 / TIME_CONSTANT)
+    assert np.abs(activation - EXCITATION * (1 - r ** np.arange(21))).max() < 1e-7

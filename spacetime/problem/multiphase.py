@@ -13,6 +13,11 @@ and objective terms are included in one NLP under the phase's name ("left/q", "l
 (...)"), so a violation names its phase. The transitions are constraint blocks
 "transition(a -> b)". The objective is the sum of the phases' objectives.
 
+Force elements' states (`Problem.forces`) carry over each transition by name: a state of the next
+phase that the phase before has too (or, through a "mirror" transition, its left/right partner,
+"soleus_l/activation" for "soleus_r/activation") starts where that one ended, a block
+"transition states(a -> b)"; a state new in a phase starts free.
+
 The problem only describes the motion: `spacetime.solvers.solve_multiphase` solves it (the solver
 layer sits above this one) and returns a `spacetime.solvers.MultiphaseSolution`.
 """
@@ -24,7 +29,7 @@ from dataclasses import dataclass, field
 import casadi
 
 from spacetime.errors import ModelError, ProblemError
-from spacetime.model.mirror import mirror_map
+from spacetime.model.mirror import mirror_map, mirrored_names
 from spacetime.nlp.nlp import NLP
 from spacetime.problem.problem import Problem
 from spacetime.transcriptions.base import Guess, Nodes
@@ -149,5 +154,21 @@ class MultiphaseProblem:
             q, v = function(all_nodes[i].q[:, -1], all_nodes[i].v[:, -1])
             gap = casadi.vertcat(q - all_nodes[j].q[:, 0], v - all_nodes[j].v[:, 0])
             nlp.constrain(f"transition({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
+            self._carry_states(nlp, i, j, all_nodes[i], all_nodes[j])
         return nlp, parts, all_nodes
+
+    def _carry_states(self, nlp: NLP, i: int, j: int, before: Nodes, after: Nodes) -> None:
+        """Force elements' states of phase j start where phase i's ended (see the module docstring)."""
+        if not before.state_names or not after.state_names:
+            return
+        mirrored = self.phases[i].transition == "mirror"
+        pairs = []
+        for row, name in enumerate(after.state_names):
+            candidates = [other for other in mirrored_names(name) if other in before.state_names] if mirrored else []
+            source = candidates[0] if len(candidates) == 1 else name
+            if source in before.state_names:
+                pairs.append((before.state_names.index(source), row))
+        if pairs:
+            gap = before.x[[a for a, _ in pairs], -1] - after.x[[b for _, b in pairs], 0]
+            nlp.constrain(f"transition states({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
 
