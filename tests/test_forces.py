@@ -525,3 +525,20 @@ def test_element_states_carry_over_multiphase_transitions(pendulum):
     activation = np.concatenate([solution.phases[0].state("motor/activation"), solution.phases[1].state("motor/activation")[1:]])
     r = STEP_FACTORS["trapezoidal"](0.05 / TIME_CONSTANT)
     assert np.abs(activation - EXCITATION * (1 - r ** np.arange(21))).max() < 1e-7
+
+
+def test_the_report_plots_the_element_states(pendulum, tmp_path):
+    """A results folder with force elements gets the element_states plot (states solid, controls
+    dashed), one curve per state and control holding the folder's values; one without elements
+    does not."""
+    from spacetime.io.metadata import solution_results
+    from spacetime.views import plots
+
+    solution = driven_release(pendulum, Trapezoidal(11))
+    results = st.load_results(st.write_results(tmp_path / "run", *solution_results(solution, model=pendulum)))
+    assert "element_states" in plots.plots_for(results)
+    (axes,) = plots.element_states(results).axes
+    lines = {line.get_label(): line for line in axes.get_lines()}
+    assert set(lines) == {"motor/activation", "motor/excitation"}
+    assert np.array_equal(lines["motor/activation"].get_ydata(), solution.state("motor/activation"))
+    assert lines["motor/excitation"].get_linestyle() == "--"

@@ -25,8 +25,8 @@ def passive(tmp_path_factory):
 
 def test_simulate_writes_the_report_its_plots_and_the_motion_file(passive):
     folder = passive.folder
-    names = plots_for(passive)  # a walker on its stance foot: no floating base, no contact forces
-    assert names == [name for name in PLOTS if name not in ("base_motion", "contact_forces")]
+    names = plots_for(passive)  # a walker on its stance foot: no floating base, contact forces or force elements
+    assert names == [name for name in PLOTS if name not in ("base_motion", "contact_forces", "element_states")]
     assert not (folder / "plots" / "contact_forces.png").exists()
     for name in names:
         with Image.open(folder / "plots" / f"{name}.png") as image:

@@ -1,6 +1,6 @@
 """Figures of a results folder (matplotlib, no display needed): curves against time, the phase
-portrait, the Floquet multipliers and, where the motion has them, the floating base's motion and
-the contact forces. Angles in degrees here, at the edge; SI inside.
+portrait, the Floquet multipliers and, where the motion has them, the floating base's motion,
+the contact forces and the force elements' states and controls. Angles in degrees here, at the edge; SI inside.
 
 Each function returns a `matplotlib.figure.Figure` built without pyplot (no global state, no GUI
 backend); `write_plots` saves them as PNG files (`PLOTS`: name -> what it shows; `plots_for`: the
@@ -22,6 +22,7 @@ PLOTS = {
     "floquet_multipliers": "Floquet multipliers of the passive limit cycle on the unit circle (walkers)",
     "base_motion": "the floating base's position and orientation against time",
     "contact_forces": "contact forces at each contact frame against time (world axes)",
+    "element_states": "force elements' states (solid) and controls (dashed) against time: activations, excitations",
 }
 MIN_SPAN = {"angle (deg)": 1.0, "angular velocity (deg/s)": 1.0, "position (m)": 0.01, "force (N)": 0.1}
 BASE = "root_joint"  # the floating base's joint; its several entries are columns root_joint[i]
@@ -204,6 +205,20 @@ def contact_forces(results):
     return figure
 
 
+def element_states(results):
+    """The force elements' states (solid) and controls (dashed), each in its element's units."""
+    figure, axes = _figure()
+    for color, (name, values) in enumerate(results.trajectory.states.items()):
+        axes.plot(results.t, values, "-", color=f"C{color % 10}", label=name)
+    for color, (name, values) in enumerate(results.trajectory.controls.items()):
+        axes.plot(results.t, values, "--", color=f"C{color % 10}", label=name)
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
+    _phase_lines(results, axes)
+    axes.set(xlabel="time (s)", ylabel="value", title="Force elements (solid: states; dashed: controls)")
+    axes.grid(True, alpha=0.3)
+    return figure
+
+
 def _wrap(text: str, width: int) -> str:
     import textwrap
 
@@ -213,7 +228,8 @@ def _wrap(text: str, width: int) -> str:
 def plots_for(results) -> list[str]:
     """The names of `PLOTS` a results folder has data for: the base's motion only with a floating
     base, the contact forces only when the motion has contacts, the Floquet multipliers only for
-    a walker's motion (other folders have no limit cycle to analyse)."""
+    a walker's motion (other folders have no limit cycle to analyse), the force elements' states
+    only when the motion has some."""
     skip = set()
     if "floquet_multipliers" not in results.metadata:
         skip.add("floquet_multipliers")
@@ -221,6 +237,8 @@ def plots_for(results) -> list[str]:
         skip.add("base_motion")
     if not results.metadata.get("contact_forces"):
         skip.add("contact_forces")
+    if not (results.trajectory.states or results.trajectory.controls):
+        skip.add("element_states")
     return [name for name in PLOTS if name not in skip]
 
 
