@@ -150,7 +150,7 @@ def test_spring_without_gravity_is_a_harmonic_oscillator(pendulum):
     """(d) A spring element (no states: tau = -k (q - q0)) on the pendulum without gravity and
     without motors: released at rest from q0 + 0.2 rad, the angle is q0 + 0.2 cos(omega t),
     omega = sqrt(k / I_pivot) (closed form), to Hermite-Simpson's O(h^4): 1e-5 rad at 40
-    intervals over about one period (measured 1e-7)."""
+    intervals over one period (measured 9e-7)."""
     model = st.Model.from_urdf(PENDULUM, root="fixed")
     model.gravity = np.zeros(3)
     stiffness, rest = 4.0, 0.3
