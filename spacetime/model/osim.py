@@ -26,8 +26,15 @@ What is refused, in one line naming the element, its name, its path and its line
 spline-coupled or otherwise nonlinear CustomJoint axes, a coordinate driving more than one axis,
 constraints (ConstraintSet entries), wrapping surfaces, unknown joint types and frames, OpenSim 3
 files. Muscles, actuators and other forces (ForceSet and the model's components), markers,
-contact geometry, controllers and probes are not read yet: they are skipped with one logging.info
-line that lists them.
+contact geometry other than spheres and half-spaces, controllers and probes are not read yet: they
+are skipped with one logging.info line that lists them.
+
+Smooth contact: ContactSphere and ContactHalfSpace geometry (on a body or the ground) and the
+SmoothSphereHalfSpaceForce elements between them are read as they are written (`OsimModel.contacts`:
+names, bodies, locations, orientations, radii and the force's parameters, with OpenSim's defaults
+for the parameters a file leaves out); `spacetime.model.smooth_contact.SmoothContactSet.from_osim`
+turns them into forces on the model. A force whose socket names no sphere or half-space, or
+geometry on a frame that is neither a body nor the ground, is refused in one line.
 """
 
 from __future__ import annotations
@@ -51,6 +58,13 @@ OPENSIM_GRAVITY = (0.0, -9.80665, 0.0)  # OpenSim's default when a model gives n
 JOINT_TYPES = ("PinJoint", "SliderJoint", "PlanarJoint", "BallJoint", "FreeJoint", "WeldJoint", "CustomJoint")
 # Parts of a model that are read later or not at all; skipped, and said so.
 _SKIPPED_SETS = ("ForceSet", "MarkerSet", "ContactGeometrySet", "ControllerSet", "ProbeSet", "components")
+# Read into OsimModel.contacts, so not skipped.
+CONTACT_TYPES = ("ContactSphere", "ContactHalfSpace", "SmoothSphereHalfSpaceForce")
+# SmoothSphereHalfSpaceForce's properties and OpenSim 4.6's defaults for them
+# (SmoothSphereHalfSpaceForce::constructProperties).
+SMOOTH_CONTACT_DEFAULTS = {"stiffness": 1.0, "dissipation": 0.0, "static_friction": 0.0, "dynamic_friction": 0.0,
+                           "viscous_friction": 0.0, "transition_velocity": 0.01, "constant_contact_force": 1e-5,
+                           "hertz_smoothing": 300.0, "hunt_crossley_smoothing": 50.0}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,6 +82,36 @@ class OsimCoordinate:
 
 
 @dataclasses.dataclass(frozen=True)
+class OsimContactGeometry:
+    """A ContactSphere or ContactHalfSpace as written: its body ("ground" for the ground), its frame's
+    location and body-fixed X-Y-Z orientation in that body, the sphere's radius (None for a
+    half-space, which fills x > 0 of its frame), and 'file:line' of the element."""
+
+    kind: str  # "ContactSphere" or "ContactHalfSpace"
+    name: str
+    body: str
+    location: tuple[float, float, float]
+    orientation: tuple[float, float, float]
+    radius: float | None
+    where: str
+
+
+@dataclasses.dataclass(frozen=True)
+class OsimSmoothContact:
+    """A SmoothSphereHalfSpaceForce as written: its sphere and half-space, its parameters (every
+    name of SMOOTH_CONTACT_DEFAULTS, the file's value or OpenSim's default), whether it applies
+    force (<appliesForce>), its path in the model and 'file:line' of the element."""
+
+    name: str
+    path: str
+    sphere: OsimContactGeometry
+    half_space: OsimContactGeometry
+    parameters: dict[str, float]
+    applies_force: bool
+    where: str
+
+
+@dataclasses.dataclass(frozen=True)
 class OsimModel:
     """What `read_osim` built: the Pinocchio model and what it knows of the file.
 
@@ -75,12 +119,14 @@ class OsimModel:
     configuration `pinocchio.referenceConfigurations["default"]`. Locked coordinates are free in the
     Pinocchio model (a lock is a constraint): fix them with bounds. `skipped` lists, one entry per
     element, what the file has and the model does not (muscles, contact geometry, markers, ...).
+    `contacts` are the file's SmoothSphereHalfSpaceForce elements with their geometry.
     """
 
     pinocchio: pin.Model
     source: str
     coordinates: tuple[OsimCoordinate, ...]
     skipped: tuple[str, ...]
+    contacts: tuple[OsimSmoothContact, ...] = ()
 
     def coordinate(self, name: str) -> OsimCoordinate:
         """The coordinate named `name`, or ModelError listing them."""
@@ -224,9 +270,10 @@ class _Reader:
         joints = [element for element in self.objects(model, "JointSet")]
         pinocchio_model, coordinates = self.build(model, bodies, joints)
         pinocchio_model.gravity = pin.Motion(np.array(gravity), np.zeros(3))
+        contacts = self.contacts(model, bodies)
         if self.problems:
             raise ModelError("\n".join(self.problems))
-        return OsimModel(pinocchio_model, self.source, coordinates, skipped)
+        return OsimModel(pinocchio_model, self.source, coordinates, skipped, contacts)
 
     def objects(self, model: ElementTree.Element, set_tag: str) -> list[ElementTree.Element]:
         found = model.find(set_tag)
@@ -239,12 +286,88 @@ class _Reader:
         for tag in _SKIPPED_SETS:
             elements = list(model.find(tag)) if tag == "components" and model.find(tag) is not None \
                 else self.objects(model, tag)
-            entries += [f"{element.tag} '{element.get('name', '')}'" for element in elements]
+            entries += [f"{element.tag} '{element.get('name', '')}'" for element in elements
+                        if element.tag not in CONTACT_TYPES]
         if entries:
             kinds = Counter(entry.split(" ", 1)[0] for entry in entries)
             log.info("%s: not read (muscles, forces and contacts come in later items): %s", self.source,
                      ", ".join(f"{count} {kind}" for kind, count in kinds.items()))
         return tuple(entries)
+
+    # --- smooth contact ---------------------------------------------------------------------------
+    def contacts(self, model: ElementTree.Element, bodies: dict[str, pin.Inertia]) -> tuple[OsimSmoothContact, ...]:
+        """The SmoothSphereHalfSpaceForce elements (in <components> and in the ForceSet) with the
+        ContactSphere and ContactHalfSpace geometry their sockets name."""
+        geometry: dict[str, OsimContactGeometry] = {}
+        for element in self.objects(model, "ContactGeometrySet"):
+            if element.tag in ("ContactSphere", "ContactHalfSpace"):
+                read = self.contact_geometry(element, bodies)
+                if read is not None:
+                    geometry[read.name] = read
+        known = [element.get("name", "") for element in self.objects(model, "ContactGeometrySet")]
+        components = model.find("components")
+        forces = [(element, f"/{element.get('name', '')}") for element in ([] if components is None else components)
+                  if element.tag == "SmoothSphereHalfSpaceForce"]
+        forces += [(element, f"/forceset/{element.get('name', '')}") for element in self.objects(model, "ForceSet")
+                   if element.tag == "SmoothSphereHalfSpaceForce"]
+        contacts, names, older = [], set(), []
+        for element, path in forces:
+            name = element.get("name", "")
+            owner = f"SmoothSphereHalfSpaceForce '{name}' ({path})"
+            if not name or name in names:
+                self.refuse(element, f"{owner}: a contact force needs a name of its own")
+                continue
+            names.add(name)
+            ends = []
+            for socket, kind in (("socket_sphere", "ContactSphere"), ("socket_half_space", "ContactHalfSpace")):
+                reference = (element.findtext(socket) or "").strip()
+                target = geometry.get(reference.rstrip("/").split("/")[-1]) if reference else None
+                if not reference:
+                    self.refuse(element, f"{owner} has no <{socket}> (the {kind} it acts on)")
+                elif target is None:
+                    self.refuse(element, f"{owner} {socket} '{reference}' names no ContactSphere or ContactHalfSpace "
+                                f"of the ContactGeometrySet; contact geometry: {', '.join(known) or 'none'}")
+                elif target.kind != kind:
+                    self.refuse(element, f"{owner} {socket} '{reference}' is a {target.kind}, not a {kind}")
+                else:
+                    ends.append(target)
+                    continue
+                break
+            if len(ends) != 2:
+                continue
+            parameters = {key: _numbers(self.document, element, key, 1, (default,), owner)[0]
+                          for key, default in SMOOTH_CONTACT_DEFAULTS.items()}
+            if element.find("derivative_smoothing") is not None and element.find("constant_contact_force") is None:
+                older.append(name)
+            applies = (element.findtext("appliesForce") or "true").strip().lower() != "false"
+            contacts.append(OsimSmoothContact(name, path, ends[0], ends[1], parameters, applies,
+                                              self.document.where(element)))
+        if older:
+            log.info("%s: SmoothSphereHalfSpaceForce %s: <derivative_smoothing> is an older name that OpenSim 4.6 "
+                     "does not read; their constant_contact_force is OpenSim's default, %g N, as in OpenSim",
+                     self.source, ", ".join(older), SMOOTH_CONTACT_DEFAULTS["constant_contact_force"])
+        return tuple(contacts)
+
+    def contact_geometry(self, element: ElementTree.Element,
+                         bodies: dict[str, pin.Inertia]) -> OsimContactGeometry | None:
+        name = element.get("name", "")
+        owner = f"{element.tag} '{name}' (/contactgeometryset/{name})"
+        frame = (element.findtext("socket_frame") or "").strip()
+        parts = [part for part in frame.split("/") if part not in ("", "..")]
+        if parts == ["ground"]:
+            body = "ground"
+        elif len(parts) == 2 and parts[0] == "bodyset" and parts[1] in bodies:
+            body = parts[1]
+        else:
+            what = "has no <socket_frame>" if not frame else f"socket_frame '{frame}' is not the ground or a body " \
+                "(/ground or /bodyset/NAME)"
+            self.refuse(element, f"{owner} {what}; bodies: {', '.join(bodies) or 'none'}")
+            return None
+        location = _numbers(self.document, element, "location", 3, (0.0, 0.0, 0.0), owner)
+        orientation = _numbers(self.document, element, "orientation", 3, (0.0, 0.0, 0.0), owner)
+        radius = _numbers(self.document, element, "radius", 1, None, owner)[0] \
+            if element.tag == "ContactSphere" else None
+        return OsimContactGeometry(element.tag, name, body, location, orientation, radius, self.document.where(element))
 
     # --- bodies ---------------------------------------------------------------------------------
     def bodies(self, model: ElementTree.Element) -> dict[str, pin.Inertia]:
