@@ -42,6 +42,7 @@ from spacetime.errors import ModelError
 from spacetime.model.model import Model
 
 WORLD = "universe"  # Pinocchio's world frame; OpenSim's ground
+_UNLOADED = 1e-9  # N: below this normal force a foot's centre of pressure is not defined
 
 
 def _finite_vector(value, size: int, what: str) -> tuple[float, ...]:
@@ -348,8 +349,9 @@ class SmoothContactSet:
     def body_force(self, body: str) -> casadi.Function:
         """(q, v) -> (force, moment, center_of_pressure) on one frame from all its spheres: force
         (world axes), moment about the world origin, and the point on the contacts' plane about which
-        the moment is normal to it (needs one half-space for the frame's spheres; it divides by the
-        normal force, small but never zero thanks to the constant contact force)."""
+        the moment is normal to it (given when the frame's spheres share one half-space; it divides
+        by the normal force, and below 1e-9 N, a foot off the floor, it is only kept finite: it then
+        means nothing)."""
         contacts = [contact for contact in self.contacts if contact.sphere.frame == body]
         if not contacts:
             raise ModelError(f"{self.source}: no smooth contact has its sphere on '{body}'; bodies with "
@@ -371,7 +373,8 @@ class SmoothContactSet:
                 origin = p_h + casadi.mtimes(R_h, casadi.DM(half.location))
                 n = -casadi.mtimes(R_h, casadi.DM(np.array(half.rotation)[:, 0]))
                 about_origin = moment - casadi.cross(origin, force)
-                outputs.append(origin + casadi.cross(n, about_origin) / casadi.dot(n, force))
+                # a foot off the floor has no centre of pressure; the floor on the divisor keeps it finite
+                outputs.append(origin + casadi.cross(n, about_origin) / casadi.fmax(casadi.dot(n, force), _UNLOADED))
                 names.append("center_of_pressure")
             self._functions[key] = casadi.Function(f"smooth_contact_body_{body}", [q, v], outputs, ["q", "v"], names)
         return self._functions[key]
