@@ -343,8 +343,8 @@ class _Reader:
             contacts.append(OsimSmoothContact(name, path, ends[0], ends[1], parameters, applies,
                                               self.document.where(element)))
         if older:
-            log.info("%s: SmoothSphereHalfSpaceForce %s: <derivative_smoothing> is an older name that OpenSim 4.6 "
-                     "does not read; their constant_contact_force is OpenSim's default, %g N, as in OpenSim",
+            log.info("%s: SmoothSphereHalfSpaceForce %s: <derivative_smoothing> is an older name, which OpenSim 4.6 "
+                     "ignores: their constant_contact_force is OpenSim's default, %g N, as in OpenSim",
                      self.source, ", ".join(older), SMOOTH_CONTACT_DEFAULTS["constant_contact_force"])
         return tuple(contacts)
 
