@@ -188,7 +188,8 @@ def contact_force_law(parameters: SmoothContactParameters, radius: float, indent
     """The force law alone: (normal force fn, friction force vector) from the indentation (m), its
     rate (m/s, positive going in) and the tangential slip velocity (3, world axes) of the sphere's
     contact point relative to the half-space. The friction vector opposes the slip: the force on
-    the sphere is fn n_out + friction. Works on floats, numpy arrays and CasADi expressions."""
+    the sphere is fn n_out + friction. Takes numbers (the friction then comes back as a casadi.DM)
+    or CasADi expressions."""
     p = parameters
     k = 0.5 * p.stiffness ** (2.0 / 3.0)
     # written as Simbody writes it, so that the two agree to rounding
@@ -289,20 +290,27 @@ class SmoothContactSet:
         v = casadi.SX.sym("v", self.model.nv)
         return q, v
 
-    def _frame(self, frame: str, q, v):
+    def _frame(self, frame: str, q, v, kinematics: dict | None = None):
         """Origin, rotation, origin velocity and angular velocity (world axes) and the world-aligned
-        Jacobian of a frame; constants for the world frame."""
+        Jacobian of a frame; constants for the world frame. `kinematics` keeps each frame's
+        expressions for the other contacts on it (two spheres on one foot: one set of calls)."""
+        if kinematics is not None and frame in kinematics:
+            return kinematics[frame]
         if frame == WORLD:
-            return np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), None
-        position, rotation = self.model.frame_placement(frame)(q)
-        linear, angular = self.model.frame_velocity(frame, "local_world_aligned")(q, v)
-        jacobian = self.model.frame_jacobian(frame, "local_world_aligned")(q)
-        return position, rotation, linear, angular, jacobian
+            found = np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3), None
+        else:
+            position, rotation = self.model.frame_placement(frame)(q)
+            linear, angular = self.model.frame_velocity(frame, "local_world_aligned")(q, v)
+            jacobian = self.model.frame_jacobian(frame, "local_world_aligned")(q)
+            found = position, rotation, linear, angular, jacobian
+        if kinematics is not None:
+            kinematics[frame] = found
+        return found
 
-    def _expressions(self, contact: SmoothContact, q, v) -> dict:
+    def _expressions(self, contact: SmoothContact, q, v, kinematics: dict | None = None) -> dict:
         sphere, half = contact.sphere, contact.half_space
-        p_s, R_s, v_s, w_s, J_s = self._frame(sphere.frame, q, v)
-        p_h, R_h, v_h, w_h, J_h = self._frame(half.frame, q, v)
+        p_s, R_s, v_s, w_s, J_s = self._frame(sphere.frame, q, v, kinematics)
+        p_h, R_h, v_h, w_h, J_h = self._frame(half.frame, q, v, kinematics)
         centre = p_s + casadi.mtimes(R_s, casadi.DM(sphere.location))
         plane_origin = p_h + casadi.mtimes(R_h, casadi.DM(half.location))
         inward = casadi.mtimes(R_h, casadi.DM(np.array(half.rotation)[:, 0]))  # into the half-space
@@ -339,9 +347,9 @@ class SmoothContactSet:
         key = ("generalized",)
         if key not in self._functions:
             q, v = self._symbols()
-            total = casadi.SX.zeros(self.model.nv)
+            total, kinematics = casadi.SX.zeros(self.model.nv), {}
             for contact in self.contacts:
-                total = total + self._expressions(contact, q, v)["generalized_force"]
+                total = total + self._expressions(contact, q, v, kinematics)["generalized_force"]
             self._functions[key] = casadi.Function("smooth_contact_generalized_forces", [q, v], [total],
                                                    ["q", "v"], ["generalized_force"])
         return self._functions[key]
@@ -359,9 +367,9 @@ class SmoothContactSet:
         key = ("body", body)
         if key not in self._functions:
             q, v = self._symbols()
-            force, moment = casadi.SX.zeros(3), casadi.SX.zeros(3)
+            force, moment, kinematics = casadi.SX.zeros(3), casadi.SX.zeros(3), {}
             for contact in contacts:
-                out = self._expressions(contact, q, v)
+                out = self._expressions(contact, q, v, kinematics)
                 force = force + out["force"]
                 moment = moment + casadi.cross(out["point"], out["force"])
             outputs = [force, moment]
@@ -369,7 +377,7 @@ class SmoothContactSet:
             planes = {contact.half_space for contact in contacts}
             if len(planes) == 1:
                 half = contacts[0].half_space
-                p_h, R_h = self._frame(half.frame, q, v)[:2]
+                p_h, R_h = self._frame(half.frame, q, v, kinematics)[:2]
                 origin = p_h + casadi.mtimes(R_h, casadi.DM(half.location))
                 n = -casadi.mtimes(R_h, casadi.DM(np.array(half.rotation)[:, 0]))
                 about_origin = moment - casadi.cross(origin, force)
