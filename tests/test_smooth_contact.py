@@ -167,6 +167,9 @@ def test_body_force_is_the_feet_ground_reaction(gait):
         else:  # a foot off the floor: no centre of pressure, but a finite point all the same
             assert np.all(np.isfinite(centre))
     assert loaded and gait.bodies == ["calcn_r", "calcn_l"]
+    # a group of contacts as Moco's contact tracking names them: the same sums
+    both = gait.group_force(["contactHeel_r", "contactFront_r", "contactHeel_l", "contactFront_l"])(q, v)[0]
+    assert close(both, sum(np.array(element["record"][:3]) for element in state["elements"].values()))
 
 
 # --- closed forms on a URDF ball ----------------------------------------------------------------------
@@ -373,6 +376,9 @@ def test_a_force_switched_off_is_left_out(tmp_path):
      r"'foot', which the model does not have; frames: universe, root_joint, ball$"),
     (lambda: ball().contact("other"), r"no smooth contact 'other'; contacts: ball$"),
     (lambda: ball().body_force("universe"), r"no smooth contact has its sphere on 'universe'; bodies with spheres: ball$"),
+    (lambda: ball().group_force(["ball", "ball"]), r"a contact group needs one or more distinct contacts, got "
+     r"\['ball', 'ball'\]$"),
+    (lambda: ball().group_force(["ball", "toe"]), r"no smooth contact 'toe'; contacts: ball$"),
 ])
 def test_python_refusals_in_one_line(build, message):
     with pytest.raises(st.errors.ModelError, match=message) as caught:

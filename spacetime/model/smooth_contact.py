@@ -212,9 +212,10 @@ class SmoothContactSet:
     Per contact (`contact_function(name)`): force on the sphere's body (3, world axes), point of
     application (3, world), moment about the sphere frame's origin (3, world axes), indentation (m,
     positive in contact) and generalized forces (nv). For the set: `generalized_forces` (nv, all
-    contacts) and `body_force(frame)`, the sum over the spheres on one frame (one foot) of the force,
-    its moment about the world origin and the centre of pressure on their half-space: the ground
-    reaction force that Moco's contact tracking compares with a GRF file.
+    contacts), `group_force(names)`, the sum over a group of contacts of the force, its moment about
+    the world origin and the centre of pressure on their half-space (the ground reaction force
+    that Moco's contact tracking compares with a GRF file), and `body_force(frame)`, that of the
+    spheres on one frame (one foot).
     """
 
     def __init__(self, model: Model, contacts: Sequence[SmoothContact], *, source: str | None = None):
@@ -355,16 +356,26 @@ class SmoothContactSet:
         return self._functions[key]
 
     def body_force(self, body: str) -> casadi.Function:
-        """(q, v) -> (force, moment, center_of_pressure) on one frame from all its spheres: force
-        (world axes), moment about the world origin, and the point on the contacts' plane about which
-        the moment is normal to it (given when the frame's spheres share one half-space; it divides
-        by the normal force, and below 1e-9 N, a foot off the floor, it is only kept finite: it then
-        means nothing)."""
-        contacts = [contact for contact in self.contacts if contact.sphere.frame == body]
-        if not contacts:
+        """(q, v) -> (force, moment, center_of_pressure) on one frame from all its spheres (one foot):
+        `group_force` of the contacts whose sphere is on `body`."""
+        names = [contact.name for contact in self.contacts if contact.sphere.frame == body]
+        if not names:
             raise ModelError(f"{self.source}: no smooth contact has its sphere on '{body}'; bodies with "
                              f"spheres: {', '.join(self.bodies) or 'none'}")
-        key = ("body", body)
+        return self.group_force(names, label=body)
+
+    def group_force(self, names: Sequence[str], label: str | None = None) -> casadi.Function:
+        """(q, v) -> (force, moment, center_of_pressure) from a group of contacts, as on the bodies
+        carrying their spheres (Moco's contact tracking sums such a group and compares it with one
+        force of a GRF file): the summed force (world axes), its moment about the world origin, and
+        the point of the contacts' plane about which the moment is normal to the plane (given when
+        the group's spheres share one half-space; it divides by the normal force, and below 1e-9 N,
+        a foot off the floor, it is only kept finite: it then means nothing)."""
+        names = list(names)
+        contacts = [self.contact(name) for name in names]
+        if not contacts or len(set(names)) != len(names):
+            raise ModelError(f"{self.source}: a contact group needs one or more distinct contacts, got {names}")
+        key = ("group", tuple(names))
         if key not in self._functions:
             q, v = self._symbols()
             force, moment, kinematics = casadi.SX.zeros(3), casadi.SX.zeros(3), {}
@@ -373,9 +384,8 @@ class SmoothContactSet:
                 force = force + out["force"]
                 moment = moment + casadi.cross(out["point"], out["force"])
             outputs = [force, moment]
-            names = ["force", "moment"]
-            planes = {contact.half_space for contact in contacts}
-            if len(planes) == 1:
+            labels = ["force", "moment"]
+            if len({contact.half_space for contact in contacts}) == 1:
                 half = contacts[0].half_space
                 p_h, R_h = self._frame(half.frame, q, v, kinematics)[:2]
                 origin = p_h + casadi.mtimes(R_h, casadi.DM(half.location))
@@ -383,8 +393,9 @@ class SmoothContactSet:
                 about_origin = moment - casadi.cross(origin, force)
                 # a foot off the floor has no centre of pressure; the floor on the divisor keeps it finite
                 outputs.append(origin + casadi.cross(n, about_origin) / casadi.fmax(casadi.dot(n, force), _UNLOADED))
-                names.append("center_of_pressure")
-            self._functions[key] = casadi.Function(f"smooth_contact_body_{body}", [q, v], outputs, ["q", "v"], names)
+                labels.append("center_of_pressure")
+            name = f"smooth_contact_group_{label or '_'.join(names)}"
+            self._functions[key] = casadi.Function(name, [q, v], outputs, ["q", "v"], labels)
         return self._functions[key]
 
 
