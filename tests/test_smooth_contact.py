@@ -321,6 +321,18 @@ def edited(old: str, new: str) -> str:
     ("<socket_half_space>/contactgeometryset/floor</socket_half_space>", "<socket_half_space>/contactgeometryset/"
      "heel_l</socket_half_space>", r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) "
      r"socket_half_space '/contactgeometryset/heel_l' is a ContactSphere, not a ContactHalfSpace$"),
+    ("<socket_half_space>/contactgeometryset/floor</socket_half_space>", "<socket_half_space>/contactgeometryset/"
+     "ground</socket_half_space>", r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) "
+     r"socket_half_space '/contactgeometryset/ground' names no ContactSphere or ContactHalfSpace"),
+    ("<socket_sphere>/contactgeometryset/heel_r</socket_sphere>", "",
+     r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) has no <socket_sphere> \(the "
+     r"ContactSphere it acts on\)$"),
+    ("<socket_frame>/ground</socket_frame>", "<socket_frame>/jointset/ground_pelvis/ground_offset</socket_frame>",
+     r":2835: ContactHalfSpace 'floor' \(/contactgeometryset/floor\) socket_frame "
+     r"'/jointset/ground_pelvis/ground_offset' is not the ground or a body"),
+    ("<hertz_smoothing>300</hertz_smoothing>", "<hertz_smoothing>0</hertz_smoothing>",
+     r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\): smooth contact parameter hertz_smoothing "
+     r"must be a positive finite number, got 0.0$"),
     ("<socket_frame>/bodyset/calcn_r</socket_frame>", "<socket_frame>/bodyset/calcaneus_r</socket_frame>",
      r":2815: ContactSphere 'heel_r' \(/contactgeometryset/heel_r\) socket_frame '/bodyset/calcaneus_r' is not the "
      r"ground or a body \(/ground or /bodyset/NAME\); bodies: pelvis, femur_l, .*, torso$"),
