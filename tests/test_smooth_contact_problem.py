@@ -100,3 +100,35 @@ def test_refusals_name_the_element():
     with pytest.raises(st.errors.ProblemError, match=r"force element 'c': .*smooth contact 's': its sphere is on frame "
                        r"'foot', which the model does not have"):
         wrong.dynamics(model)
+
+
+def test_the_gait_model_stands_on_its_contacts():
+    """2D_gait.osim with its four smooth contacts and torques at its seven joints (the pelvis
+    unactuated), held still at both ends of 0.5 s and minimizing the torques, finds a standing
+    posture (it needs next to no torque: the segments balance over the feet). At every node Newton's
+    laws with nothing moving say the floor carries the weight, sum of vertical contact forces = m g
+    (to 1e-9 relative; the solver's tolerance) with no net horizontal force, and the centre of
+    pressure of both feet is straight below the centre of mass (the contact wrench passes through it)."""
+    path = st.model.models_folder() / "opensim" / "2D_gait.osim"
+    gait = st.Model.from_osim(path)
+    actuated = [name for name in gait.joint_names if not name.startswith("pelvis")]
+    start = gait.pinocchio.referenceConfigurations["default"].copy()
+    start[gait.configuration_index("pelvis_ty")] = -0.9
+    still = np.zeros(gait.nv)
+    problem = st.Problem(model=gait, transcription=Trapezoidal(10), forces=[SmoothContacts.from_osim(path)],
+                         actuated=actuated,
+                         constraints=[st.constraints.Duration(0.5, 0.5), st.constraints.FixedState("initial", v=still),
+                                      st.constraints.FixedState("final", v=still)],
+                         objectives=[st.objectives.TorqueSquared()], name="stand")
+    guess = st.problem.linear_configuration_guess(problem, start, start, 0.5)
+    solution = st.solvers.solve(problem, guess, progress=False, check_discretisation=False)
+    assert solution.success
+    contacts = st.model.SmoothContactSet.from_osim(path, gait)
+    feet = contacts.group_force(contacts.names)
+    weight = 62.0 * 9.80665  # the model's mass (tests/test_osim.py) and OpenSim's gravity
+    for q, v in zip(solution.q, solution.v):
+        force, _, centre = (np.asarray(x).ravel() for x in feet(q, v))
+        assert force[1] == pytest.approx(weight, rel=1e-9)
+        assert abs(force[0]) < 1e-9 * weight
+        com = np.asarray(gait.center_of_mass(q, v)[0]).ravel()
+        assert centre[0] == pytest.approx(com[0], abs=1e-9)
