@@ -324,6 +324,9 @@ def edited(old: str, new: str) -> str:
     ("<socket_half_space>/contactgeometryset/floor</socket_half_space>", "<socket_half_space>/contactgeometryset/"
      "ground</socket_half_space>", r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) "
      r"socket_half_space '/contactgeometryset/ground' names no ContactSphere or ContactHalfSpace"),
+    ("<socket_sphere>/contactgeometryset/heel_r</socket_sphere>", "<socket_sphere>/bodyset/calcn_r/heel_r"
+     "</socket_sphere>", r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) socket_sphere "
+     r"'/bodyset/calcn_r/heel_r' names no ContactSphere or ContactHalfSpace of the ContactGeometrySet"),
     ("<socket_sphere>/contactgeometryset/heel_r</socket_sphere>", "",
      r":6: SmoothSphereHalfSpaceForce 'contactHeel_r' \(/contactHeel_r\) has no <socket_sphere> \(the "
      r"ContactSphere it acts on\)$"),
@@ -362,6 +365,17 @@ def test_unsupported_elements_lists_contact_problems(tmp_path):
                            "<socket_sphere>/contactgeometryset/nothing</socket_sphere>"))
     problems = unsupported_elements(path)
     assert len(problems) == 1 and "'contactHeel_l'" in problems[0] and "socket_sphere" in problems[0]
+
+
+def test_relative_socket_paths_are_read(tmp_path):
+    """OpenSim resolves a socket relative to the force's place too: '../contactgeometryset/heel_r'
+    from the model's components names the same sphere."""
+    path = tmp_path / "2D_gait.osim"
+    path.write_text(edited("<socket_sphere>/contactgeometryset/heel_r</socket_sphere>",
+                           "<socket_sphere>../contactgeometryset/heel_r</socket_sphere>"))
+    relative, absolute = read_osim(path).contacts[0], read_osim(GAIT).contacts[0]
+    assert (relative.sphere.name, relative.sphere.location, relative.sphere.radius) == \
+        (absolute.sphere.name, absolute.sphere.location, absolute.sphere.radius)
 
 
 def test_a_force_switched_off_is_left_out(tmp_path):

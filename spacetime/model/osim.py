@@ -321,7 +321,10 @@ class _Reader:
             ends = []
             for socket, kind in (("socket_sphere", "ContactSphere"), ("socket_half_space", "ContactHalfSpace")):
                 reference = (element.findtext(socket) or "").strip()
-                target = geometry.get(reference.rstrip("/").split("/")[-1]) if reference else None
+                # /contactgeometryset/NAME, as OpenSim 4 writes it, or a relative path to it
+                parts = [part for part in reference.split("/") if part not in ("", "..", ".")]
+                named = parts[-1] if parts and (len(parts) == 1 or parts[:-1] == ["contactgeometryset"]) else None
+                target = geometry.get(named) if named else None
                 if not reference:
                     self.refuse(element, f"{owner} has no <{socket}> (the {kind} it acts on)")
                 elif target is None:
