@@ -218,7 +218,8 @@ def test_ranges_defaults_and_flags_read_as_given():
 
 def test_example_walking_model_reads_whole(caplog):
     """2D_gait.osim: ten coordinates with the file's ranges, 62 kg in all (the sum of its bodies' masses),
-    OpenSim's gravity, its muscles, actuator and contacts skipped in one logged line, nothing unsupported."""
+    OpenSim's gravity, its muscles and actuator skipped in one logged line (its smooth contacts are read:
+    tests/test_smooth_contact.py), nothing unsupported."""
     with caplog.at_level(logging.INFO, logger="spacetime.model.osim"):
         model = st.Model.from_osim(GAIT)
     assert model.nq == model.nv == 10
