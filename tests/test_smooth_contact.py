@@ -394,6 +394,10 @@ def test_a_force_switched_off_is_left_out(tmp_path):
     (lambda: SmoothContactParameters(constant_contact_force=math.nan), r"constant_contact_force must be a positive"),
     (lambda: ContactSphere("s", "ball", 0.0), r"ContactSphere 's': radius must be a positive finite number \(m\), got 0.0"),
     (lambda: ContactSphere("s", "ball", 0.1, (0, 1)), r"ContactSphere 's' location must be 3 finite numbers"),
+    (lambda: ContactSphere("s", "ball", "big"), r"ContactSphere 's': radius must be a positive finite number \(m\), "
+     r"got 'big'$"),
+    (lambda: SmoothContact("c", ContactSphere("s", "ball", 0.1), "floor"), r"SmoothContact 'c': half_space must be a "
+     r"ContactHalfSpace, got str$"),
     (lambda: ContactHalfSpace("h", rotation=((1, 0, 0), (0, 1, 0), (0, 0, -1))), r"ContactHalfSpace 'h' rotation is "
      r"not a rotation matrix"),
     (lambda: ContactHalfSpace.floor(up=(0, 0, 0)), r"ContactHalfSpace 'floor': up must not be zero"),

@@ -109,7 +109,10 @@ class ContactSphere:
     location: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        radius = float(self.radius) if isinstance(self.radius, (int, float)) else math.nan
+        try:
+            radius = math.nan if isinstance(self.radius, bool) else float(self.radius)
+        except (TypeError, ValueError):
+            radius = math.nan
         if not (math.isfinite(radius) and radius > 0):
             raise ModelError(f"ContactSphere '{self.name}': radius must be a positive finite number (m), "
                              f"got {self.radius!r}")
@@ -181,6 +184,13 @@ class SmoothContact:
     sphere: ContactSphere
     half_space: ContactHalfSpace
     parameters: SmoothContactParameters = SmoothContactParameters()
+
+    def __post_init__(self):
+        for field, kind in (("sphere", ContactSphere), ("half_space", ContactHalfSpace),
+                            ("parameters", SmoothContactParameters)):
+            if not isinstance(getattr(self, field), kind):
+                raise ModelError(f"SmoothContact '{self.name}': {field} must be a {kind.__name__}, got "
+                                 f"{type(getattr(self, field)).__name__}")
 
 
 def contact_force_law(parameters: SmoothContactParameters, radius: float, indentation, normal_velocity,
