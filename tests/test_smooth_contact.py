@@ -414,3 +414,27 @@ def test_python_refusals_in_one_line(build, message):
     with pytest.raises(st.errors.ModelError, match=message) as caught:
         build()
     assert "\n" not in str(caught.value)
+
+
+def test_derivatives_exist_everywhere_and_match_finite_differences():
+    """The point of the smoothing: the force is differentiable in (q, v) everywhere, at rest (no 0/0
+    in the slip direction), in contact and above the floor (where the derivative is small but not
+    zero, so a gradient-based solver sees the floor coming). CasADi's exact Jacobian equals central
+    differences (step 1e-7; their error is O(step^2) times the third derivative, and rounding
+    1e-16/step relative: 1e-5 relative covers both) at states in each regime."""
+    contacts = ball()
+    function = contacts.contact_function("ball")
+    q, v = casadi.SX.sym("q", 3), casadi.SX.sym("v", 3)
+    force = function(q, v)[0]
+    jacobian = casadi.Function("j", [q, v], [casadi.jacobian(force, casadi.vertcat(q, v)), force])
+    for height, velocity in ((-0.01, (0.0, 0.0, 0.0)), (-0.005, (0.3, -0.1, 2.0)), (0.02, (0.0, 0.0, 0.0)),
+                             (-0.002, (0.19, 0.05, 0.0))):
+        x = np.array([0.1, RADIUS + height, 0.2, *velocity])
+        exact = np.asarray(jacobian(x[:3], x[3:])[0])
+        assert np.all(np.isfinite(exact))
+        assert np.abs(exact[2, 1]) > 0  # d(normal force)/d(height): never flat
+        step = 1e-7
+        numeric = np.column_stack([
+            (np.asarray(function(*np.split(x + step * e, 2))[0]) - np.asarray(function(*np.split(x - step * e, 2))[0]))
+            .ravel() / (2 * step) for e in np.eye(6)])
+        assert np.abs(exact - numeric).max() <= 1e-5 * np.abs(exact).max()
