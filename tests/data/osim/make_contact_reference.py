@@ -98,8 +98,6 @@ def main() -> None:
             centre = sphere.getFrame().findStationLocationInGround(state, sphere.get_location())
             velocity = sphere.getFrame().findStationVelocityInGround(state, sphere.get_location())
             elements[name] = {"record": [record.get(i) for i in range(record.getSize())],
-                              "labels": [forces[name].getRecordLabels().get(i)
-                                         for i in range(forces[name].getRecordLabels().getSize())],
                               "sphere_centre": vec3(centre), "sphere_velocity": vec3(velocity)}
         udot = np.zeros(state.getNU())
         total_on = residual(udot)
@@ -115,8 +113,10 @@ def main() -> None:
             forces[name].setAppliesForce(state, True)
         states.append({"q": q, "u": u, "lowest": lowest, "depth": depth, "elements": elements,
                        "generalized_force": dict(zip(names, (total_off - total_on).tolist()))})
+    labels = {name: [forces[name].getRecordLabels().get(i) for i in range(forces[name].getRecordLabels().getSize())]
+              for name in contacts}  # the names of each element's record values
     data = {"model": EXAMPLE.name, "opensim": opensim.__version__, "coordinates": names, "contacts": contacts,
-            "states": states}
+            "record_labels": labels, "states": states}
     TARGET.write_text(json.dumps(data, indent=1) + "\n")
     print(f"{TARGET.name}: {len(states)} states, {len(contacts)} contacts", file=sys.stderr)
 
