@@ -438,3 +438,43 @@ def test_derivatives_exist_everywhere_and_match_finite_differences():
             (np.asarray(function(*np.split(x + step * e, 2))[0]) - np.asarray(function(*np.split(x - step * e, 2))[0]))
             .ravel() / (2 * step) for e in np.eye(6)])
         assert np.abs(exact - numeric).max() <= 1e-5 * np.abs(exact).max()
+
+
+def read_sto(path: pathlib.Path) -> dict[str, np.ndarray]:
+    """An OpenSim table (header ending at 'endheader', then tab-separated labels and rows) by column."""
+    lines = path.read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if line.strip() == "endheader") + 1
+    labels = lines[start].split("\t")
+    rows = np.array([[float(word) for word in line.split("\t")] for line in lines[start + 1:] if line.strip()])
+    return {label: rows[:, j] for j, label in enumerate(labels)}
+
+
+def test_ground_reaction_forces_at_the_reference_walk(gait):
+    """Moco's example2DWalking data: at its reference coordinates (half a gait cycle from the
+    predictive simulation of Falisse et al. 2019, which used this contact model), the feet's contact
+    forces reproduce its reference ground reaction forces. The speeds come from a cubic spline
+    through the 50 samples, not from the simulation itself, so the forces differ where they change
+    fastest (heel strike): measured RMS differences are 2.8 N (right) and 1.3 N (left) vertically,
+    tested below 1% of the body weight (6 N), with a correlation above 0.999; the horizontal force
+    is friction, which below the 0.2 m/s transition velocity is proportional to the slip speed and
+    so more sensitive to the estimated speeds (measured 37 N and 2 N RMS, tested below 10% of the
+    weight)."""
+    from scipy.interpolate import CubicSpline
+
+    data = DATA / "example2DWalking"
+    coordinates, reference = read_sto(data / "referenceCoordinates.sto"), read_sto(data / "referenceGRF.sto")
+    model = gait.model
+    time = coordinates["time"]
+    q, v = np.zeros((len(time), model.nq)), np.zeros((len(time), model.nv))
+    for label, values in coordinates.items():
+        if label != "time":
+            index = model.configuration_index(label.split("/")[-2])
+            spline = CubicSpline(time, values)
+            q[:, index], v[:, index] = spline(time), spline(time, 1)
+    weight = 62.0 * 9.80665
+    for side in ("r", "l"):
+        force = np.array([np.asarray(gait.body_force(f"calcn_{side}")(a, b)[0]).ravel() for a, b in zip(q, v)])
+        vertical, horizontal = reference[f"ground_force_{side}_vy"], reference[f"ground_force_{side}_vx"]
+        assert np.sqrt(np.mean((force[:, 1] - vertical) ** 2)) < 0.01 * weight
+        assert np.corrcoef(force[:, 1], vertical)[0, 1] > 0.999
+        assert np.sqrt(np.mean((force[:, 0] - horizontal) ** 2)) < 0.1 * weight
