@@ -401,3 +401,127 @@ def test_a_guess_from_a_solution_carries_states_and_controls(pendulum):
     assert guess.x.shape == (1, 21) and guess.u.shape == (1, 21)
     assert np.allclose(guess.x[0, 0::2], solution.state("motor/activation"), rtol=0, atol=1e-15)
     assert np.allclose(guess.u, EXCITATION, atol=1e-9)
+
+
+def test_state_periodicity_plain_and_mirrored(pendulum):
+    """StatePeriodicity makes each matching state end where it starts, or with `mirror` where its
+    left/right partner starts (found by the mirror map's name rules): the block's rows are
+    x_r(last) - x_l(first) and x_l(last) - x_r(first), checked at a random decision vector; a
+    state without a partner is its own."""
+    elements = [FirstOrderTorque(name, joint="pivot") for name in ("hip_r", "hip_l", "trunk")]
+    for mirror, partners in ((False, [0, 1, 2]), (True, [1, 0, 2])):
+        problem = st.Problem(model=pendulum, transcription=Trapezoidal(6), actuated=[], forces=elements,
+                             constraints=[st.constraints.StatePeriodicity(mirror=mirror)],
+                             objectives=[st.objectives.ControlSquared()])
+        nlp, nodes = problem.build(st.problem.linear_configuration_guess(problem, [0.0], [1.0], 1.0))
+        (block,) = [b for b in nlp.blocks if b.module == "state_periodicity"]
+        decision = np.random.default_rng(2).uniform(-1, 1, nlp.x.shape[0])
+        g, x = (np.array(value) for value in casadi.Function("g", [nlp.x], [nlp.g, nodes.x])(decision))
+        assert np.allclose(g[block.start:block.start + block.rows, 0], x[:, -1] - x[partners, 0], rtol=0, atol=1e-15)
+
+
+def test_multiphase_results_concatenate_the_phases_states():
+    """A multiphase results folder stacks the phases' element states and controls like q (phases
+    with the same names), and leaves them out when the phases' names differ."""
+    from spacetime.io.metadata import element_columns, phase_element_columns
+
+    class Phase:
+        def __init__(self, n, names):
+            self.t = np.arange(n, dtype=float)
+            self.states = {name: np.full(n, i + 1.0) for i, name in enumerate(names)}
+            self.controls = {"c": np.zeros(n)}
+            self.element_tau = np.zeros((n, 1))
+
+    stacked = phase_element_columns([Phase(3, ["a", "b"]), Phase(2, ["a", "b"])])
+    assert stacked["x"].shape == (5, 2) and stacked["state_names"] == ["a", "b"]
+    assert np.array_equal(stacked["x"][:, 1], np.full(5, 2.0))
+    assert phase_element_columns([Phase(3, ["a"]), Phase(2, ["b"])]) == {}
+    assert element_columns(Phase(2, ["a"]))["u"].shape == (2, 1)
+
+
+@pytest.mark.parametrize("scheme", [Trapezoidal, HermiteSimpson, MultipleShooting],
+                         ids=["trapezoidal", "hermite-simpson", "multiple-shooting"])
+def test_activation_on_an_uneven_mesh_follows_each_interval_s_own_step(pendulum, scheme):
+    """On an uneven mesh each interval of length h_k advances the activation by its own factor:
+    a_k+1 - e = (a_k - e) r(h_k / T), the product over the intervals in closed form (to IPOPT's
+    tolerance, 1e-7), so the element states use the mesh's interval lengths, not the mean dt."""
+    mesh = tuple(float(x) for x in np.linspace(0.0, 1.0, 13) ** 1.5)
+    solution = driven_release(pendulum, scheme(13, mesh=mesh))
+    assert solution.success
+    activation = solution.state("motor/activation")
+    on_mesh = activation[0::2] if scheme is HermiteSimpson else activation
+    factors = STEP_FACTORS[scheme.name](np.diff(mesh) / TIME_CONSTANT)
+    expected = EXCITATION * (1 - np.concatenate([[1.0], np.cumprod(factors)]))
+    assert np.abs(on_mesh - expected).max() < 1e-7
+
+
+ROD = """<robot name="rod"><link name="rod"><inertial><origin xyz="0 0 0.5"/><mass value="1"/>
+<inertia ixx="0.08" iyy="0.08" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="foot"/><joint name="foot_mount" type="fixed"><parent link="rod"/><child link="foot"/>
+<origin xyz="0 0 0"/></joint></robot>"""
+
+
+@dataclasses.dataclass(frozen=True)
+class TiltSpring(ForceElement):
+    """A torsional spring on a planar base's rotation (tau = -k q_ry), written outside the package:
+    an element need not act on a one-DoF joint."""
+
+    stiffness: float = 0.0
+
+    def dynamics(self, model):
+        q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
+        tau = casadi.vertcat(0, 0, -self.stiffness * q[2])
+        return casadi.Function("tilt_spring", [q, v, casadi.SX.sym("x", 0), casadi.SX.sym("u", 0)],
+                               [casadi.SX(0, 1), tau])
+
+
+def test_an_element_beside_a_contact_holds_a_tilted_rod_in_equilibrium():
+    """Newton's laws with both: a 1 m rod (1 kg, centre of mass 0.5 m up) standing on its foot
+    (a contact), tilted by 0.3 rad, no motors, held by a torsional spring element whose stiffness
+    balances gravity's moment about the foot, k theta = m g l_c sin(theta) (closed form). Left at
+    rest it stays there (to IPOPT's tolerance, 1e-8 rad) and the ground carries its weight, f_z =
+    m g, with no friction force; with half that stiffness it falls."""
+    model = st.Model.from_urdf(ROD, root="planar-xz")
+    tilt, g = 0.3, 9.81
+    stiffness = 1.0 * g * 0.5 * math.sin(tilt) / tilt
+
+    def solve(k):
+        problem = st.Problem(model=model, transcription=Trapezoidal(8), contacts=[st.Contact("foot", mu=1.0)],
+                             forces=[TiltSpring("spring", stiffness=k)], objectives=[st.objectives.TorqueSquared()],
+                             constraints=[st.constraints.FixedState("initial", q=[0.0, 0.0, tilt], v=[0.0, 0.0, 0.0]),
+                                          st.constraints.Duration(0.5, 0.5)])
+        guess = st.Guess(q=np.repeat(np.array([[0.0], [0.0], [tilt]]), 8, axis=1), dt=0.5 / 7)
+        return st.solve(problem, guess, progress=False, check_discretisation=False)
+
+    held = solve(stiffness)
+    assert held.success
+    assert np.abs(held.q[:, 2] - tilt).max() < 1e-8
+    np.testing.assert_allclose(held.forces["foot"], np.tile([0.0, g], (8, 1)), atol=1e-7)
+    np.testing.assert_allclose(held.element_tau[:, 2], -stiffness * tilt, atol=1e-8)
+    falling = solve(stiffness / 2)
+    assert falling.success and falling.q[-1, 2] > tilt + 0.01
+
+
+def test_element_states_carry_over_multiphase_transitions(pendulum):
+    """The driven release cut into two phases of 0.5 s joined by the identity: the activation
+    carries over the transition by name, so over both phases it is the trapezoidal rule's one
+    discrete solution e (1 - r^k) (to IPOPT's tolerance); without the carry-over the second
+    phase's initial activation would be free."""
+    def half(name):
+        problem = st.Problem(model=pendulum, transcription=Trapezoidal(11), actuated=[], forces=[motor()], name=name,
+                             constraints=[st.constraints.Duration(0.5, 0.5),
+                                          st.constraints.ControlBounds(".*", EXCITATION, EXCITATION)]
+                             + ([st.constraints.StateBounds(".*", 0.0, 0.0, node="initial"),
+                                 st.constraints.FixedState("initial", q=[0.0], v=[0.0])] if name == "first" else []),
+                             objectives=[st.objectives.ControlSquared()])
+        return problem, st.problem.linear_configuration_guess(problem, [0.0], [0.3], 0.5)
+
+    (first, g1), (second, g2) = half("first"), half("second")
+    motion = st.MultiphaseProblem([st.Phase(first, transition="identity"), st.Phase(second, transition="identity")])
+    nlp, _, _ = motion.build([g1, g2])
+    assert [b.module for b in nlp.blocks if b.module.startswith("transition states")] == ["transition states(first -> second)"]
+    solution = st.solvers.solve_multiphase(motion, [g1, g2], progress=False)
+    assert solution.success
+    activation = np.concatenate([solution.phases[0].state("motor/activation"), solution.phases[1].state("motor/activation")[1:]])
+    r = STEP_FACTORS["trapezoidal"](0.05 / TIME_CONSTANT)
+    assert np.abs(activation - EXCITATION * (1 - r ** np.arange(21))).max() < 1e-7

@@ -4,9 +4,12 @@ every built-in transcription integrates their states. Built-ins: `FirstOrderTorq
 with activation dynamics), `JointSpring` (a passive spring-damper), `SmoothContacts` (OpenSim's smooth
 sphere-floor contacts)."""
 
-from spacetime.problem.forces.base import ForceElement, force_dynamics
-from spacetime.problem.forces.first_order_torque import FirstOrderTorque
-from spacetime.problem.forces.joint_spring import JointSpring
-from spacetime.problem.forces.smooth_contact import SmoothContacts
+from spacetime._lazy import lazy_exports
 
-__all__ = ["FirstOrderTorque", "ForceElement", "JointSpring", "SmoothContacts", "force_dynamics"]
+_PUBLIC = {
+    "spacetime.problem.forces.base": ("ForceElement", "force_dynamics", "middle"),
+    "spacetime.problem.forces.first_order_torque": ("FirstOrderTorque",),
+    "spacetime.problem.forces.joint_spring": ("JointSpring",),
+    "spacetime.problem.forces.smooth_contact": ("SmoothContacts",),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
