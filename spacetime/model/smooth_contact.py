@@ -25,7 +25,8 @@ generalized forces on the model, J^T w summed over both bodies (J the frame Jaco
 axes at each frame's origin, w the wrench there), so that M a + h = tau + generalized_force.
 
 `SmoothContactSet.from_osim(path)` reads an OpenSim model's contacts; on any other model (URDF),
-give `SmoothContact`s of `ContactSphere`s and a `ContactHalfSpace` (`ContactHalfSpace.floor()`).
+give `SmoothContact` objects, each a `ContactSphere` against a `ContactHalfSpace`
+(`ContactHalfSpace.floor()`).
 """
 
 from __future__ import annotations

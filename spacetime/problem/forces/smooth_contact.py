@@ -21,7 +21,7 @@ from spacetime.problem.forces.base import ForceElement
 
 @dataclass(frozen=True)
 class SmoothContacts(ForceElement):
-    """Spheres on the model's frames against half-spaces (`SmoothContact`s), or those of an OpenSim
+    """Spheres on the model's frames against half-spaces (`SmoothContact` objects), or those of an OpenSim
     file (`SmoothContacts.from_osim(path)`). Quantities: "<contact>/force" (3, on the sphere's body,
     world axes), "<contact>/point" (3), "<contact>/indentation" (m, positive in contact), and per body
     carrying spheres "<body>/ground_reaction_force" (3), "<body>/ground_reaction_moment" (3, about the
