@@ -1,7 +1,8 @@
 """Force elements: forces on the generalized coordinates from the state, with states and controls
 of their own (`ForceElement`, base.py); `Problem(forces=[...])` adds them to Newton's laws and
 every built-in transcription integrates their states. Built-ins: `FirstOrderTorque` (a motor
-with activation dynamics), `JointSpring` (a passive spring-damper)."""
+with activation dynamics), `JointSpring` (a passive spring-damper), `SmoothContacts` (OpenSim's smooth
+sphere-floor contacts)."""
 
 from spacetime._lazy import lazy_exports
 
@@ -9,5 +10,6 @@ _PUBLIC = {
     "spacetime.problem.forces.base": ("ForceElement", "force_dynamics", "middle"),
     "spacetime.problem.forces.first_order_torque": ("FirstOrderTorque",),
     "spacetime.problem.forces.joint_spring": ("JointSpring",),
+    "spacetime.problem.forces.smooth_contact": ("SmoothContacts",),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
