@@ -218,7 +218,8 @@ def test_ranges_defaults_and_flags_read_as_given():
 
 def test_example_walking_model_reads_whole(caplog):
     """2D_gait.osim: ten coordinates with the file's ranges, 62 kg in all (the sum of its bodies' masses),
-    OpenSim's gravity, its muscles, actuator and contacts skipped in one logged line, nothing unsupported."""
+    OpenSim's gravity, its 18 muscles read (tests/test_muscles.py checks them), its actuator and contacts
+    skipped in one logged line, nothing unsupported."""
     with caplog.at_level(logging.INFO, logger="spacetime.model.osim"):
         model = st.Model.from_osim(GAIT)
     assert model.nq == model.nv == 10
@@ -230,7 +231,8 @@ def test_example_walking_model_reads_whole(caplog):
     assert pin.computeTotalMass(model.pinocchio) == pytest.approx(62.0, rel=1e-12)
     assert list(model.gravity) == [0.0, -9.80665, 0.0]
     skipped = [r.getMessage() for r in caplog.records if "not read" in r.getMessage()]
-    assert len(skipped) == 1 and "18 DeGrooteFregly2016Muscle" in skipped[0] and "1 CoordinateActuator" in skipped[0]
+    assert len(skipped) == 1 and "DeGrooteFregly2016Muscle" not in skipped[0] and "1 CoordinateActuator" in skipped[0]
+    assert len(model.muscles) == 18
     assert unsupported_elements(GAIT) == []
 
 

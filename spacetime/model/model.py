@@ -98,6 +98,8 @@ class Model:
         self.urdf = urdf  # the URDF text, when the model came from one (views draw its geometry)
         self.package_dirs = tuple(package_dirs)
         self._cache: dict[tuple, CheckedFunction] = {}
+        # the muscles of a model read from an .osim file (spacetime.model.muscles.MuscleSet), else None
+        self.muscles = None
         # Pinocchio's data holds nv x nv x nv tensors and building a symbolic function costs more:
         # a chain of hundreds of links exhausts memory. Refused before either is allocated.
         model_memory_check(source, self.nv)
@@ -155,10 +157,16 @@ class Model:
         """Load an OpenSim 4 model file (.osim): bodies, joints, coordinates and gravity, without the
         opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
         is a one-degree-of-freedom joint of its name; its range is the position limit and its default
-        value is `pinocchio.referenceConfigurations["default"]`."""
+        value is `pinocchio.referenceConfigurations["default"]`. Its DeGrooteFregly2016Muscles are
+        `model.muscles`, a `spacetime.model.muscles.MuscleSet` (empty when the file has none)."""
+        from spacetime.model.muscles.muscle_set import MuscleSet
         from spacetime.model.osim import read_osim
 
-        return cls(read_osim(path).pinocchio, source=str(path))
+        osim = read_osim(path)
+        model = cls(osim.pinocchio, source=str(path))
+        indices = {c.name: model.configuration_index(c.name) for c in osim.coordinates}
+        model.muscles = MuscleSet(model, osim.muscles, indices, source=str(path))
+        return model
 
     @classmethod
     def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:

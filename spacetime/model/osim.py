@@ -25,9 +25,18 @@ the configurations agree, the velocities differ by the angles' kinematic map (qd
 What is refused, in one line naming the element, its name, its path and its line in the file:
 spline-coupled or otherwise nonlinear CustomJoint axes, a coordinate driving more than one axis,
 constraints (ConstraintSet entries), wrapping surfaces, unknown joint types and frames, OpenSim 3
-files. Muscles, actuators and other forces (ForceSet and the model's components), markers,
-contact geometry, controllers and probes are not read yet: they are skipped with one logging.info
-line that lists them.
+files.
+
+Muscles: each DeGrooteFregly2016Muscle of the ForceSet or the model's components is read
+(`OsimModel.muscles`, `spacetime.model.muscles`): its parameters and its GeometryPath of PathPoint,
+ConditionalPathPoint and MovingPathPoint (locations as Constant, LinearFunction, SimmSpline,
+NaturalCubicSpline, PiecewiseLinearFunction or MultiplierFunction of them). Refused, naming the
+file, muscle and element: wrapping on its path (a PathWrap), a path of another kind than
+GeometryPath, another kind of path point or function, a path point on an unknown body, a
+coordinate unknown to a ConditionalPathPoint or MovingPathPoint, a malformed spline. Other muscle
+types (Thelen2003Muscle, Millard2012EquilibriumMuscle, ...), path springs, actuators and other
+forces, markers, contact geometry, controllers and probes are not read yet: they are skipped with
+one logging.info line that lists them.
 """
 
 from __future__ import annotations
@@ -44,6 +53,10 @@ import numpy as np
 import pinocchio as pin
 
 from spacetime.errors import ModelError
+from spacetime.model.muscles import functions as osim_functions
+from spacetime.model.muscles.definition import MuscleDefinition
+from spacetime.model.muscles.degroote import DeGrooteFregly2016Muscle
+from spacetime.model.muscles.paths import ConditionalPathPoint, MovingPathPoint, MusclePath, PathPoint
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +64,14 @@ OPENSIM_GRAVITY = (0.0, -9.80665, 0.0)  # OpenSim's default when a model gives n
 JOINT_TYPES = ("PinJoint", "SliderJoint", "PlanarJoint", "BallJoint", "FreeJoint", "WeldJoint", "CustomJoint")
 # Parts of a model that are read later or not at all; skipped, and said so.
 _SKIPPED_SETS = ("ForceSet", "MarkerSet", "ContactGeometrySet", "ControllerSet", "ProbeSet", "components")
+MUSCLE_TYPES = ("DeGrooteFregly2016Muscle",)
+# DeGrooteFregly2016Muscle's properties that are numbers and flags, with their kinds
+_MUSCLE_NUMBERS = ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length", "pennation_angle_at_optimal",
+                   "max_contraction_velocity", "activation_time_constant", "deactivation_time_constant",
+                   "activation_dynamics_smoothing", "default_activation", "default_normalized_tendon_force",
+                   "active_force_width_scale", "fiber_damping", "passive_fiber_strain_at_one_norm_force",
+                   "tendon_strain_at_one_norm_force", "min_control", "max_control")
+_MUSCLE_FLAGS = ("ignore_passive_fiber_force", "ignore_tendon_compliance", "ignore_activation_dynamics")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +102,7 @@ class OsimModel:
     source: str
     coordinates: tuple[OsimCoordinate, ...]
     skipped: tuple[str, ...]
+    muscles: tuple[MuscleDefinition, ...] = ()
 
     def coordinate(self, name: str) -> OsimCoordinate:
         """The coordinate named `name`, or ModelError listing them."""
@@ -224,9 +246,10 @@ class _Reader:
         joints = [element for element in self.objects(model, "JointSet")]
         pinocchio_model, coordinates = self.build(model, bodies, joints)
         pinocchio_model.gravity = pin.Motion(np.array(gravity), np.zeros(3))
+        muscles = self.muscles(model, set(bodies), coordinates)
         if self.problems:
             raise ModelError("\n".join(self.problems))
-        return OsimModel(pinocchio_model, self.source, coordinates, skipped)
+        return OsimModel(pinocchio_model, self.source, coordinates, skipped, muscles)
 
     def objects(self, model: ElementTree.Element, set_tag: str) -> list[ElementTree.Element]:
         found = model.find(set_tag)
@@ -239,10 +262,11 @@ class _Reader:
         for tag in _SKIPPED_SETS:
             elements = list(model.find(tag)) if tag == "components" and model.find(tag) is not None \
                 else self.objects(model, tag)
-            entries += [f"{element.tag} '{element.get('name', '')}'" for element in elements]
+            entries += [f"{element.tag} '{element.get('name', '')}'" for element in elements
+                        if not (element.tag in MUSCLE_TYPES and _applies_force(element))]
         if entries:
             kinds = Counter(entry.split(" ", 1)[0] for entry in entries)
-            log.info("%s: not read (muscles, forces and contacts come in later items): %s", self.source,
+            log.info("%s: not read (other muscles, forces and contacts come in later items): %s", self.source,
                      ", ".join(f"{count} {kind}" for kind, count in kinds.items()))
         return tuple(entries)
 
@@ -497,6 +521,166 @@ class _Reader:
                               motion="rotational" if axis.kind == "R" else "translational",
                               default=default, range=(lower, upper), clamped=_flag(element, "clamped"),
                               locked=_flag(element, "locked"), index=-1)
+
+    # --- muscles --------------------------------------------------------------------------------
+    def muscles(self, model: ElementTree.Element, bodies: set[str],
+                coordinates: tuple[OsimCoordinate, ...]) -> tuple[MuscleDefinition, ...]:
+        """The DeGrooteFregly2016Muscles of the ForceSet and of the model's components."""
+        components = model.find("components")
+        elements = self.objects(model, "ForceSet") + ([] if components is None else list(components))
+        ranges = {c.name: c.range for c in coordinates}
+        read = []
+        for element in elements:
+            if element.tag not in MUSCLE_TYPES or not _applies_force(element):
+                continue
+            muscle = self.muscle(element, bodies, ranges)
+            if muscle is not None:
+                read.append(muscle)
+        names = Counter(m.name for m in read)
+        for name, count in names.items():
+            if count > 1 or not name:
+                self.fail(model, f"{count} muscles are named '{name}': each muscle needs a name of its own")
+        return tuple(read)
+
+    def muscle(self, element: ElementTree.Element, bodies: set[str],
+               ranges: dict[str, tuple[float, float]]) -> MuscleDefinition | None:
+        name = element.get("name", "")
+        owner = f"{element.tag} '{name}'"
+        values: dict[str, object] = {}
+        for key in _MUSCLE_NUMBERS:
+            if element.find(key) is not None:
+                values[key] = _numbers(self.document, element, key, 1, None, owner)[0]
+        for key in _MUSCLE_FLAGS:
+            child = element.find(key)
+            if child is not None:
+                word = (child.text or "").strip().lower()
+                if word not in ("true", "false"):
+                    self.fail(child, f"{owner} <{key}> must be true or false, got '{word}'")
+                values[key] = word == "true"
+        mode = (element.findtext("tendon_compliance_dynamics_mode") or "explicit").strip()
+        if mode not in ("explicit", "implicit"):
+            self.fail(element.find("tendon_compliance_dynamics_mode"), f"{owner} tendon_compliance_dynamics_mode "
+                      f"'{mode}' is not one of explicit, implicit")
+        parameters = DeGrooteFregly2016Muscle(name=name, **values)
+        self.check_muscle(element, owner, parameters)
+        paths = [child for child in element if child.tag.endswith("GeometryPath") or child.tag.endswith("Path")]
+        if not paths:
+            self.fail(element, f"{owner} has no <GeometryPath>")
+        path = paths[0]
+        if path.tag != "GeometryPath":
+            self.refuse(path, f"{path.tag} of {owner} is not supported (only GeometryPath)")
+            return None
+        for wrap in self.objects(path, "PathWrapSet"):
+            self.refuse(wrap, f"{wrap.tag} '{wrap.get('name', '')}' on the path of {owner} is not supported "
+                        "(no wrapping yet)")
+        points = [self.path_point(point, owner, bodies, ranges) for point in self.objects(path, "PathPointSet")]
+        points = [point for point in points if point is not None]
+        if len(points) < 2 and not self.problems:
+            self.fail(path, f"{owner} has {len(points)} path point{'s' * (len(points) != 1)}; a path needs two or more")
+        return MuscleDefinition(name, parameters, MusclePath(tuple(points)))
+
+    def check_muscle(self, element: ElementTree.Element, owner: str, p: DeGrooteFregly2016Muscle) -> None:
+        """OpenSim's bounds on the parameters (DeGrooteFregly2016Muscle::extendFinalizeFromProperties)."""
+        positive = ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length", "max_contraction_velocity",
+                    "activation_time_constant", "deactivation_time_constant", "activation_dynamics_smoothing",
+                    "default_activation", "passive_fiber_strain_at_one_norm_force", "tendon_strain_at_one_norm_force")
+        for key in positive:
+            if not getattr(p, key) > 0:
+                self.fail(element, f"{owner} {key} must be greater than zero, got {getattr(p, key)}")
+        checks = (("fiber_damping", p.fiber_damping >= 0, "at least zero"),
+                  ("active_force_width_scale", p.active_force_width_scale >= 1, "at least one"),
+                  ("pennation_angle_at_optimal", 0 <= p.pennation_angle_at_optimal < math.pi / 2, "in [0, pi/2)"),
+                  ("default_normalized_tendon_force", 0 <= p.default_normalized_tendon_force <= 5, "in [0, 5]"),
+                  ("max_control", p.max_control >= p.min_control, "at least min_control"))
+        for key, ok, accepted in checks:
+            if not ok:
+                self.fail(element, f"{owner} {key} must be {accepted}, got {getattr(p, key)}")
+
+    def path_point(self, element: ElementTree.Element, owner: str, bodies: set[str],
+                   ranges: dict[str, tuple[float, float]]):
+        name = element.get("name", "")
+        where = f"{element.tag} '{name}' of {owner}"
+        if element.tag not in ("PathPoint", "ConditionalPathPoint", "MovingPathPoint"):
+            self.refuse(element, f"{where} is not supported (PathPoint, ConditionalPathPoint, MovingPathPoint)")
+            return None
+        frame = (element.findtext("socket_parent_frame") or "").strip()
+        body = frame.rstrip("/").split("/")[-1]
+        if body not in bodies and body != "ground":
+            self.fail(element, f"{where}: socket_parent_frame '{frame}' is not a body of the model "
+                      f"(bodies: ground, {', '.join(sorted(bodies))})")
+
+        def coordinate(tag: str) -> str:
+            text = (element.findtext(tag) or "").strip()
+            coordinate_name = text.rstrip("/").split("/")[-1]
+            if coordinate_name not in ranges:
+                self.fail(element.find(tag) if element.find(tag) is not None else element,
+                          f"{where}: {tag} '{text}' is not a coordinate of the model "
+                          f"(coordinates: {', '.join(ranges)})")
+            return coordinate_name
+
+        if element.tag == "MovingPathPoint":
+            functions, names = [], []
+            for axis in "xyz":
+                location = element.find(f"{axis}_location")
+                socket = (element.findtext(f"socket_{axis}_coordinate") or "").strip()
+                names.append(coordinate(f"socket_{axis}_coordinate") if socket else None)
+                if location is None:
+                    functions.append(osim_functions.Constant(0.0))  # OpenSim's default
+                    continue
+                children = list(location)
+                if len(children) != 1:
+                    self.fail(location, f"{where} <{axis}_location> must hold one function, got {len(children)}")
+                functions.append(self.location_function(children[0], f"{where} {axis}_location"))
+            used = {n for n in names if n is not None}
+            if len(used) > 1:
+                self.fail(element, f"{where}: x, y and z locations depend on different coordinates "
+                          f"({', '.join(sorted(used))}); OpenSim requires one coordinate")
+            return MovingPathPoint(name, body, tuple(functions), tuple(names),
+                                   tuple(None if n is None else ranges[n] for n in names))
+        location = _numbers(self.document, element, "location", 3, (0.0, 0.0, 0.0), where)
+        if element.tag == "ConditionalPathPoint":
+            low, high = _numbers(self.document, element, "range", 2, (0.0, 0.0), where)
+            if low > high:
+                self.fail(element.find("range"), f"{where} range {low} {high} has its lower end above its upper end")
+            return ConditionalPathPoint(name, body, location, coordinate("socket_coordinate"), (low, high))
+        return PathPoint(name, body, location)
+
+    def location_function(self, element: ElementTree.Element, where: str):
+        """A MovingPathPoint's function of its coordinate, as `spacetime.model.muscles.functions` reads it."""
+        tag = element.tag
+        owner = f"{where} {tag}"
+        if tag == "Constant":
+            return osim_functions.Constant(_numbers(self.document, element, "value", 1, (0.0,), owner)[0])
+        if tag == "LinearFunction":
+            slope, intercept = _numbers(self.document, element, "coefficients", 2, (1.0, 0.0), owner)
+            return osim_functions.LinearFunction(slope, intercept)
+        if tag == "MultiplierFunction":
+            wrapper = element.find("function")
+            inner = [child for child in (element if wrapper is None else wrapper) if child.tag != "scale"]
+            if len(inner) != 1:
+                self.fail(element, f"{owner} must hold one function, got {len(inner)}")
+            scale = _numbers(self.document, element, "scale", 1, (1.0,), owner)[0]
+            return osim_functions.MultiplierFunction(self.location_function(inner[0], where), scale)
+        if tag in ("SimmSpline", "NaturalCubicSpline", "PiecewiseLinearFunction"):
+            knots = []
+            for axis in ("x", "y"):
+                child = element.find(axis)
+                try:
+                    knots.append(tuple(float(word) for word in (child.text or "").split()) if child is not None else ())
+                except ValueError:
+                    self.fail(child, f"{owner} <{axis}> must be numbers, got '{(child.text or '').strip()}'")
+            kind = osim_functions.PiecewiseLinearFunction if tag == "PiecewiseLinearFunction" \
+                else osim_functions.SimmSpline
+            try:
+                return kind(*knots)
+            except ValueError as exc:
+                self.fail(element, f"{owner} is malformed: {exc}")
+        self.fail(element, f"{owner} is not supported (functions: {', '.join(osim_functions.FUNCTION_TYPES)})")
+
+
+def _applies_force(element: ElementTree.Element) -> bool:
+    """A Force's appliesForce flag (true unless the file says false)."""
+    return (element.findtext("appliesForce") or "true").strip().lower() != "false"
 
 
 def _depth_first(parsed: list[tuple]) -> list[tuple]:
