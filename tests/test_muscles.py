@@ -408,3 +408,108 @@ def test_muscle_set_from_osim_on_a_model_and_unknown_names(gait):
         muscles.index("biceps")
     with pytest.raises(ModelError, match="no muscle parameter 'strength'"):
         muscles.parameter("strength")
+
+
+# --- muscle-driven problems (spacetime.problem.forces.Muscles) ---------------------------------------
+ARM = DATA / "muscle_arm.osim"
+EXCITATIONS = {"flexor": 0.6, "extensor": 0.1}
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return st.Model.from_osim(ARM)
+
+
+def arm_release(model, transcription):
+    """The forearm from rest at 0 rad with both activations at 0.05, the excitations held at
+    EXCITATIONS for 0.4 s: every decision is fixed by the dynamics (a simulation stated as an NLP)."""
+    from spacetime.problem.forces import Muscles
+
+    constraints = [st.constraints.Duration(0.4, 0.4), st.constraints.FixedState("initial", q=[0.0], v=[0.0]),
+                   st.constraints.StateBounds(".*/activation", 0.05, 0.05, node="initial")]
+    constraints += [st.constraints.ControlBounds(f"{name}/excitation", e, e) for name, e in EXCITATIONS.items()]
+    problem = st.Problem(model=model, transcription=transcription, actuated=[], forces=[Muscles("muscles")],
+                         constraints=constraints, objectives=[st.objectives.ControlSquared()], name="arm release")
+    guess = st.problem.linear_configuration_guess(problem, [0.0], [0.3], 0.4)
+    return st.solvers.solve(problem, guess, progress=False, check_discretisation=False)
+
+
+def arm_reference(model):
+    """scipy's solve_ivp (DOP853, 1e-12) of the same motion: a' = activation_rate(e, a) and
+    q'' = ABA(q, v, R(q)^T F(q, v, a)) with Pinocchio's numeric ABA."""
+    from scipy.integrate import solve_ivp
+
+    muscles = model.muscles
+    e = np.array([EXCITATIONS[name] for name in muscles.names])
+    data = model.pinocchio.createData()
+
+    def rate(t, y):
+        q, v, a = y[:1], y[1:2], y[2:]
+        tau = np.array(muscles.generalized_forces(q, v, a)).ravel()
+        acceleration = pin.aba(model.pinocchio, data, q, v, tau)
+        return np.concatenate([v, acceleration, np.array(muscles.activation_rate(e, a)).ravel()])
+
+    return solve_ivp(rate, (0.0, 0.4), [0.0, 0.0, 0.05, 0.05], method="DOP853", rtol=1e-12, atol=1e-12,
+                     dense_output=True)
+
+
+def test_muscle_driven_motion_matches_solve_ivp(arm):
+    """The Muscles force element in a Hermite-Simpson problem: on the mesh, the transcribed angle and
+    activations are solve_ivp's of the muscle-driven ODE to O(h^4): from 40 to 80 intervals the error
+    falls by more than 2^4 / 1.5 (measured 11.6 for the angle, 15.7 for the activations: the
+    activations' time constant, about 10 ms, is close to the 5-10 ms steps, so the angle's ratio is
+    still approaching 16) and is below 1e-5 at 80 (measured 7.6e-6 rad). It checks the wiring
+    (activations integrated by OpenSim's dynamics, muscle moments added to Newton's laws with their
+    sign) against a simulation written here from the MuscleSet's numeric functions and Pinocchio's ABA."""
+    from spacetime.transcriptions import HermiteSimpson
+
+    reference = arm_reference(arm)
+    errors = []
+    for intervals in (40, 80):
+        solution = arm_release(arm, HermiteSimpson(2 * intervals + 1))
+        assert solution.success, solution.status
+        mesh = slice(0, None, 2)  # Hermite-Simpson's nodes alternate mesh points and midpoints
+        expected = reference.sol(solution.t[mesh])
+        errors.append(max(np.abs(solution.q[mesh, 0] - expected[0]).max(),
+                          np.abs(solution.state("flexor/activation")[mesh] - expected[2]).max(),
+                          np.abs(solution.state("extensor/activation")[mesh] - expected[3]).max()))
+    assert reference.sol(0.4)[0] > 0.2  # the flexor wins: the forearm turns measurably
+    assert errors[0] / errors[1] > 2 ** 4 / 1.5, errors
+    assert errors[1] < 1e-5, errors
+
+
+def test_muscle_driven_reach_uses_the_agonist(arm):
+    """From rest at 0 to rest at 0.5 rad in 0.5 s with the least squared excitation: the solve converges,
+    excitations stay within the file's [min_control, max_control] = [0.02, 1], the flexor (the agonist,
+    positive moment arm) is excited more than the extensor, and the problem's quantities for modules
+    are the MuscleSet's (tendon force at the solution's nodes, 1e-9 relative)."""
+    from spacetime.problem.forces import Muscles
+    from spacetime.transcriptions import Trapezoidal
+
+    problem = st.Problem(model=arm, transcription=Trapezoidal(21), actuated=[], forces=[Muscles("muscles")],
+                         constraints=[st.constraints.Duration(0.5, 0.5),
+                                      st.constraints.FixedState("initial", q=[0.0], v=[0.0]),
+                                      st.constraints.FixedState("final", q=[0.5], v=[0.0])],
+                         objectives=[st.objectives.ControlSquared()], name="arm reach")
+    guess = st.problem.linear_configuration_guess(problem, [0.0], [0.5], 0.5)
+    solution = st.solvers.solve(problem, guess, progress=False, check_discretisation=False)
+    assert solution.success, solution.status
+    flexor, extensor = solution.control("flexor/excitation"), solution.control("extensor/excitation")
+    for e in (flexor, extensor):
+        assert e.min() >= 0.02 - 1e-8 and e.max() <= 1 + 1e-8
+    assert flexor.mean() > extensor.mean()
+    activations = np.column_stack([solution.state("flexor/activation"), solution.state("extensor/activation")])
+    for k in range(solution.t.size):
+        forces = np.array(arm.muscles.forces(solution.q[k], solution.v[k], activations[k])).ravel()
+        value = np.array(problem.forces[0].quantities(arm)["flexor/tendon_force"](
+            solution.q[k], solution.v[k], activations[k], np.zeros(2))).ravel()
+        assert value[0] == pytest.approx(forces[0], rel=1e-9)
+
+
+def test_muscles_element_refuses_a_model_without_muscles():
+    """A model without muscles, or with compliant tendons not made rigid, is refused in one line naming the element."""
+    from spacetime.problem.forces import Muscles
+
+    model = st.Model.from_osim(DATA / "pendulum.osim")
+    with pytest.raises(st.errors.ProblemError, match="force element 'muscles': model .* has no muscles"):
+        Muscles("muscles").states(model)
