@@ -153,6 +153,28 @@ def test_conditional_point_switches_discretely_at_its_range(gait):
         assert through - skipping > 1e-4  # the two branches differ measurably
 
 
+def test_moving_point_is_clamped_to_its_coordinate_range(gait):
+    """A MovingPathPoint's location is its splines at the coordinate clamped to the coordinate's range
+    (OpenSim's MovingPathPoint::getLocation): with knee_angle_r 0.2 rad beyond its upper end 0.174533,
+    rect_fem_r's length is the distance to P3 placed by the tibia's pose at 0.374533 rad and the splines
+    at 0.174533 (1e-15 m from Pinocchio's numeric placements), not the splines' linear extrapolation."""
+    muscles = gait.muscles
+    i = muscles.index("rect_fem_r")
+    p1, _, p3 = muscles.definitions[i].path.points
+    knee = gait.configuration_index("knee_angle_r")
+    upper = gait.upper_position_limit[knee]
+    q = gait.pinocchio.referenceConfigurations["default"].copy()
+    q[knee] = upper + 0.2
+    data = gait.pinocchio.createData()
+    pin.framesForwardKinematics(gait.pinocchio, data, q)
+    clamped = [float(f(casadi.DM(upper))) for f in p3.functions]
+    extrapolated = [float(f(casadi.DM(upper + 0.2))) for f in p3.functions]
+    start = world_point(gait, data, p1.body, p1.location)
+    length = float(muscles.lengths(q)[i])
+    assert length == pytest.approx(np.linalg.norm(world_point(gait, data, p3.body, clamped) - start), abs=1e-15)
+    assert abs(length - np.linalg.norm(world_point(gait, data, p3.body, extrapolated) - start)) > 1e-4
+
+
 def random_states(model, rng, count):
     """Configurations uniform within the ranges, 0.02 rad away from every conditional switch (so that a
     central difference of step 1e-6 never straddles one), and velocities uniform in [-3, 3]."""
