@@ -96,6 +96,52 @@ def test_moment_arms_agree_with_opensim(gait):
         np.testing.assert_allclose(arms, reference, rtol=0, atol=1e-12)
 
 
+COMPLIANT_REFERENCE = json.loads((DATA / "2D_gait.compliant.reference.json").read_text())
+
+
+def test_compliant_tendons_agree_with_opensim(gait):
+    """With every tendon compliant (OpenSim's explicit mode) at 12 random states and normalised tendon
+    forces: tendon and fibre lengths, fibre velocity, pennation, multipliers, fibre and tendon forces and
+    dF~T/dt equal OpenSim's (explicit_tendon), and the implicit form's equilibrium residual at a given
+    dF~T/dt equals OpenSim's calcEquilibriumResidual (implicit_tendon), to 1e-9 relative (measured 5e-14).
+    Where OpenSim's explicit form overflows (sinh of a force-velocity multiplier far out of range, when a
+    f_L is small), ours gives the same infinity."""
+    muscles = gait.muscles
+    assert list(muscles.names) == COMPLIANT_REFERENCE["muscles"]
+    compared = 0
+    for entry in COMPLIANT_REFERENCE["states"]:
+        q, v = state_of(gait, entry)
+        a, force, derivative = (np.array([entry[key][m] for m in muscles.names])
+                                for key in ("activation", "normalized_tendon_force", "normalized_tendon_force_derivative"))
+        explicit = dict(zip(muscles.explicit_tendon.name_out(),
+                            (np.array(x).ravel() for x in muscles.explicit_tendon(q, v, a, force))))
+        implicit = dict(zip(muscles.implicit_tendon.name_out(),
+                            (np.array(x).ravel() for x in muscles.implicit_tendon(q, v, a, force, derivative))))
+        for key in entry["muscles"][muscles.names[0]]:
+            mine = implicit[key] if key == "equilibrium_residual" else explicit[key]
+            reference = np.array([entry["muscles"][m][key] for m in muscles.names])
+            finite = np.isfinite(reference)
+            np.testing.assert_array_equal(mine[~finite], reference[~finite])
+            assert relative_error(mine[finite], reference[finite], 1e-3).max() < 1e-9, key
+            compared += finite.sum()
+    assert compared > 2000
+
+
+def test_implicit_and_explicit_tendons_agree_without_damping():
+    """Without fibre damping the explicit form balances the tendon exactly, so the implicit form's
+    residual vanishes at the explicit form's dF~T/dt and gives back its fibre velocity (1e-12), and
+    a rigid tendon is the compliant one at the tendon slack length (F~T where l~T = 1 is zero)."""
+    muscle = DeGrooteFregly2016Muscle("m", max_isometric_force=800.0, optimal_fiber_length=0.09,
+                                      tendon_slack_length=0.3, pennation_angle_at_optimal=0.2)
+    value = lambda x: float(casadi.DM(x))  # noqa: E731
+    for lmt, vmt, a, force in ((0.39, 0.1, 0.5, 0.4), (0.4, -0.3, 0.8, 0.9), (0.38, 0.05, 0.2, 0.1)):
+        explicit = muscle.compliant_tendon(lmt, vmt, a, force)
+        implicit = muscle.compliant_tendon(lmt, vmt, a, force, explicit["normalized_tendon_force_rate"])
+        assert abs(value(implicit["equilibrium_residual"])) < 1e-12
+        assert value(implicit["fiber_velocity"]) == pytest.approx(value(explicit["fiber_velocity"]), rel=1e-12)
+    assert value(muscle.tendon_force_length_inverse(0.0)) == pytest.approx(1.0, abs=1e-15)
+
+
 def test_activation_rate_agrees_with_opensim(gait):
     """da/dt at the stored activations and excitations equals OpenSim's state derivative to 1e-12
     relative (a handful of operations; measured 4e-16)."""

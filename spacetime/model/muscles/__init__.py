@@ -4,7 +4,7 @@
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
-    "spacetime.model.muscles.muscle_set": ("MuscleSet", "QUANTITIES"),
+    "spacetime.model.muscles.muscle_set": ("MuscleSet", "QUANTITIES", "COMPLIANT_QUANTITIES"),
     "spacetime.model.muscles.degroote": ("DeGrooteFregly2016Muscle",),
     "spacetime.model.muscles.definition": ("MuscleDefinition",),
     "spacetime.model.muscles.paths": ("PathPoint", "ConditionalPathPoint", "MovingPathPoint", "MusclePath"),

@@ -22,6 +22,16 @@ Rigid tendon (ignore_tendon_compliance): l_T is the tendon slack length, the fib
 muscle-tendon lengthening velocity times cos(alpha), and the tendon force is
 (a f_L f_V + f_PE + damping v~) cos(alpha) F_max.
 
+Compliant tendon, with the normalised tendon force F~T as the state (De Groote et al.'s formulations
+1 and 3, as OpenSim and Moco): the tendon length is l_s times the inverse tendon curve at F~T, the
+fibre takes the rest of the muscle-tendon length, and the tendon force is F~T F_max. Explicit form
+(OpenSim's default mode): the force-velocity multiplier that balances the tendon,
+(F~T / cos(alpha) - f_PE) / (a f_L) (fibre damping left out of the balance, as in OpenSim), gives the
+fibre velocity through the inverse curve, and dF~T/dt is the tendon's normalised velocity times the
+tendon curve's slope. Implicit form (Moco's, for optimal control): dF~T/dt is a variable, it gives the
+tendon velocity and so the fibre velocity, and the equilibrium residual
+F~T - (a f_L f_V + f_PE + damping v~) cos(alpha) is constrained to zero.
+
 Activation dynamics as OpenSim's: da/dt = [(f + 1/2) / (tau_a (1/2 + 3a/2)) + (1/2 - f)(1/2 + 3a/2) / tau_d] (e - a)
 with f = tanh(b (e - a)) / 2, b the activation_dynamics_smoothing (0.1 by default, as in the paper;
 OpenSim recommends 10 for time constants closer to the nominal ones).
@@ -152,6 +162,59 @@ class DeGrooteFregly2016Muscle:
             "passive_fiber_elastic_force": passive_elastic, "passive_fiber_damping_force": damping,
             "fiber_force": fiber_force, "tendon_force": tendon_force,
             "normalized_tendon_force": tendon_force / F,
+        }
+
+    def tendon_force_multiplier_derivative(self, normalized_tendon_length):
+        c1, c2, _ = TENDON
+        k = self.tendon_stiffness_parameter
+        return c1 * k * casadi.exp(k * (normalized_tendon_length - c2))
+
+    # --- the whole muscle, compliant tendon -----------------------------------------------------
+    def compliant_tendon(self, muscle_tendon_length, lengthening_velocity, activation, normalized_tendon_force,
+                         normalized_tendon_force_derivative=None) -> dict:
+        """Every fibre and tendon quantity with a compliant tendon at normalised tendon force F~T: the
+        explicit form without `normalized_tendon_force_derivative` (then "normalized_tendon_force_rate"
+        is dF~T/dt), the implicit form with it (then "equilibrium_residual" is to be zero)."""
+        F, lts = self.max_isometric_force, self.tendon_slack_length
+        normalized_tendon_length = self.tendon_force_length_inverse(normalized_tendon_force)
+        tendon_length = lts * normalized_tendon_length
+        along_tendon = muscle_tendon_length - tendon_length
+        fiber_length = casadi.sqrt(along_tendon ** 2 + self.fiber_width ** 2)
+        normalized_length = fiber_length / self.optimal_fiber_length
+        cos_pennation = along_tendon / fiber_length
+        pennation = casadi.asin(self.fiber_width / fiber_length)
+        active_fl = self.active_force_length_multiplier(normalized_length)
+        passive = self.passive_force_multiplier(normalized_length)
+        slope = self.tendon_force_multiplier_derivative(normalized_tendon_length)
+        vmax = self.max_contraction_velocity_in_meters_per_second
+        if normalized_tendon_force_derivative is None:
+            fv = (normalized_tendon_force / cos_pennation - passive) / (activation * active_fl)
+            normalized_velocity = self.force_velocity_inverse(fv)
+            fiber_velocity = normalized_velocity * vmax
+            tendon_velocity = lengthening_velocity - fiber_velocity / cos_pennation
+            rate = tendon_velocity / lts * slope
+        else:
+            tendon_velocity = lts * (normalized_tendon_force_derivative / slope)
+            fiber_velocity = (lengthening_velocity - tendon_velocity) * cos_pennation
+            normalized_velocity = fiber_velocity / vmax
+            fv = self.force_velocity_multiplier(normalized_velocity)
+            rate = normalized_tendon_force_derivative
+        active_force = F * activation * active_fl * fv
+        passive_elastic = F * passive
+        damping = F * self.fiber_damping * normalized_velocity
+        fiber_force = active_force + passive_elastic + damping
+        return {
+            "muscle_tendon_length": muscle_tendon_length, "lengthening_velocity": lengthening_velocity,
+            "tendon_length": tendon_length, "fiber_length": fiber_length, "normalized_fiber_length": normalized_length,
+            "fiber_velocity": fiber_velocity, "normalized_fiber_velocity": normalized_velocity,
+            "pennation_angle": pennation, "cos_pennation_angle": cos_pennation,
+            "active_force_length_multiplier": active_fl, "passive_force_multiplier": passive,
+            "force_velocity_multiplier": fv, "active_fiber_force": active_force,
+            "passive_fiber_elastic_force": passive_elastic, "passive_fiber_damping_force": damping,
+            "fiber_force": fiber_force, "tendon_force": F * normalized_tendon_force,
+            "normalized_tendon_force": normalized_tendon_force + 0 * muscle_tendon_length,
+            "tendon_velocity": tendon_velocity, "normalized_tendon_force_rate": rate,
+            "equilibrium_residual": normalized_tendon_force - fiber_force * cos_pennation / F,
         }
 
     # --- activation ---------------------------------------------------------------------------

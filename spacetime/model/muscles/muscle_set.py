@@ -16,9 +16,17 @@ model's q (nq), v (nv) and one activation or excitation per muscle, in the order
   vector over the muscles, for goals and constraints (a spasticity limit on normalised fibre
   velocity, co-contraction from active fibre forces, ...).
 
-Tendons are rigid: a muscle whose file asks for a compliant tendon (ignore_tendon_compliance
-false) makes the force functions refuse with ModelError, until `with_rigid_tendons()` gives the
-set with every tendon rigid (what Moco's ModOpIgnoreTendonCompliance does to a model).
+The functions above take every tendon as rigid: a muscle whose file asks for a compliant tendon
+(ignore_tendon_compliance false) makes `forces`, `generalized_forces` and `quantities` refuse with
+ModelError, until `with_rigid_tendons()` gives the set with every tendon rigid (what Moco's
+ModOpIgnoreTendonCompliance does to a model). Compliant tendons, with the normalised tendon force
+F~T of each muscle as a state (whatever the file's flag), are two more functions, each giving
+`COMPLIANT_QUANTITIES` by name:
+
+- `explicit_tendon(q, v, activation, normalized_tendon_force)`: OpenSim's explicit form, whose
+  "normalized_tendon_force_rate" is dF~T/dt;
+- `implicit_tendon(q, v, activation, normalized_tendon_force, normalized_tendon_force_derivative)`:
+  Moco's implicit form, whose "equilibrium_residual" is to be constrained to zero.
 """
 
 from __future__ import annotations
@@ -42,6 +50,8 @@ QUANTITIES = ("muscle_tendon_length", "lengthening_velocity", "tendon_length", "
               "cos_pennation_angle", "active_force_length_multiplier", "passive_force_multiplier",
               "force_velocity_multiplier", "active_fiber_force", "passive_fiber_elastic_force",
               "passive_fiber_damping_force", "fiber_force", "tendon_force", "normalized_tendon_force")
+# with a compliant tendon, also the tendon's velocity, dF~T/dt and the implicit form's equilibrium residual
+COMPLIANT_QUANTITIES = QUANTITIES + ("tendon_velocity", "normalized_tendon_force_rate", "equilibrium_residual")
 
 
 class MuscleSet:
@@ -153,6 +163,17 @@ class MuscleSet:
         rates = [m.parameters.activation_rate(e[i], a[i]) for i, m in enumerate(self.definitions)]
         f["activation_rate"] = casadi.Function("activation_rate", [e, a], [casadi.vertcat(*rates)],
                                                ["excitation", "activation"], ["activation_rate"])
+        force, force_rate = casadi.SX.sym("normalized_tendon_force", n), casadi.SX.sym("normalized_tendon_force_derivative", n)
+        for name, rate in (("explicit_tendon", None), ("implicit_tendon", force_rate)):
+            values = [m.parameters.compliant_tendon(lengths[i], velocities[i], a[i], force[i],
+                                                    None if rate is None else rate[i])
+                      for i, m in enumerate(self.definitions)]
+            inputs = [q, v, a, force] + ([] if rate is None else [force_rate])
+            f[name] = casadi.Function(name, inputs, [casadi.vertcat(*[value[key] for value in values])
+                                                     for key in COMPLIANT_QUANTITIES],
+                                      ["q", "v", "activation", "normalized_tendon_force"]
+                                      + ([] if rate is None else ["normalized_tendon_force_derivative"]),
+                                      list(COMPLIANT_QUANTITIES), {"allow_duplicate_io_names": True})
         compliant = [m.name for m in self.definitions if not m.parameters.ignore_tendon_compliance]
         if compliant:
             self._compliant = compliant
@@ -204,6 +225,18 @@ class MuscleSet:
     def generalized_forces(self) -> casadi.Function:
         """(q, v, activation) -> the muscles' generalized forces (nv): moment_arms^T forces."""
         return self._force_function("generalized_forces")
+
+    @property
+    def explicit_tendon(self) -> casadi.Function:
+        """(q, v, activation, normalized_tendon_force) -> COMPLIANT_QUANTITIES, every tendon compliant,
+        OpenSim's explicit form ("normalized_tendon_force_rate" is dF~T/dt)."""
+        return self._built("explicit_tendon")
+
+    @property
+    def implicit_tendon(self) -> casadi.Function:
+        """(q, v, activation, normalized_tendon_force, normalized_tendon_force_derivative) ->
+        COMPLIANT_QUANTITIES, every tendon compliant, Moco's implicit form ("equilibrium_residual")."""
+        return self._built("implicit_tendon")
 
     @property
     def quantities(self) -> casadi.Function:

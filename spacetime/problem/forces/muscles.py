@@ -13,7 +13,12 @@ multipliers, active and passive fibre forces, tendon force, ...): a spasticity l
 "<muscle>/normalized_fiber_velocity", a co-contraction measure reads "<muscle>/active_fiber_force".
 
 Tendons are rigid; `ignore_tendon_compliance=True` makes every tendon rigid for a file that asks
-for compliant ones (Moco's ModOpIgnoreTendonCompliance); otherwise such a file is refused.
+for compliant ones (Moco's ModOpIgnoreTendonCompliance, as Moco's 2-D walking example does);
+otherwise such a file is refused. The MuscleSet has compliant tendons in both forms
+(`explicit_tendon`, `implicit_tendon`), but this element does not use them yet: the explicit form
+is ill-conditioned where the tendon goes slack (its fibre velocity comes from inverting the
+force-velocity curve at a f_L), and the implicit form, the one Moco recommends, needs the
+equilibrium residual as a path constraint, which a force element cannot add yet.
 """
 
 from __future__ import annotations

@@ -7,7 +7,12 @@ the ConditionalPathPoints' ranges (hip_flexion at 0.785398 +- 0.01, knee_angle a
 -0.785398 +- 0.01, both legs), each muscle's length, lengthening speed, moment arm about every coordinate
 (GeometryPath::computeMomentArm), fibre length and velocity (and normalised), pennation angle, active
 and passive force-length and force-velocity multipliers, active and passive fibre forces, tendon force,
-and the activation's time derivative.
+and the activation's time derivative (2D_gait.muscles.reference.json). Then, with every tendon made
+compliant (ignore_tendon_compliance false, OpenSim's explicit mode), at 12 random states with normalised
+tendon forces uniform in [0.05, 1.2]: tendon and fibre lengths, fibre velocity, pennation, multipliers,
+tendon force, the normalised tendon force's time derivative, and the implicit form's equilibrium
+residual (calcEquilibriumResidual) at a derivative uniform in [-3, 3] per second
+(2D_gait.compliant.reference.json).
 
     /work/venv-opensim/bin/python tests/data/osim/make_muscle_reference.py
 """
@@ -34,6 +39,62 @@ QUANTITIES = {
 }
 
 
+def muscles_of(model) -> dict:
+    """2D_gait.osim keeps its muscles among the model's components, where Model::getMuscles() (the
+    ForceSet's) does not look."""
+    muscles = {}
+    for component in model.getComponentsList():
+        muscle = opensim.DeGrooteFregly2016Muscle.safeDownCast(component)
+        if muscle is not None:
+            muscles[muscle.getName()] = muscle
+    return muscles
+
+
+COMPLIANT = {
+    "tendon_length": "getTendonLength", "fiber_length": "getFiberLength", "fiber_velocity": "getFiberVelocity",
+    "normalized_fiber_velocity": "getNormalizedFiberVelocity", "pennation_angle": "getPennationAngle",
+    "active_force_length_multiplier": "getActiveForceLengthMultiplier",
+    "passive_force_multiplier": "getPassiveForceMultiplier", "force_velocity_multiplier": "getForceVelocityMultiplier",
+    "tendon_force": "getTendonForce", "fiber_force": "getFiberForce",
+    "normalized_tendon_force_rate": "getNormalizedTendonForceDerivative",
+}
+
+
+def compliant() -> dict:
+    rng = np.random.default_rng(2017)
+    model = opensim.Model(str(EXAMPLE))
+    for muscle in muscles_of(model).values():
+        muscle.set_ignore_tendon_compliance(False)
+    state = model.initSystem()
+    muscles = muscles_of(model)
+    coordinates = model.getCoordinateSet()
+    names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
+    states = []
+    for _ in range(12):
+        q = {n: float(rng.uniform(coordinates.get(n).getRangeMin(), coordinates.get(n).getRangeMax())) for n in names}
+        u = {n: float(rng.uniform(-3, 3)) for n in names}
+        activation = {n: float(rng.uniform(0.01, 1)) for n in muscles}
+        force = {n: float(rng.uniform(0.05, 1.2)) for n in muscles}
+        derivative = {n: float(rng.uniform(-3, 3)) for n in muscles}
+        for n in names:
+            coordinates.get(n).setValue(state, q[n], False)
+            coordinates.get(n).setSpeedValue(state, u[n])
+        for n, muscle in muscles.items():
+            muscle.setActivation(state, activation[n])
+            muscle.setNormalizedTendonForce(state, force[n])
+        model.realizeAcceleration(state)
+        entry = {"q": q, "u": u, "activation": activation, "normalized_tendon_force": force,
+                 "normalized_tendon_force_derivative": derivative, "muscles": {}}
+        for n, muscle in muscles.items():
+            values = {key: getattr(muscle, getter)(state) for key, getter in COMPLIANT.items()}
+            values["equilibrium_residual"] = muscle.calcEquilibriumResidual(
+                muscle.getLength(state), muscle.getLengtheningSpeed(state), activation[n], force[n], derivative[n])
+            entry["muscles"][n] = values
+        states.append(entry)
+    return {"model": EXAMPLE.name, "opensim": opensim.__version__, "coordinates": names, "muscles": list(muscles),
+            "tendon_compliance_dynamics_mode": "explicit", "states": states}
+
+
 def main() -> None:
     opensim.Logger.removeFileSink()  # no opensim.log beside the models
     rng = np.random.default_rng(2016)
@@ -41,13 +102,7 @@ def main() -> None:
     state = model.initSystem()
     coordinates = model.getCoordinateSet()
     names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
-    # 2D_gait.osim keeps its muscles among the model's components, where Model::getMuscles() (the
-    # ForceSet's) does not look
-    muscles = {}
-    for component in model.getComponentsList():
-        muscle = opensim.DeGrooteFregly2016Muscle.safeDownCast(component)
-        if muscle is not None:
-            muscles[muscle.getName()] = muscle
+    muscles = muscles_of(model)
     muscle_names = list(muscles)
     probes = [None] * RANDOM_STATES + [(coordinate, value + side) for coordinate, value in BOUNDARIES
                                        for side in (-0.01, 0.01)]
@@ -88,6 +143,10 @@ def main() -> None:
     target = HERE / "2D_gait.muscles.reference.json"
     target.write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"{target.name}: {len(states)} states, {len(muscle_names)} muscles", file=sys.stderr)
+    data = compliant()
+    target = HERE / "2D_gait.compliant.reference.json"
+    target.write_text(json.dumps(data, separators=(",", ":")) + "\n")
+    print(f"{target.name}: {len(data['states'])} states, {len(data['muscles'])} muscles", file=sys.stderr)
 
 
 if __name__ == "__main__":
