@@ -574,10 +574,21 @@ def test_muscle_driven_reach_uses_the_agonist(arm):
         assert value[0] == pytest.approx(forces[0], rel=1e-9)
 
 
-def test_muscles_element_refuses_a_model_without_muscles():
-    """A model without muscles, or with compliant tendons not made rigid, is refused in one line naming the element."""
+def test_muscles_element_refuses_a_model_without_muscles(tmp_path):
+    """A model without muscles, or with compliant tendons not made rigid, is refused in one line naming
+    the element (and the muscles); ignore_tendon_compliance=True makes the tendons rigid."""
     from spacetime.problem.forces import Muscles
 
     model = st.Model.from_osim(DATA / "pendulum.osim")
     with pytest.raises(st.errors.ProblemError, match="force element 'muscles': model .* has no muscles"):
         Muscles("muscles").states(model)
+    path = tmp_path / "compliant_arm.osim"
+    path.write_text(ARM.read_text().replace("<ignore_tendon_compliance>true", "<ignore_tendon_compliance>false"))
+    compliant = st.Model.from_osim(path)
+    with pytest.raises(st.errors.ProblemError) as excinfo:
+        Muscles("muscles").dynamics(compliant)
+    message = str(excinfo.value)
+    assert "\n" not in message and "force element 'muscles'" in message and "flexor, extensor" in message
+    assert "ignore_tendon_compliance=True" in message
+    rigid = Muscles("muscles", ignore_tendon_compliance=True).dynamics(compliant)
+    assert rigid.numel_out(1) == compliant.nv
