@@ -21,7 +21,7 @@ from spacetime.model.osim import read_osim
 
 DATA = pathlib.Path(__file__).resolve().parent / "data" / "osim"
 GAIT = pathlib.Path(__file__).resolve().parent.parent / "models" / "opensim" / "2D_gait.osim"
-REFERENCE = json.loads((DATA / "2D_gait.muscles.reference.json").read_text())
+REFERENCE = json.loads((DATA / "2D_gait.muscles.json").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +96,7 @@ def test_moment_arms_agree_with_opensim(gait):
         np.testing.assert_allclose(arms, reference, rtol=0, atol=1e-12)
 
 
-COMPLIANT_REFERENCE = json.loads((DATA / "2D_gait.compliant.reference.json").read_text())
+COMPLIANT_REFERENCE = json.loads((DATA / "2D_gait.compliant_tendons.json").read_text())
 
 
 def test_compliant_tendons_agree_with_opensim(gait):

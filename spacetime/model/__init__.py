@@ -1,6 +1,7 @@
 """The model layer: a Pinocchio model from a URDF (checked first), its symbolic functions through the
 compiled bridge, robots of example-robot-data, left/right mirror maps, and generators of the project's
-own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`).
+own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`)
+and their DeGroote-Fregly 2016 muscles (`spacetime.model.muscles`, `MuscleSet`, `model.muscles`).
 """
 
 from spacetime._lazy import lazy_exports
@@ -8,6 +9,7 @@ from spacetime._lazy import lazy_exports
 _PUBLIC = {
     "spacetime.model.model": ("ROOTS", "Model"),
     "spacetime.model.osim": ("read_osim", "unsupported_elements"),
+    "spacetime.model.muscles.muscle_set": ("MuscleSet",),
     "spacetime._paths": ("models_folder",),
     "spacetime.model.mirror": ("MirrorMap", "mirror_map", "mirror_transition", "mirrored_names"),
     "spacetime.model.generators.compass_walker": (

@@ -1,5 +1,6 @@
 """Reference numbers from OpenSim itself for tests/test_muscles.py (needs `pip install opensim`; the suite
-does not run this script, it reads the JSON file it writes).
+does not run this script, it reads the JSON files it writes, named *.json but not *.reference.json, the
+pattern by which tests/test_osim.py finds its skeleton references).
 
 At 20 random states of 2D_gait.osim (every coordinate uniform within its range, speeds uniform in
 [-3, 3] per second, activations and excitations uniform in [0.01, 1]) and at 8 states on either side of
@@ -7,12 +8,12 @@ the ConditionalPathPoints' ranges (hip_flexion at 0.785398 +- 0.01, knee_angle a
 -0.785398 +- 0.01, both legs), each muscle's length, lengthening speed, moment arm about every coordinate
 (GeometryPath::computeMomentArm), fibre length and velocity (and normalised), pennation angle, active
 and passive force-length and force-velocity multipliers, active and passive fibre forces, tendon force,
-and the activation's time derivative (2D_gait.muscles.reference.json). Then, with every tendon made
+and the activation's time derivative (2D_gait.muscles.json). Then, with every tendon made
 compliant (ignore_tendon_compliance false, OpenSim's explicit mode), at 12 random states with normalised
 tendon forces uniform in [0.05, 1.2]: tendon and fibre lengths, fibre velocity, pennation, multipliers,
 tendon force, the normalised tendon force's time derivative, and the implicit form's equilibrium
 residual (calcEquilibriumResidual) at a derivative uniform in [-3, 3] per second
-(2D_gait.compliant.reference.json).
+(2D_gait.compliant_tendons.json).
 
     /work/venv-opensim/bin/python tests/data/osim/make_muscle_reference.py
 """
@@ -140,11 +141,11 @@ def main() -> None:
         states.append(entry)
     data = {"model": EXAMPLE.name, "opensim": opensim.__version__, "coordinates": names, "muscles": muscle_names,
             "states": states}
-    target = HERE / "2D_gait.muscles.reference.json"
+    target = HERE / "2D_gait.muscles.json"
     target.write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"{target.name}: {len(states)} states, {len(muscle_names)} muscles", file=sys.stderr)
     data = compliant()
-    target = HERE / "2D_gait.compliant.reference.json"
+    target = HERE / "2D_gait.compliant_tendons.json"
     target.write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"{target.name}: {len(data['states'])} states, {len(data['muscles'])} muscles", file=sys.stderr)
 
