@@ -4,9 +4,12 @@ every built-in transcription integrates their states. Built-ins: `FirstOrderTorq
 with activation dynamics), `JointSpring` (a passive spring-damper), `Muscles` (an .osim model's
 DeGroote-Fregly 2016 muscles)."""
 
-from spacetime.problem.forces.base import ForceElement, force_dynamics
-from spacetime.problem.forces.first_order_torque import FirstOrderTorque
-from spacetime.problem.forces.joint_spring import JointSpring
-from spacetime.problem.forces.muscles import Muscles
+from spacetime._lazy import lazy_exports
 
-__all__ = ["FirstOrderTorque", "ForceElement", "JointSpring", "Muscles", "force_dynamics"]
+_PUBLIC = {
+    "spacetime.problem.forces.base": ("ForceElement", "force_dynamics", "middle"),
+    "spacetime.problem.forces.first_order_torque": ("FirstOrderTorque",),
+    "spacetime.problem.forces.joint_spring": ("JointSpring",),
+    "spacetime.problem.forces.muscles": ("Muscles",),
+}
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
