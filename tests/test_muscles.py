@@ -15,7 +15,7 @@ import pytest
 
 import spacetime as st
 from spacetime.errors import ModelError
-from spacetime.model.muscles import DeGrooteFregly2016Muscle, MuscleSet, SimmSpline
+from spacetime.model.muscles import QUANTITIES, DeGrooteFregly2016Muscle, MuscleSet, SimmSpline
 from spacetime.model.muscles.paths import ConditionalPathPoint
 from spacetime.model.osim import read_osim
 
@@ -592,3 +592,46 @@ def test_muscles_element_refuses_a_model_without_muscles(tmp_path):
     assert "ignore_tendon_compliance=True" in message
     rigid = Muscles("muscles", ignore_tendon_compliance=True).dynamics(compliant)
     assert rigid.numel_out(1) == compliant.nv
+
+
+def test_a_module_bounds_a_muscle_quantity_like_a_spasticity_limit(arm):
+    """A constraint written here reads the quantity "extensor/normalized_fiber_velocity" at the nodes
+    (as a spasticity limit on the antagonist's lengthening would) and bounds it by 0.03. In the reach of
+    test_muscle_driven_reach_uses_the_agonist the extensor, lengthening, peaks above that without the
+    limit (measured 0.042); with it the peak is at the limit (recomputed from the solution's states by the MuscleSet
+    itself, to 1e-6: IPOPT's tolerance) and the cost is higher (a constraint that binds)."""
+    from dataclasses import dataclass
+
+    from spacetime.problem.forces import Muscles
+    from spacetime.problem.modules import Constraint
+    from spacetime.transcriptions import Trapezoidal
+
+    @dataclass(frozen=True)
+    class LengtheningLimit(Constraint):
+        muscle: str = "extensor"
+        upper: float = 0.03
+        name = "lengthening_limit"
+
+        def add(self, problem, nodes, nlp):
+            nlp.constrain(f"{self.name}({self.muscle})", nodes.quantity(f"{self.muscle}/normalized_fiber_velocity"),
+                          -math.inf, self.upper, nodes=list(range(nodes.n)))
+
+    def reach(extra):
+        problem = st.Problem(model=arm, transcription=Trapezoidal(21), actuated=[], forces=[Muscles("muscles")],
+                             constraints=[st.constraints.Duration(0.5, 0.5),
+                                          st.constraints.FixedState("initial", q=[0.0], v=[0.0]),
+                                          st.constraints.FixedState("final", q=[0.5], v=[0.0]), *extra],
+                             objectives=[st.objectives.ControlSquared()], name="arm reach")
+        solution = st.solvers.solve(problem, st.problem.linear_configuration_guess(problem, [0.0], [0.5], 0.5),
+                                    progress=False, check_discretisation=False)
+        assert solution.success, solution.status
+        a = np.column_stack([solution.state("flexor/activation"), solution.state("extensor/activation")])
+        velocity = [float(dict(zip(QUANTITIES, arm.muscles.quantities(solution.q[k], solution.v[k], a[k])))
+                          ["normalized_fiber_velocity"][1]) for k in range(solution.t.size)]
+        return solution, max(velocity)
+
+    free, free_peak = reach([])
+    limited, limited_peak = reach([LengtheningLimit()])
+    assert free_peak > 0.03 + 1e-3
+    assert limited_peak == pytest.approx(0.03, abs=1e-6)
+    assert limited.objective > free.objective
