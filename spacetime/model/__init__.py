@@ -1,7 +1,8 @@
 """The model layer: a Pinocchio model from a URDF (checked first), its symbolic functions through the
 compiled bridge, robots of example-robot-data, left/right mirror maps, and generators of the project's
-own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`) and their smooth sphere-floor contacts
-(`smooth_contact`).
+own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`), their
+smooth sphere-floor contacts (`smooth_contact`) and their DeGroote-Fregly 2016 muscles
+(`spacetime.model.muscles`, `MuscleSet`, `model.muscles`).
 """
 
 from spacetime._lazy import lazy_exports
@@ -13,6 +14,7 @@ _PUBLIC = {
         "ContactHalfSpace", "ContactSphere", "SmoothContact", "SmoothContactParameters", "SmoothContactSet",
         "contact_force_law",
     ),
+    "spacetime.model.muscles.muscle_set": ("MuscleSet",),
     "spacetime._paths": ("models_folder",),
     "spacetime.model.mirror": ("MirrorMap", "mirror_map", "mirror_transition", "mirrored_names"),
     "spacetime.model.generators.compass_walker": (

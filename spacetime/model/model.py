@@ -106,6 +106,8 @@ class Model:
         self.osim = osim  # the .osim text, when the model came from OpenSim (results rebuild it from it)
         self.package_dirs = tuple(package_dirs)
         self._cache: dict[tuple, CheckedFunction] = {}
+        # the muscles of a model read from an .osim file (spacetime.model.muscles.MuscleSet), else None
+        self.muscles = None
         # Pinocchio's data holds nv x nv x nv tensors and building a symbolic function costs more:
         # a chain of hundreds of links exhausts memory. Refused before either is allocated.
         model_memory_check(source, self.nv)
@@ -164,11 +166,16 @@ class Model:
         opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
         is a one-degree-of-freedom joint of its name; its range is the position limit and its default
         value is `pinocchio.referenceConfigurations["default"]`. Up is y (`up_axis` 1), OpenSim's
-        convention."""
+        convention. Its DeGrooteFregly2016Muscles are `model.muscles`, a
+        `spacetime.model.muscles.MuscleSet` (empty when the file has none)."""
+        from spacetime.model.muscles.muscle_set import MuscleSet
         from spacetime.model.osim import read_osim
 
-        read = read_osim(path)
-        return cls(read.pinocchio, source=read.source, osim=read.text, up_axis=1)  # OpenSim's ground: y up
+        osim = read_osim(path)
+        model = cls(osim.pinocchio, source=osim.source, osim=osim.text, up_axis=1)  # OpenSim's ground: y up
+        indices = {c.name: model.configuration_index(c.name) for c in osim.coordinates}
+        model.muscles = MuscleSet(model, osim.muscles, indices, source=osim.source)
+        return model
 
     @classmethod
     def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:

@@ -2,7 +2,7 @@
 of their own (`ForceElement`, base.py); `Problem(forces=[...])` adds them to Newton's laws and
 every built-in transcription integrates their states. Built-ins: `FirstOrderTorque` (a motor
 with activation dynamics), `JointSpring` (a passive spring-damper), `SmoothContacts` (OpenSim's smooth
-sphere-floor contacts)."""
+sphere-floor contacts), `Muscles` (an .osim model's DeGroote-Fregly 2016 muscles)."""
 
 from spacetime._lazy import lazy_exports
 
@@ -11,5 +11,6 @@ _PUBLIC = {
     "spacetime.problem.forces.first_order_torque": ("FirstOrderTorque",),
     "spacetime.problem.forces.joint_spring": ("JointSpring",),
     "spacetime.problem.forces.smooth_contact": ("SmoothContacts",),
+    "spacetime.problem.forces.muscles": ("Muscles",),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
