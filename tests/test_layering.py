@@ -20,7 +20,7 @@ import pytest
 
 PACKAGE = pathlib.Path(__file__).resolve().parent.parent / "spacetime"
 
-FOUNDATION = {"errors", "limits", "progress", "registry", "motion_files", "_interrupts", "_lazy", "_paths", "_seed",
+FOUNDATION = {"errors", "limits", "progress", "registry", "motion_files", "tables", "external_loads", "_interrupts", "_lazy", "_paths", "_seed",
               "_files", "_bridge", "_deprecated", "__init__"}
 # layer -> rank; a module may import modules of the same or a lower rank
 RANKS = {"model": 1, "nlp": 1, "transcriptions": 2, "problem": 3, "solvers": 4, "io": 5, "views": 6,
