@@ -35,8 +35,9 @@ from spacetime.errors import ModelError
 
 log = logging.getLogger(__name__)
 
-PLANES = ("xz",)
-REFLECTIONS = {"xz": np.diag([1.0, -1.0, 1.0])}
+# The sagittal plane: x-z for z-up models (URDF), x-y for y-up ones (OpenSim's, gravity along -y).
+PLANES = ("xz", "xy")
+REFLECTIONS = {"xz": np.diag([1.0, -1.0, 1.0]), "xy": np.diag([1.0, 1.0, -1.0])}
 # Real robot files are symmetric to the rounding of their decimals (Bolt 1.2e-6, the G1's and
 # iCub's hips 3e-6) or not quite (ANYmal's base center of mass, 7e-5): above this mismatch,
 # relative to the model's reach and mass, a pairing is refused.
@@ -506,12 +507,21 @@ def _forward_index(model) -> int | None:
     return None
 
 
-def mirror_map(model, pairs: dict[str, str] | None = None, plane: str = "xz",
+def sagittal_plane(model) -> str:
+    """"xy" for a model whose gravity points along y (OpenSim's convention), else "xz"."""
+    g = np.asarray(model.gravity, dtype=float)
+    return "xy" if abs(g[1]) > 0 and g[0] == 0 and g[2] == 0 else "xz"
+
+
+def mirror_map(model, pairs: dict[str, str] | None = None, plane: str | None = None,
                tolerance: float = TOLERANCE) -> MirrorMap:
-    """The left/right mirror map of `model` through the sagittal `plane`, from its joint and frame
+    """The left/right mirror map of `model` through the sagittal `plane` ("xz", or "xy"; default
+    `sagittal_plane(model)`: the one that contains gravity), from its joint and frame
     names (or `pairs`, joint or frame name -> name, where they do not tell), checked against its
     geometry to `tolerance` (relative to the model's reach and mass); ModelError naming the joint or
     body that does not mirror its partner."""
+    if plane is None:
+        plane = sagittal_plane(model)
     if plane not in PLANES:
         raise ModelError(f"{model.source}: mirror plane '{plane}' is not one of {', '.join(PLANES)}")
     if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not 0 < tolerance < 1:

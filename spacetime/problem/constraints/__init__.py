@@ -7,6 +7,7 @@ walker's constraints (`HeelStrike`, `SwingFootClearance`) are in `spacetime.walk
 """
 
 from spacetime import _deprecated
+from spacetime.problem.constraints.average_speed import AverageSpeed
 from spacetime.problem.constraints.ballistic_center_of_mass import BallisticCenterOfMass
 from spacetime.problem.constraints.center_of_mass_position import CenterOfMassPosition
 from spacetime.problem.constraints.conserved_angular_momentum import ConservedAngularMomentum
@@ -27,7 +28,7 @@ from spacetime.problem.constraints.torque_range import TorqueRange
 from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
 
 __all__ = [
-    "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "Duration", "FixedState",
+    "AverageSpeed", "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "Duration", "FixedState",
     "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
     "SegmentAngleRange", "SegmentAngularVelocityRange", "TorqueRange", "UrdfJointLimits",

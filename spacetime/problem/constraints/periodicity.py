@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi
 
@@ -26,11 +26,16 @@ class Periodicity(Constraint):
     walker's impact and leg relabelling (no final state is given, only that it maps onto the
     initial one; the problem needs a walker). Until 0.1 the default was "heel_strike": a walker's
     problem says it now.
+
+    `exclude`: joints whose positions are left out (their speeds stay): with transition "mirror"
+    and exclude = ["pelvis_tx"], Moco's half-stride symmetry of example2DWalking (left and right
+    swapped, the forward position free, every speed periodic).
     """
 
     transition: str = "identity"
     forward: float = 0.0  # m; "mirror" only
     mirror_tolerance: float = MIRROR_TOLERANCE  # "mirror" only: the model's asymmetry allowed (see mirror_map)
+    exclude: list[str] = field(default_factory=list)
     name = "periodicity"
     mx_ready = True
 
@@ -42,6 +47,8 @@ class Periodicity(Constraint):
             raise ProblemError(f"{self.name}: forward must be a finite number (m), got {self.forward!r}")
         if self.forward and self.transition != "mirror":
             raise ProblemError(f"{self.name}: a forward step goes with transition 'mirror', not '{self.transition}'")
+        if not isinstance(self.exclude, (list, tuple)) or not all(isinstance(j, str) for j in self.exclude):
+            raise ProblemError(f"{self.name}: exclude must be a list of joint names, got {self.exclude!r}")
 
     def add(self, problem, nodes, nlp):
         q_end, v_end = nodes.q[:, -1], nodes.v[:, -1]
@@ -55,5 +62,17 @@ class Periodicity(Constraint):
             # On the Lie group (a free-flyer's quaternion): nv rows, none repeating the transcription's
             # unit-norm row.
             gap_q = problem.model.difference(nodes.q[:, 0], q_end)
+        if self.exclude:
+            model = problem.model
+            unknown = [j for j in self.exclude if j not in model.joint_names]
+            if unknown:
+                raise ProblemError(f"{self.name}: exclude names {unknown}, not joints of {model.source}; joints: "
+                                   f"{', '.join(model.joint_names)}")
+            left_out = set()
+            for joint in self.exclude:  # rows of q, or of the Lie-group difference (v's) above
+                j = model.pinocchio.joints[model.joint_id(joint)]
+                start, size = (j.idx_q, j.nq) if model.nq == model.nv else (j.idx_v, j.nv)
+                left_out.update(range(start, start + size))
+            gap_q = gap_q[[i for i in range(gap_q.shape[0]) if i not in left_out]]
         gap = casadi.vertcat(gap_q, v_end - nodes.v[:, 0])
         nlp.constrain(f"{self.name}({self.transition})", gap, nodes=[0])

@@ -13,12 +13,14 @@ from spacetime.problem.objectives.frame_tracking import FrameTracking
 from spacetime.problem.objectives.joint_acceleration_squared import JointAccelerationSquared
 from spacetime.problem.objectives.mechanical_work import WORK_KINDS, MechanicalWork
 from spacetime.problem.objectives.minimum_time import MinimumTime
+from spacetime.problem.objectives.state_tracking import StateTracking
+from spacetime.problem.objectives.torque_effort import TorqueEffort
 from spacetime.problem.objectives.torque_rate import TorqueRate
 from spacetime.problem.objectives.torque_squared import TorqueSquared
 from spacetime.problem.objectives.tracking import Tracking
 
 __all__ = [
     "CENTER_OF_MASS_TERMS", "CenterOfMass", "FrameTracking", "JointAccelerationSquared", "MechanicalWork",
-    "MinimumTime", "ReferenceTracking", "TorqueRate", "TorqueSquared", "Tracking", "WORK_KINDS", "piecewise_linear",
+    "MinimumTime", "ReferenceTracking", "StateTracking", "TorqueEffort", "TorqueRate", "TorqueSquared", "Tracking", "WORK_KINDS", "piecewise_linear",
     "read_reference",
 ]

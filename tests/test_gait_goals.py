@@ -1,0 +1,305 @@
+"""Gait goals on OpenSim's 2D_gait.osim: state tracking of a table (Moco's MocoStateTrackingGoal),
+torque effort with an exponent and per distance (Moco's MocoControlGoal), average speed, periodicity
+with left and right swapped and pelvis_tx left out (Moco's symmetry goal of example2DWalking), and
+the problem-file keys of these terms.
+
+Values at known motions are computed by handing a module numeric node quantities (a `Nodes` of
+numbers) and evaluating what it adds, against closed forms written here: the tables hold
+quadratics in time, which the interpolating natural quintic spline reproduces exactly (their third
+and fourth derivatives vanish, the spline's end conditions), so reference and speeds are known.
+"""
+
+import math
+import pathlib
+
+import casadi
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import spacetime as st
+from spacetime.nlp.nlp import NLP
+from spacetime.tables import Table, read_table, write_table
+from spacetime.transcriptions import Nodes
+
+OPENSIM = pathlib.Path(__file__).resolve().parent.parent / "models" / "opensim"
+GAIT = OPENSIM / "2D_gait.osim"
+COORDINATES = OPENSIM / "referenceCoordinates.sto"
+DURATION = 0.470089  # Moco's example: the tracked half stride
+
+
+@pytest.fixture(scope="module")
+def gait():
+    return st.Model.from_osim(GAIT)
+
+
+@pytest.fixture(scope="module")
+def problem(gait):
+    return st.Problem(model=gait, objectives=[st.objectives.TorqueSquared()])
+
+
+def numeric_nodes(q, v, tau, duration, dt_symbol=None):
+    n = q.shape[1]
+    dt = casadi.DM(duration / (n - 1)) if dt_symbol is None else dt_symbol
+    return Nodes(q=casadi.DM(q), v=casadi.DM(v), a=casadi.DM.zeros(*v.shape), tau=casadi.DM(tau), dt=dt, n=n,
+                 dynamics_nodes=tuple(range(n)))
+
+
+def term(module, problem, nodes):
+    nlp = NLP()
+    module.add(problem, nodes, nlp)
+    (_, expression), = nlp.objective_terms
+    return float(casadi.evalf(expression))
+
+
+def constraint(module, problem, nodes):
+    nlp = NLP()
+    module.add(problem, nodes, nlp)
+    return np.array(casadi.evalf(casadi.vertcat(*[c[0] for c in nlp.constraints]))).ravel()
+
+
+# Quadratic references: r_i(t) = a_i + b_i t + c_i t^2 for three coordinates.
+QUADRATICS = {"pelvis_tilt": (-0.2, 0.1, 0.5), "hip_flexion_r": (0.4, -1.5, 2.0), "pelvis_tx": (0.0, 1.2, 0.3)}
+
+
+def quadratic_table(tmp_path, degrees=False, speeds=()):
+    """A table of the QUADRATICS at 21 uneven instants of [0, 0.5] s (plus the speed columns
+    named), by state path, with an unused muscle column; rotations in degrees when asked."""
+    times = np.sort(np.concatenate([[0.0, 0.5], np.random.default_rng(1).uniform(0.0, 0.5, 19)]))
+    labels, columns = [], []
+    for name, (a, b, c) in QUADRATICS.items():
+        scale = 180 / math.pi if degrees and name != "pelvis_tx" else 1.0
+        joint = {"pelvis_tilt": "groundPelvis", "pelvis_tx": "groundPelvis", "hip_flexion_r": "hip_r"}[name]
+        labels.append(f"/jointset/{joint}/{name}/value")
+        columns.append(scale * (a + b * times + c * times**2))
+        if name in speeds:
+            labels.append(f"/jointset/{joint}/{name}/speed")
+            columns.append(scale * (b + 2 * c * times))
+    labels.append("/forceset/soleus_r/activation")
+    columns.append(np.full(times.size, 0.3))
+    return write_table(tmp_path / "quadratic.sto", Table(times, labels, np.column_stack(columns),
+                                                         {"inDegrees": "yes" if degrees else "no"}))
+
+
+def quadratic_motion(gait, n=17, duration=0.4, shift=None, speed_shift=None):
+    """q and v of the QUADRATICS at n nodes over [0, duration], shifted by constants per coordinate."""
+    t = np.linspace(0.0, duration, n)
+    q, v = np.zeros((gait.nq, n)), np.zeros((gait.nv, n))
+    for name, (a, b, c) in QUADRATICS.items():
+        q[gait.configuration_index(name)] = a + b * t + c * t**2 + (shift or {}).get(name, 0.0)
+        v[gait.velocity_index(name)] = b + 2 * c * t + (speed_shift or {}).get(name, 0.0)
+    return q, v
+
+
+# --- state tracking -------------------------------------------------------------------------------
+def test_state_tracking_of_the_reference_itself_is_zero(tmp_path, gait, problem):
+    """Positions and the speeds the table has, or the derivatives of its positions: zero at the
+    reference (to rounding: the spline reproduces quadratics to ~1e-15)."""
+    q, v = quadratic_motion(gait)
+    nodes = numeric_nodes(q, v, np.zeros_like(v), 0.4)
+    for speeds, columns in (("table", ("pelvis_tilt",)), ("derivative", ()), ("none", ())):
+        module = st.objectives.StateTracking(file=str(quadratic_table(tmp_path, speeds=columns)), speeds=speeds,
+                                             allow_unused=True)
+        assert term(module, problem, nodes) == pytest.approx(0.0, abs=1e-20)
+
+
+def test_state_tracking_of_a_shifted_copy_is_the_weighted_squared_shift_times_duration(tmp_path, gait, problem):
+    """Motion = reference + s_i (positions) and + u_i (speeds): the integrand is constant, so
+    J = weight * T * sum_i (w_i s_i^2 + w'_i u_i^2) exactly, with any quadrature; the table's own
+    degrees give the same value as radians; divide_by_duration divides by T."""
+    shift = {"pelvis_tilt": 0.02, "hip_flexion_r": -0.05, "pelvis_tx": 0.1}
+    speed_shift = {"pelvis_tilt": 0.3, "hip_flexion_r": 0.2, "pelvis_tx": -0.4}
+    q, v = quadratic_motion(gait, shift=shift, speed_shift=speed_shift)
+    nodes = numeric_nodes(q, v, np.zeros_like(v), 0.4)
+    weights = {"/jointset/hip_r/hip_flexion_r/value": 3.0, "pelvis_tx/speed": 0.5, "pelvis_tilt_u": 2.0}
+    expected = 0.4 * (shift["pelvis_tilt"] ** 2 + 3.0 * shift["hip_flexion_r"] ** 2 + shift["pelvis_tx"] ** 2
+                      + 2.0 * speed_shift["pelvis_tilt"] ** 2 + speed_shift["hip_flexion_r"] ** 2
+                      + 0.5 * speed_shift["pelvis_tx"] ** 2)
+    for degrees in (False, True):
+        file = str(quadratic_table(tmp_path, degrees=degrees))
+        module = st.objectives.StateTracking(file=file, speeds="derivative", weights=weights, allow_unused=True,
+                                             weight=7.0)
+        assert term(module, problem, nodes) == pytest.approx(7.0 * expected, rel=1e-12)
+    divided = st.objectives.StateTracking(file=file, speeds="derivative", weights=weights, allow_unused=True,
+                                          weight=7.0, divide_by_duration=True)
+    assert term(divided, problem, nodes) == pytest.approx(7.0 * expected / 0.4, rel=1e-12)
+    file = str(quadratic_table(tmp_path))  # in radians, as Moco takes the ranges after converting
+    positions = st.objectives.StateTracking(file=file, speeds="none", allow_unused=True,
+                                            scale_weights_with_range=True)
+    samples = read_table(file)  # Moco's range: of the reference column's samples
+    spans = {name: np.ptp(samples.column(label)) for name in QUADRATICS
+             for label in samples.labels if label.endswith(f"/{name}/value")}
+    assert term(positions, problem, nodes) == pytest.approx(
+        0.4 * sum(shift[name] ** 2 / spans[name] for name in QUADRATICS), rel=1e-9)
+
+
+def test_state_tracking_at_symbolic_node_times(tmp_path, gait, problem):
+    """With the duration a decision the node times are symbols: evaluated at several durations the
+    term equals the trapezoidal integral of the squared deviation from the quadratics (the
+    reference's own closed form), written here."""
+    n = 21
+    dt = casadi.SX.sym("dt")
+    q = np.zeros((gait.nq, n))
+    q[gait.configuration_index("hip_flexion_r")] = np.linspace(0.3, -0.2, n)
+    nodes = numeric_nodes(q, np.zeros((gait.nv, n)), np.zeros((gait.nv, n)), None, dt_symbol=dt)
+    nlp = NLP()
+    module = st.objectives.StateTracking(file=str(quadratic_table(tmp_path)), speeds="none", allow_unused=True,
+                                         weights={"pelvis_tilt": 0, "pelvis_tx": 0})
+    module.add(problem, nodes, nlp)
+    value = casadi.Function("f", [dt], [nlp.objective_terms[0][1]])
+    a, b, c = QUADRATICS["hip_flexion_r"]
+    for duration in (0.3, 0.45):
+        t = np.linspace(0, duration, n)
+        expected = np.trapezoid((q[gait.configuration_index("hip_flexion_r")] - (a + b * t + c * t**2)) ** 2, t)
+        assert float(value(duration / (n - 1))) == pytest.approx(expected, rel=1e-11)
+
+
+def test_state_tracking_refusals_are_one_line(tmp_path, gait, problem):
+    file = str(quadratic_table(tmp_path))
+    q, v = quadratic_motion(gait)
+    nodes = numeric_nodes(q, v, np.zeros_like(v), 0.4)
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: .*quadratic\.sto: columns "
+                                              r"/forceset/soleus_r/activation name no coordinate of .*allow_unused"):
+        term(st.objectives.StateTracking(file=file), problem, nodes)
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: weight for 'knee_angle_r', which is not a tracked "
+                                              r"state; tracked: pelvis_tilt, hip_flexion_r, pelvis_tx$"):
+        term(st.objectives.StateTracking(file=file, allow_unused=True, weights={"knee_angle_r": 1}), problem, nodes)
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: speeds must be one of table, derivative, none, "
+                                              r"got 'both'$"):
+        st.objectives.StateTracking(file=file, speeds="both")
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: give the reference table as file"):
+        st.objectives.StateTracking()
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: lowpass must be a cutoff frequency >= 0"):
+        st.objectives.StateTracking(file=file, lowpass=-6)
+    with pytest.raises(st.ProblemError, match=r"^state_tracking: .*missing\.sto: no such file$"):
+        term(st.objectives.StateTracking(file=str(tmp_path / "missing.sto")), problem, nodes)
+
+
+# --- effort and speed -----------------------------------------------------------------------------
+def test_torque_effort_with_an_exponent_and_per_distance(gait, problem):
+    """Constant torques c_j over T: int sum_j w_j |c_j|^p dt = T sum_j w_j |c_j|^p (odd p: the
+    absolute value); a pure translation of the body by d along x moves the center of mass by d,
+    so divide_by_displacement divides by d; divide_by_duration by T."""
+    n, duration, d = 11, 0.5, 0.6
+    q = np.zeros((gait.nq, n))
+    q[gait.configuration_index("pelvis_tx")] = np.linspace(0.0, d, n)
+    q[gait.configuration_index("pelvis_ty")] = 0.9
+    tau = np.zeros((gait.nv, n))
+    tau[gait.velocity_index("hip_flexion_r")] = -2.0
+    tau[gait.velocity_index("lumbar")] = 1.5
+    nodes = numeric_nodes(q, np.zeros_like(tau), tau, duration)
+    for p in (2, 3, 4):
+        plain = duration * (4.0 * 2.0**p + 1.5**p)
+        module = st.objectives.TorqueEffort(exponent=p, weights={"hip_flexion_r": 4.0}, weight=0.5)
+        assert term(module, problem, nodes) == pytest.approx(0.5 * plain, rel=1e-12)
+        per_distance = st.objectives.TorqueEffort(exponent=p, weights={"hip_flexion_r": 4.0},
+                                                  divide_by_displacement=True, divide_by_duration=True)
+        assert term(per_distance, problem, nodes) == pytest.approx(plain / d / duration, rel=1e-12)
+    with pytest.raises(st.ProblemError, match=r"^torque_effort: exponent must be an integer >= 2, got 1\.5$"):
+        st.objectives.TorqueEffort(exponent=1.5)
+
+
+def test_average_speed_of_the_center_of_mass_and_of_a_coordinate(gait, problem):
+    """A translation by d in T: the center of mass and pelvis_tx both advance by d, so the
+    residual x(T) - x(0) - speed T is d - speed T (zero at speed d / T); the knee bending does not
+    move pelvis_tx but does move the center of mass, by an amount Pinocchio gives."""
+    n, duration, d = 9, 0.5, 0.6
+    q = np.zeros((gait.nq, n))
+    q[gait.configuration_index("pelvis_tx")] = np.linspace(0.0, d, n)
+    zeros = np.zeros((gait.nv, n))
+    nodes = numeric_nodes(q, zeros, zeros, duration)
+    for module in (st.constraints.AverageSpeed(speed=1.2), st.constraints.AverageSpeed(speed=1.2, joint="pelvis_tx")):
+        assert constraint(module, problem, nodes) == pytest.approx([d - 1.2 * duration], abs=1e-14)
+    q[gait.configuration_index("knee_angle_r"), -1] = -0.8
+    nodes = numeric_nodes(q, zeros, zeros, duration)
+    data = gait.pinocchio.createData()  # noqa: the center of mass by Pinocchio's numeric algorithm
+    moved = pin.centerOfMass(gait.pinocchio, data, q[:, -1])[0] - pin.centerOfMass(gait.pinocchio, data, q[:, 0])[0]
+    assert constraint(st.constraints.AverageSpeed(speed=1.2), problem, nodes) == pytest.approx(
+        [moved - 1.2 * duration], abs=1e-14)
+    assert constraint(st.constraints.AverageSpeed(speed=1.2, joint="pelvis_tx"), problem, nodes) == pytest.approx(
+        [d - 1.2 * duration], abs=1e-14)
+    with pytest.raises(st.ProblemError, match=r"^average_speed: axis must be one of x, y, z, got 'w'$"):
+        st.constraints.AverageSpeed(speed=1.0, axis="w")
+
+
+# --- mirror periodicity ---------------------------------------------------------------------------
+def test_the_mirror_map_of_2d_gait_swaps_the_legs_in_the_xy_plane(gait):
+    """OpenSim models have y up: the sagittal plane is x-y (gravity in it), the legs' coordinates
+    pair by their _l/_r names with sign +1 (rotations about z map to rotations about z), the pelvis
+    and lumbar map to themselves."""
+    mirror = st.model.mirror_map(gait)
+    assert mirror.plane == "xy"
+    assert mirror.joint_pairs == (("ankle_angle_l", "ankle_angle_r"), ("hip_flexion_l", "hip_flexion_r"),
+                                  ("knee_angle_l", "knee_angle_r"))
+    assert set(mirror.q_sign) == {1.0} and mirror.forward_index == gait.configuration_index("pelvis_tx")
+
+
+def test_a_solved_mirror_periodic_half_stride_maps_its_end_onto_its_start(gait):
+    """Torque-driven 2D_gait (every coordinate actuated, as Moco's residuals would be) tracking the
+    filtered reference coordinates and their derivatives, with Periodicity("mirror", exclude =
+    pelvis_tx): at the solution each leg ends where the other began, by name (hip, knee, ankle),
+    the pelvis's tilt and height and the lumbar end where they began, every speed too (pelvis_tx's
+    included), while pelvis_tx itself advances (about 0.6 m). IPOPT's tol 1e-8 on states of order 1:
+    1e-7."""
+    n = 13
+    problem = st.Problem(
+        model=gait, transcription=st.transcriptions.Trapezoidal(nodes=n), name="gait2d torque tracking",
+        constraints=[st.constraints.Duration(DURATION, DURATION),
+                     st.constraints.Periodicity("mirror", exclude=["pelvis_tx"])],
+        objectives=[st.objectives.StateTracking(file=str(COORDINATES), lowpass=6, speeds="derivative", weight=10.0),
+                    st.objectives.TorqueEffort(exponent=2, weight=1e-4)])
+    from spacetime.tables import model_columns, natural_spline
+
+    data = model_columns(read_table(COORDINATES), gait)
+    guess_q = natural_spline(data.times, np.column_stack([data.q[j] for j in gait.joint_names]),
+                             np.linspace(0, DURATION, n)).T
+    solution = st.solve(problem, st.Guess(q=guess_q, dt=DURATION / (n - 1)), {"tol": 1e-8}, progress=False,
+                        compiled=False, check_discretisation=False)
+    assert solution.success, solution.status
+    first, last, v0, v1 = solution.q[0], solution.q[-1], solution.v[0], solution.v[-1]
+    index = gait.configuration_index
+    for left, right in (("hip_flexion_l", "hip_flexion_r"), ("knee_angle_l", "knee_angle_r"),
+                        ("ankle_angle_l", "ankle_angle_r")):
+        assert last[index(left)] == pytest.approx(first[index(right)], abs=1e-7)
+        assert last[index(right)] == pytest.approx(first[index(left)], abs=1e-7)
+        assert v1[index(left)] == pytest.approx(v0[index(right)], abs=1e-7)
+    for same in ("pelvis_tilt", "pelvis_ty", "lumbar", "pelvis_tx"):
+        assert v1[index(same)] == pytest.approx(v0[index(same)], abs=1e-7)
+        if same != "pelvis_tx":
+            assert last[index(same)] == pytest.approx(first[index(same)], abs=1e-7)
+    assert 0.4 < last[index("pelvis_tx")] - first[index("pelvis_tx")] < 0.8
+
+
+def test_periodicity_exclude_names_joints(gait):
+    problem = st.Problem(model=gait, transcription=st.transcriptions.Trapezoidal(nodes=5),
+                         constraints=[st.constraints.Periodicity("mirror", exclude=["pelvis_x"])],
+                         objectives=[st.objectives.TorqueSquared()])
+    with pytest.raises(st.ProblemError, match=r"periodicity: exclude names \['pelvis_x'\], not joints of .*2D_gait\.osim; "
+                                              r"joints: pelvis_tx, pelvis_ty"):
+        problem.build(st.Guess(q=np.zeros((gait.nq, 5)), dt=0.1))
+    with pytest.raises(st.ProblemError, match=r"^periodicity: exclude must be a list of joint names, got 'pelvis_tx'$"):
+        st.constraints.Periodicity("mirror", exclude="pelvis_tx")
+
+
+# --- problem files --------------------------------------------------------------------------------
+def test_the_gait_terms_from_problem_file_tables_and_in_the_schema():
+    """Problem files name the terms by table ([[objectives]] module = "state_tracking", ...); the
+    JSON Schema (`spacetime schema`) lists their keys."""
+    from spacetime.problem.modules import create
+    from spacetime.problem_files.json_schema import problem_file_schema
+
+    tracking = create({"module": "state_tracking", "file": "x.sto", "lowpass": 6.0, "speeds": "derivative",
+                       "allow_unused": True, "weights": {"pelvis_tx": 0.5}}, "objective")
+    assert (tracking.lowpass, tracking.speeds, tracking.weights) == (6.0, "derivative", {"pelvis_tx": 0.5})
+    effort = create({"module": "torque_effort", "exponent": 3, "divide_by_displacement": True}, "objective")
+    assert (effort.exponent, effort.divide_by_displacement) == (3, True)
+    speed = create({"module": "average_speed", "speed": 1.2}, "constraint")
+    assert speed.speed == 1.2
+    periodicity = create({"module": "periodicity", "transition": "mirror", "exclude": ["pelvis_tx"]}, "constraint")
+    assert periodicity.exclude == ["pelvis_tx"]
+    with pytest.raises(st.ProblemError, match=r"torque_effort.*exponent"):
+        create({"module": "torque_effort", "exponent": "3"}, "objective")
+    text = str(problem_file_schema())
+    for key in ("state_tracking", "torque_effort", "average_speed", "divide_by_displacement", "allow_unused",
+                "exclude", "scale_weights_with_range"):
+        assert f"'{key}'" in text, key
