@@ -9,6 +9,7 @@ quadratics in time, which the interpolating natural quintic spline reproduces ex
 and fourth derivatives vanish, the spline's end conditions), so reference and speeds are known.
 """
 
+import json
 import math
 import pathlib
 
@@ -25,6 +26,7 @@ from spacetime.transcriptions import Nodes
 OPENSIM = pathlib.Path(__file__).resolve().parent.parent / "models" / "opensim"
 GAIT = OPENSIM / "2D_gait.osim"
 COORDINATES = OPENSIM / "referenceCoordinates.sto"
+DATA = pathlib.Path(__file__).resolve().parent / "data" / "tables"
 DURATION = 0.470089  # Moco's example: the tracked half stride
 
 
@@ -152,6 +154,27 @@ def test_state_tracking_at_symbolic_node_times(tmp_path, gait, problem):
         t = np.linspace(0, duration, n)
         expected = np.trapezoid((q[gait.configuration_index("hip_flexion_r")] - (a + b * t + c * t**2)) ** 2, t)
         assert float(value(duration / (n - 1))) == pytest.approx(expected, rel=1e-11)
+
+
+def test_state_tracking_references_are_mocotracks(gait):
+    """example2DWalking's MocoTrack (TabOpLowPassFilter(6), track_reference_position_derivatives):
+    the states it tracks (positions and the derivatives of their splines, at the table's times) and
+    its goal's splines (GCVSplineSet) at a 24-interval mesh with midpoints equal StateTracking's
+    references, recorded from OpenSim 4.6 by tests/data/tables/make_reference.py. 1e-9 absolute on
+    radians and rad/s of order 1-10 (found: ~1e-12, the rounding of two spline solves)."""
+    reference = json.loads((DATA / "tables.reference.json").read_text())
+    start, tracked = st.objectives.StateTracking(file=str(COORDINATES), lowpass=6, speeds="derivative").references(gait)
+    assert start == 0.0
+    splines = {(f"{name}/{kind}"): spline for name, kind, _, spline in tracked}
+    for key, times_key in (("moco_tracked_states", "times"), ("moco_reference_at_mesh", "times")):
+        entry = reference[key]
+        times = np.array(entry[times_key])
+        for j, label in enumerate(entry["labels"]):
+            name, kind = label.split("/")[-2:]
+            found = splines.pop(f"{name}/{kind}") if key == "moco_reference_at_mesh" else splines[f"{name}/{kind}"]
+            expected = np.array(entry["values"])[:, j]
+            np.testing.assert_allclose(found(times)[:, 0], expected, rtol=0, atol=1e-9, err_msg=f"{key} {label}")
+    assert not splines  # every state Moco tracks, and no other
 
 
 def test_state_tracking_refusals_are_one_line(tmp_path, gait, problem):

@@ -11,7 +11,9 @@ forces as OpenSim's ExternalLoads give them, and what OpenSim reads from the fil
 """
 
 import json
+import os
 import pathlib
+import tempfile
 
 import numpy as np
 import opensim
@@ -68,6 +70,35 @@ def main():
                 value = getter(t)
                 entry[part].append([value.get(k) for k in range(3)])
         out["external_loads"][name] = entry
+
+    # MocoTrack as example2DWalking sets it up (filtered, speeds from the spline's derivative): the
+    # states it tracks (it writes them on initialize) and its goal's splines at a 24-interval mesh
+    # with midpoints
+    with tempfile.TemporaryDirectory() as folder:
+        here = os.getcwd()
+        os.chdir(folder)
+        try:
+            track = opensim.MocoTrack()
+            track.setName("gaitTracking")
+            processor = opensim.TableProcessor(str(DATA / "referenceCoordinates.sto"))
+            processor.append(opensim.TabOpLowPassFilter(6))
+            track.setModel(opensim.ModelProcessor(str(DATA / "2D_gait.osim")))
+            track.setStatesReference(processor)
+            track.set_allow_unused_references(True)
+            track.set_track_reference_position_derivatives(True)
+            track.set_initial_time(0.0)
+            track.set_final_time(0.470089)
+            track.initialize()
+            tracked = opensim.TimeSeriesTable("gaitTracking_tracked_states.sto")
+        finally:
+            os.chdir(here)
+    out["moco_tracked_states"] = table_json(tracked)
+    splines = opensim.GCVSplineSet(tracked)
+    mesh = np.linspace(0.0, 0.470089, 49)
+    out["moco_reference_at_mesh"] = {
+        "times": mesh.tolist(), "labels": [splines.get(j).getName() for j in range(splines.getSize())],
+        "values": [[splines.get(j).calcValue(opensim.Vector([float(t)])) for j in range(splines.getSize())]
+                   for t in mesh]}
 
     for name in ("written.sto", "written.mot"):
         path = HERE / name
