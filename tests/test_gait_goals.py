@@ -308,6 +308,8 @@ def test_periodicity_exclude_names_joints(gait):
 def test_the_gait_terms_from_problem_file_tables_and_in_the_schema():
     """Problem files name the terms by table ([[objectives]] module = "state_tracking", ...); the
     JSON Schema (`spacetime schema`) lists their keys."""
+    import spacetime.problem.constraints  # noqa: F401  (registers the modules, as a problem file's loader does)
+    import spacetime.problem.objectives  # noqa: F401
     from spacetime.problem.modules import create
     from spacetime.problem_files.json_schema import problem_file_schema
 
@@ -326,3 +328,74 @@ def test_the_gait_terms_from_problem_file_tables_and_in_the_schema():
     for key in ("state_tracking", "torque_effort", "average_speed", "divide_by_displacement", "allow_unused",
                 "exclude", "scale_weights_with_range"):
         assert f"'{key}'" in text, key
+
+
+def test_a_problem_file_with_the_gait_terms_is_the_python_problem(tmp_path):
+    """A problem file naming state_tracking (its table beside the file, by a relative path),
+    torque_effort, average_speed and periodicity with exclude builds the same NLP as the Python
+    modules: the same objective and constraints at the guess (1e-12, the same expressions)."""
+    from spacetime.problem_files.loader import load_problem
+
+    urdf = pathlib.Path(__file__).resolve().parent.parent / "models" / "compass_walker.urdf"
+    times = np.linspace(0.0, 0.6, 13)
+    write_table(tmp_path / "reference.sto", Table(times, ("root_joint", "hip_joint"),
+                                                   np.column_stack([0.2 - 0.5 * times, np.sin(3 * times)])))
+    (tmp_path / "problem.toml").write_text(f"""
+name = "gait terms"
+
+[model]
+urdf = "{urdf}"
+root = "revolute-y"
+
+[transcription]
+name = "trapezoidal"
+nodes = 9
+
+[guess]
+name = "linear_configuration"
+initial = [0.2, -0.4]
+final = [-0.2, 0.4]
+duration = 0.5
+
+[[constraints]]
+module = "duration"
+lower = 0.5
+upper = 0.5
+
+[[constraints]]
+module = "periodicity"
+exclude = ["root_joint"]
+
+[[constraints]]
+module = "average_speed"
+joint = "root_joint"
+speed = -0.8
+
+[[objectives]]
+module = "state_tracking"
+file = "reference.sto"
+speeds = "derivative"
+weights = {{ hip_joint = 2.0 }}
+
+[[objectives]]
+module = "torque_effort"
+exponent = 3
+divide_by_duration = true
+""")
+    problem, guess, _, _ = load_problem(tmp_path / "problem.toml")
+    python = st.Problem(
+        model=st.Model.from_urdf(urdf, root="revolute-y"), transcription=st.transcriptions.Trapezoidal(9),
+        constraints=[st.constraints.Duration(0.5, 0.5), st.constraints.Periodicity(exclude=["root_joint"]),
+                     st.constraints.AverageSpeed(joint="root_joint", speed=-0.8)],
+        objectives=[st.objectives.StateTracking(file=str(tmp_path / "reference.sto"), speeds="derivative",
+                                                weights={"hip_joint": 2.0}),
+                    st.objectives.TorqueEffort(exponent=3, divide_by_duration=True)])
+    values = []
+    for p in (problem, python):
+        nlp, _ = p.build(guess)
+        f, g = casadi.Function("at_guess", [nlp.x], [nlp.f, nlp.g])(nlp.x0)
+        values.append((float(f), np.array(g).ravel(), [(b.module, b.rows) for b in nlp.blocks]))
+    assert values[0][2] == values[1][2]
+    assert values[0][0] == pytest.approx(values[1][0], rel=1e-12) and values[0][0] > 0
+    np.testing.assert_allclose(values[0][1], values[1][1], rtol=1e-12, atol=1e-12)
+    assert any(module.startswith("average_speed") for module, _ in values[0][2])
