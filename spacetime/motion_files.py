@@ -1,6 +1,7 @@
 """Reading OpenSim motion files (.mot): the format `spacetime.io.export` writes, read back by results
-tools and by the tracking objectives' reference files (so it sits below every layer).
-"""
+tools and by the tracking objectives' reference files (so it sits below every layer). The reader is
+`spacetime.tables`' (tab- or whitespace-separated, one-line errors naming the file and line); this
+is its older interface of (header, labels, table)."""
 
 from __future__ import annotations
 
@@ -8,18 +9,16 @@ import pathlib
 
 import numpy as np
 
-from spacetime.errors import ResultsError
+from spacetime.tables import read_table
 
 
 def read_opensim_motion(path: str | pathlib.Path) -> tuple[dict[str, str], list[str], np.ndarray]:
-    """(header entries, column labels, table) of a .mot file, angles as written (degrees)."""
-    lines = pathlib.Path(path).read_text(encoding="utf-8").splitlines()
-    try:
-        end = lines.index("endheader")
-    except ValueError:
-        raise ResultsError(f"{path}: not an OpenSim motion file (no endheader line)") from None
-    header = dict(line.split("=", 1) for line in lines[1:end] if "=" in line)
-    header["name"] = lines[0]
-    labels = lines[end + 1].split("\t")
-    table = np.array([[float(x) for x in line.split("\t")] for line in lines[end + 2:] if line.strip()])
-    return header, labels, table.reshape(-1, len(labels)) if table.size else np.zeros((0, len(labels)))
+    """(header entries, column labels, table) of a .mot file, angles as written (degrees); the
+    header's `name` is the file's first line, the labels and the table start with time."""
+    table = read_table(path)
+    header = dict(table.metadata)
+    if "name" not in header:
+        first = pathlib.Path(path).read_text(encoding="utf-8").splitlines()[0]
+        header["name"] = first
+    return header, ["time", *table.labels], np.column_stack([table.times, table.values]).reshape(
+        table.times.size, len(table.labels) + 1)
