@@ -31,8 +31,9 @@ REFERENCE = json.loads((DATA / "tables.reference.json").read_text())
 class Motion:
     """A bare trajectory: what the export reads (t and q)."""
 
-    def __init__(self, t, q):
+    def __init__(self, t, q, v=None):
         self.t, self.q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+        self.v = None if v is None else np.asarray(v, dtype=float)
 
 
 def gait_model():
@@ -51,7 +52,9 @@ def written_files() -> dict[str, str]:
     data = model_columns(table, model)
     q = np.column_stack([data.q[name] for name in model.pinocchio.names[1:]])
     mot = st.io.opensim_motion(Motion(table.times, q), model, name="written")
-    return {"written.sto": table_text(sto), "written.mot": mot}
+    spline = natural_spline_of(data.times, q)
+    states = st.io.opensim_states(Motion(table.times, q, spline(data.times, derivative=1)), model, name="written")
+    return {"written.sto": table_text(sto), "written.mot": mot, "written_states.sto": table_text(states)}
 
 
 def as_arrays(entry):
@@ -160,6 +163,32 @@ def test_opensim_reads_spacetimes_tables_and_motions():
         name = label.split("/")[-2] if label.startswith("/") else label
         expected = original.column(next(x for x in original.labels if coordinate_of(x)[0] == name))
         np.testing.assert_allclose(column, expected, rtol=1e-11, atol=1e-13, err_msg=label)
+
+
+def test_opensim_takes_spacetimes_states_table_as_the_models_states():
+    """written_states.sto (opensim_states of 2D_gait: state paths with OpenSim's joint names, q and
+    v in SI units): OpenSim's StatesTrajectory.createFromStatesTable accepts it for 2D_gait.osim
+    (muscle states missing) and its coordinates' values and speeds at each state are the columns,
+    to the last bit."""
+    table = read_table(DATA / "written_states.sto")
+    assert table.labels[0] == "/jointset/groundPelvis/pelvis_tx/value"
+    assert table.labels[10] == "/jointset/groundPelvis/pelvis_tx/speed"
+    recorded = REFERENCE["written_states.sto:states"]
+    for name, values in recorded["values"].items():
+        path = next(label for label in table.labels if label.endswith(f"/{name}/value"))
+        np.testing.assert_array_equal(values, table.column(path), err_msg=name)
+    for name, speeds in recorded["speeds"].items():
+        path = next(label for label in table.labels if label.endswith(f"/{name}/speed"))
+        np.testing.assert_array_equal(speeds, table.column(path), err_msg=name)
+    assert sorted(recorded["values"]) == sorted(gait_model().joint_names)
+
+
+def test_states_of_a_urdf_model_use_opensim_3_names():
+    """A model not read from an .osim file has no OpenSim joints: coordinate names and `_u`."""
+    model = st.Model.from_urdf(HERE.parent / "models" / "compass_walker.urdf", root="revolute-y")
+    states = st.io.opensim_states(Motion([0.0, 0.1], [[0.1, 0.2], [0.3, 0.4]], [[1.0, 2.0], [3.0, 4.0]]), model)
+    assert states.labels == ("root_joint", "hip_joint", "root_joint_u", "hip_joint_u")
+    np.testing.assert_array_equal(states.values, [[0.1, 0.2, 1.0, 2.0], [0.3, 0.4, 3.0, 4.0]])
 
 
 # --- filtering ------------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
-"""OpenSim motion files (.mot): a trajectory's coordinates in the format OpenSim's tools read.
+"""OpenSim motion files (.mot): a trajectory's coordinates in the format OpenSim's tools read; and
+OpenSim states tables (.sto): coordinates and speeds labelled by state path (`opensim_states`).
 
 The file (OpenSim's Storage format, read by OpenSim 3 and 4: File > Load Motion, the Coordinates
 panel, Analyze and Inverse Dynamics tools) is plain text:
@@ -27,7 +28,8 @@ import pathlib
 import numpy as np
 
 from spacetime._files import write_file
-from spacetime.errors import ResultsError
+from spacetime.errors import ModelError, ResultsError
+from spacetime.tables import Table, write_table
 
 MOTION_FILE = "trajectory.mot"
 _AXES = "xyz"
@@ -98,3 +100,47 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
 def write_opensim_motion(path: str | pathlib.Path, trajectory, model, name: str = "trajectory") -> pathlib.Path:
     """Write `opensim_motion` to `path` (written atomically); returns the path."""
     return write_file(path, opensim_motion(trajectory, model, name))
+
+
+def opensim_states(trajectory, model, name: str = "states") -> Table:
+    """A trajectory's coordinates and speeds as an OpenSim states table (`spacetime.tables.Table`, in
+    radians and metres, inDegrees=no), for OpenSim and Moco (a guess, the visualizer, analyses).
+
+    For a model read from an .osim file the labels are its state paths,
+    `/jointset/<joint>/<coordinate>/value` and `.../speed`, with the joints named as in the file;
+    for other models the coordinate names and `<name>_u` (OpenSim 3's state names, which Moco's
+    TabOpUseAbsoluteStateNames turns into paths). Every joint must have one coordinate."""
+    pin_model = model.pinocchio
+    q, v = np.asarray(trajectory.q, dtype=float), np.asarray(trajectory.v, dtype=float)
+    if q.ndim != 2 or q.shape[1] != pin_model.nq or v.shape != (q.shape[0], pin_model.nv):
+        raise ResultsError(f"OpenSim states: q and v have shapes {q.shape} and {v.shape}, the model {model.source} "
+                           f"has nq = {pin_model.nq}, nv = {pin_model.nv}")
+    several = [n for j, n in zip(list(pin_model.joints)[1:], list(pin_model.names)[1:]) if j.nq != 1 or j.nv != 1]
+    if several:
+        raise ResultsError(f"OpenSim states: joints {', '.join(several)} of {model.source} have more than one "
+                           "coordinate; a states table needs one per joint (export a .mot motion instead)")
+    joints = {}
+    if str(model.source).lower().endswith(".osim"):
+        from spacetime.model.osim import read_osim
+
+        try:
+            joints = {c.name: c.joint for c in read_osim(model.source).coordinates}
+        except (ModelError, OSError):
+            joints = {}
+    labels, columns = [], []
+    for kind, values in (("value", q), ("speed", v)):
+        for joint, coordinate in zip(list(pin_model.joints)[1:], list(pin_model.names)[1:]):
+            index = joint.idx_q if kind == "value" else joint.idx_v
+            if coordinate in joints:
+                labels.append(f"/jointset/{joints[coordinate]}/{coordinate}/{kind}")
+            else:
+                labels.append(coordinate if kind == "value" else f"{coordinate}_u")
+            columns.append(values[:, index])
+    t = np.asarray(trajectory.t, dtype=float)
+    return Table(t, labels, np.column_stack(columns) if t.size else np.zeros((0, len(labels))),
+                 {"name": name, "inDegrees": "no"}, source=f"{name} of {model.source}")
+
+
+def write_opensim_states(path: str | pathlib.Path, trajectory, model, name: str = "states") -> pathlib.Path:
+    """Write `opensim_states` to `path` as an OpenSim .sto file (atomically); returns the path."""
+    return write_table(path, opensim_states(trajectory, model, name))

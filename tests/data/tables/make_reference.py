@@ -5,7 +5,7 @@ What OpenSim reads from the example's tables (TimeSeriesTable), what Moco's TabO
 makes of referenceCoordinates.sto (which is not uniformly sampled, so OpenSim resamples it), what
 TableUtilities::filterLowpass makes of a uniformly sampled table, the example's ground reaction
 forces as OpenSim's ExternalLoads give them, and what OpenSim reads from the files spacetime wrote
-(tests/data/tables/written.sto and written.mot, see tests/test_tables.py).
+(tests/data/tables/written.sto, written.mot and written_states.sto, see tests/test_tables.py).
 
     /work/venv-opensim/bin/python tests/data/tables/make_reference.py
 """
@@ -99,6 +99,19 @@ def main():
         "times": mesh.tolist(), "labels": [splines.get(j).getName() for j in range(splines.getSize())],
         "values": [[splines.get(j).calcValue(opensim.Vector([float(t)])) for j in range(splines.getSize())]
                    for t in mesh]}
+
+    path = HERE / "written_states.sto"
+    if path.is_file():
+        states = opensim.StatesTrajectory.createFromStatesTable(model, opensim.TimeSeriesTable(str(path)), True)
+        coordinates = model.getCoordinateSet()
+        names = [coordinates.get(i).getName() for i in range(coordinates.getSize())]
+        recorded = {"values": {n: [] for n in names}, "speeds": {n: [] for n in names}}
+        for i in range(states.getSize()):
+            state = states.get(i)
+            for n in names:
+                recorded["values"][n].append(coordinates.get(n).getValue(state))
+                recorded["speeds"][n].append(coordinates.get(n).getSpeedValue(state))
+        out["written_states.sto:states"] = recorded
 
     for name in ("written.sto", "written.mot"):
         path = HERE / name
