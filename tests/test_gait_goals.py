@@ -177,6 +177,52 @@ def test_state_tracking_references_are_mocotracks(gait):
     assert not splines  # every state Moco tracks, and no other
 
 
+def pendulum_tracking(effort):
+    """The double pendulum's tracking problem of tests/data/tables/moco_tracking.py, with `effort`."""
+    model = st.Model.from_osim(pathlib.Path(__file__).resolve().parent / "data" / "osim" / "double_pendulum.osim")
+    n = MOCO["intervals"] + 1
+    return st.Problem(
+        model=model, transcription=st.transcriptions.HermiteSimpson(nodes=n),
+        constraints=[st.constraints.Duration(1.0, 1.0)],
+        objectives=[st.objectives.StateTracking(file=str(DATA / "pendulum_reference.sto"),
+                                                weights={"q1": 2.0, "q2": 1.0, "q2/speed": 0.1}), effort])
+
+
+MOCO = json.loads((DATA / "moco_tracking.reference.json").read_text())
+
+
+def same_optimum(solution, reference):
+    """Objective to 1e-10 relative (found: ~1e-15; Moco's and IPOPT's tolerances 1e-10), states to
+    1e-6 (the tolerance's effect on the states)."""
+    assert solution.success, solution.status
+    assert solution.objective == pytest.approx(reference["objective"], rel=1e-10)
+    np.testing.assert_allclose(solution.t, np.ravel(reference["times"]), atol=1e-14)
+    for column, key in ((0, "q1"), (1, "q2")):
+        np.testing.assert_allclose(solution.q[:, column], np.ravel(reference[key]), atol=1e-6)
+    for column, key in ((0, "u1"), (1, "u2")):
+        np.testing.assert_allclose(solution.v[:, column], np.ravel(reference[key]), atol=1e-6)
+
+
+def test_tracking_and_effort_reach_mocos_optimum_with_the_same_objective():
+    """A double pendulum (tests/data/osim/double_pendulum.osim, a torque per joint) tracks a table
+    of q1, q2 and q2's speed (weights 2, 1, 0.1) with 0.01 times the integral of squared torques,
+    Hermite-Simpson on 20 intervals with free midpoint torques, over 1 s, solved by Moco
+    (MocoStateTrackingGoal + MocoControlGoal, tests/data/tables/moco_tracking.py, OpenSim 4.6)
+    and here from a zero guess: the same optimum and objective, so the objectives are one
+    definition (the same unnormalised integral of the same spline of the table, by the same
+    quadrature). Then, from that optimum in both tools, the effort |tau|^3 divided by the center
+    of mass's displacement (MocoControlGoal exponent 3, divide_by_displacement): the same again."""
+    problem = pendulum_tracking(st.objectives.TorqueSquared(integral=True, weight=0.01))
+    nodes = 2 * MOCO["intervals"] + 1
+    guess = st.Guess(q=np.zeros((2, nodes)), dt=1.0 / (nodes - 1))
+    first = st.solve(problem, guess, {"tol": 1e-12}, progress=False, compiled=False, check_discretisation=False)
+    same_optimum(first, MOCO)
+    problem = pendulum_tracking(st.objectives.TorqueEffort(exponent=3, divide_by_displacement=True, weight=0.01))
+    guess = st.Guess(q=first.q.T, v=first.v.T, dt=1.0 / (nodes - 1))
+    second = st.solve(problem, guess, {"tol": 1e-12}, progress=False, compiled=False, check_discretisation=False)
+    same_optimum(second, MOCO["effort_exponent"])
+
+
 def test_state_tracking_refusals_are_one_line(tmp_path, gait, problem):
     file = str(quadratic_table(tmp_path))
     q, v = quadratic_motion(gait)
