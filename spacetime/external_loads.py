@@ -101,3 +101,11 @@ def read_external_loads(path: str | pathlib.Path, data_file: str | pathlib.Path 
             times=table.times.copy(), force=parts["force"], point=parts["point"], torque=parts["torque"],
             columns=tuple(used))
     return result
+
+
+def loads_by_body(loads: dict[str, ExternalLoad]) -> dict[str, list[ExternalLoad]]:
+    """The loads grouped by the body they act on (`ExternalLoad.body`), in the file's order."""
+    grouped: dict[str, list[ExternalLoad]] = {}
+    for load in loads.values():
+        grouped.setdefault(load.body, []).append(load)
+    return grouped

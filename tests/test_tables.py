@@ -15,7 +15,7 @@ import pytest
 
 import spacetime as st
 from spacetime.errors import ResultsError
-from spacetime.external_loads import read_external_loads
+from spacetime.external_loads import loads_by_body, read_external_loads
 from spacetime.tables import (Table, butterworth_lowpass, coordinate_of, model_columns, model_coordinates,
                               natural_spline, natural_spline_of, pad, parse_table, read_table, table_text,
                               uniform_step, write_table)
@@ -282,6 +282,7 @@ def test_ground_reaction_forces_equal_opensims_external_loads():
         for part in ("force", "point", "torque"):
             np.testing.assert_allclose(getattr(load, part), expected[part], rtol=0, atol=1e-9 * 1500, err_msg=part)
     right = loads["Right_GRF"]
+    assert loads_by_body(loads) == {"calcn_r": [right], "calcn_l": [loads["Left_GRF"]]}
     assert right.columns[:3] == ("ground_force_r_vx", "ground_force_r_vy", "ground_force_r_vz")
 
 
