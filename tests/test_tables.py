@@ -74,6 +74,17 @@ def test_the_examples_tables_read_as_opensim_reads_them():
         assert table.metadata["inDegrees"] == "no" and not table.in_degrees
 
 
+def test_a_table_opensim_wrote_reads_back():
+    """opensim_written.sto (OpenSim's STOFileAdapter: an empty first line, version=3, OpenSimVersion
+    and DataType headers) is the filtered table OpenSim held, to the 16 significant digits it
+    writes (2e-15 relative)."""
+    table = read_table(DATA / "opensim_written.sto")
+    times, values, labels = as_arrays(REFERENCE["coordinates_filtered"])
+    assert table.labels == labels and table.metadata["version"] == "3" and table.metadata["DataType"] == "double"
+    np.testing.assert_allclose(table.times, times, rtol=2e-15)
+    np.testing.assert_allclose(table.values, values, rtol=2e-15, atol=1e-300)
+
+
 def test_column_labels_name_coordinates_by_path_or_plain_name():
     """State paths and OpenSim 3 names give (coordinate, value or speed); other columns give None."""
     assert coordinate_of("/jointset/hip_r/hip_flexion_r/value") == ("hip_flexion_r", "value")

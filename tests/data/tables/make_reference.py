@@ -40,7 +40,10 @@ def main():
 
     processor = opensim.TableProcessor(str(DATA / "referenceCoordinates.sto"))
     processor.append(opensim.TabOpLowPassFilter(6))
-    out["coordinates_filtered"] = table_json(processor.process(model))
+    filtered = processor.process(model)
+    out["coordinates_filtered"] = table_json(filtered)
+    # a table as OpenSim 4 writes it (STOFileAdapter: version=3, OpenSimVersion, DataType headers)
+    opensim.STOFileAdapter.write(filtered, str(HERE / "opensim_written.sto"))
 
     # a uniformly sampled table (written here, read by both): the filter without resampling
     times = np.arange(60) * 0.01

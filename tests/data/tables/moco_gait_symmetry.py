@@ -7,7 +7,7 @@ tracking compare with spacetime's Periodicity("mirror", exclude=["pelvis_tx"]) a
 on every coordinate, as residuals; MocoTrack of referenceCoordinates.sto filtered at 6 Hz with the
 speeds from its spline (weight 10), control effort 1e-4, time 0 to 0.470089 s, the example's
 symmetry goal on coordinates and speeds (no muscle states here, no lumbar control pair); trapezoidal
-transcription on 12 intervals, tolerances 1e-10.
+transcription on 12 intervals, implicit multibody dynamics, tolerances 1e-8.
 
     /work/venv-opensim/bin/python tests/data/tables/moco_gait_symmetry.py
 """
@@ -61,7 +61,6 @@ def main():
             track.set_states_global_tracking_weight(10.0)
             track.set_allow_unused_references(True)
             track.set_track_reference_position_derivatives(True)
-            track.set_apply_tracked_states_to_guess(True)
             track.set_control_effort_weight(1e-4)
             track.set_initial_time(0.0)
             track.set_final_time(DURATION)
@@ -78,12 +77,19 @@ def main():
                     symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name, re.sub(r"_l", "_r", name)))
                 if not ("_r" in name or "_l" in name or "pelvis_tx/value" in name):
                     symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name))
-            solver = opensim.MocoCasADiSolver.safeDownCast(study.updSolver())
+            solver = study.initCasADiSolver()
             solver.set_num_mesh_intervals(INTERVALS)
             solver.set_transcription_scheme("trapezoidal")
-            solver.set_optim_convergence_tolerance(1e-10)
-            solver.set_optim_constraint_tolerance(1e-10)
+            # implicit dynamics (accelerations as variables, as spacetime's): the same optimum, and
+            # L-BFGS converges from the tracked states where the explicit form diverged
+            solver.set_multibody_dynamics_mode("implicit")
+            solver.set_optim_convergence_tolerance(1e-8)
+            solver.set_optim_constraint_tolerance(1e-8)
             solver.set_optim_max_iterations(5000)
+            # the tracked states as the guess (MocoTrack's own guess predates the implicit mode)
+            guess = solver.createGuess()
+            guess.insertStatesTrajectory(opensim.TimeSeriesTable("torqueTracking_tracked_states.sto"), True)
+            solver.setGuess(guess)
             solution = study.solve()
             if not solution.success():
                 solution.unseal()
