@@ -113,7 +113,8 @@ def test_state_tracking_of_a_shifted_copy_is_the_weighted_squared_shift_times_du
     speed_shift = {"pelvis_tilt": 0.3, "hip_flexion_r": 0.2, "pelvis_tx": -0.4}
     q, v = quadratic_motion(gait, shift=shift, speed_shift=speed_shift)
     nodes = numeric_nodes(q, v, np.zeros_like(v), 0.4)
-    weights = {"/jointset/hip_r/hip_flexion_r/value": 3.0, "pelvis_tx/speed": 0.5, "pelvis_tilt_u": 2.0}
+    weights = {"/jointset/hip_r/hip_flexion_r/value": 3.0, "pelvis_tx/speed": 0.5, "pelvis_tilt_u": 2.0,
+               "pelvis_tx/value": 1.0}
     expected = 0.4 * (shift["pelvis_tilt"] ** 2 + 3.0 * shift["hip_flexion_r"] ** 2 + shift["pelvis_tx"] ** 2
                       + 2.0 * speed_shift["pelvis_tilt"] ** 2 + speed_shift["hip_flexion_r"] ** 2
                       + 0.5 * speed_shift["pelvis_tx"] ** 2)
@@ -242,6 +243,20 @@ def test_state_tracking_refusals_are_one_line(tmp_path, gait, problem):
         st.objectives.StateTracking(file=file, lowpass=-6)
     with pytest.raises(st.ProblemError, match=r"^state_tracking: .*missing\.sto: no such file$"):
         term(st.objectives.StateTracking(file=str(tmp_path / "missing.sto")), problem, nodes)
+
+
+def test_joint_tracking_reads_sto_tables_too(tmp_path, gait, problem):
+    """The older `tracking` objective reads .sto tables as .mot ones (columns named as joints): a
+    reference of hip_flexion_r at even times tracks itself to 0, and shifted by c costs c^2 T."""
+    times = np.linspace(0.0, 0.4, 9)
+    path = write_table(tmp_path / "hip.sto", Table(times, ("hip_flexion_r",), np.sin(times)[:, None]))
+    q = np.zeros((gait.nq, times.size))
+    q[gait.configuration_index("hip_flexion_r")] = np.sin(times)
+    nodes = numeric_nodes(q, np.zeros_like(q), np.zeros_like(q), 0.4)
+    tracking = st.objectives.Tracking(joints=["hip_flexion_r"], file=str(path))
+    assert term(tracking, problem, nodes) == pytest.approx(0.0, abs=1e-20)
+    q[gait.configuration_index("hip_flexion_r")] += 0.1
+    assert term(tracking, problem, numeric_nodes(q, 0 * q, 0 * q, 0.4)) == pytest.approx(0.1**2 * 0.4, rel=1e-12)
 
 
 # --- effort and speed -----------------------------------------------------------------------------

@@ -25,14 +25,15 @@ def smooth_absolute(x, epsilon: float):
 # --- tracking a reference trajectory ------------------------------------------------------------------
 def read_reference(path: str | pathlib.Path, columns: list[str], where: str) -> tuple[np.ndarray, np.ndarray]:
     """(times (m,), values (m, len(columns))) from a CSV file (a header row naming a `time`
-    column and the columns) or an OpenSim `.mot` file (`read_opensim_motion`; angles in degrees
-    when its header says inDegrees=yes, converted to radians)."""
+    column and the columns) or an OpenSim `.mot` or `.sto` table (`read_opensim_motion`; values
+    in degrees when its header says inDegrees=yes, converted to radians: give joint angles only,
+    or use `StateTracking`, which converts rotations alone)."""
     path = pathlib.Path(path)
     if not path.is_file():
         raise ProblemError(f"{where}: no reference file {path}")
     degrees = False
     try:
-        if path.suffix.lower() == ".mot":
+        if path.suffix.lower() in (".mot", ".sto"):
             header, labels, table = read_opensim_motion(path)
             degrees = header.get("inDegrees", "no").strip().lower() == "yes"
         else:

@@ -29,9 +29,11 @@ class StateTracking(Objective):
     motion's t = 0 at the table's first time; rotations are converted to radians when the table is
     in degrees. The integral is the transcription's quadrature over all nodes, as Moco's own.
 
-    `weights`: per state, by label, path or coordinate name (a speed as `<name>/speed`, `<name>_u`
-    or its path), default 1; 0 leaves a column out. `scale_weights_with_range`: each weight divided
-    by the range of its reference column (Moco's option). `speeds`: "table" tracks the speed columns
+    `weights`: per state, by path, coordinate name or `<name>/value` (a speed as its path,
+    `<name>/speed` or `<name>_u`), default 1; 0 leaves a column out. The reference should cover
+    the motion's duration (beyond its last time the end piece's polynomial carries on).
+    `scale_weights_with_range`: each weight divided by the range of its column's samples (Moco's
+    option). `speeds`: "table" tracks the speed columns
     the table has; "derivative" also the derivatives of position columns without one (the spline's
     derivative at the table's times, splined again: MocoTrack's track_reference_position_derivatives);
     "none" tracks positions only. `lowpass`: a cutoff (Hz) to filter the table with first, as
@@ -86,8 +88,9 @@ class StateTracking(Objective):
         weights = {}
         for key, weight in self.weights.items():
             found = coordinate_of(key)
-            if key.endswith("/speed") and "/" not in key[:-6]:
-                found = (key[:-6], "speed")
+            name, _, kind = key.rpartition("/")
+            if kind in ("value", "speed") and name and "/" not in name:  # "<coordinate>/speed"
+                found = (name, kind)
             if found is None or found[0] not in data.q and found[0] not in data.v and not (
                     found[1] == "speed" and self.speeds == "derivative" and found[0] in data.q):
                 raise ProblemError(f"{self.name}: weight for '{key}', which is not a tracked state; tracked: "
