@@ -85,6 +85,8 @@ EXAMPLES: dict[str, Callable[[Case, Any], dict]] = {
     "center_of_mass_position": lambda case, model: {"z": 0.5},
     "tracking": lambda case, model: {"joints": [case.joint], "times": [0.0, 1.0], "values": [[0.0], [0.1]]},
     "frame_tracking": lambda case, model: {"axes": "xz", "times": [0.0, 1.0], "values": [[0.0, 0.0], [0.1, 0.1]]},
+    "state_tracking": lambda case, model: {"file": str(pathlib.Path(__file__).parent / "data" / "tables" / "factory.sto"),
+                                           "allow_unused": True, "speeds": "derivative"},
 }
 
 

@@ -285,24 +285,29 @@ def test_torque_effort_with_an_exponent_and_per_distance(gait, problem):
 
 def test_average_speed_of_the_center_of_mass_and_of_a_coordinate(gait, problem):
     """A translation by d in T: the center of mass and pelvis_tx both advance by d, so the
-    residual x(T) - x(0) - speed T is d - speed T (zero at speed d / T); the knee bending does not
-    move pelvis_tx but does move the center of mass, by an amount Pinocchio gives."""
+    residual d - speed T (zero at speed d / T) for the distance (Moco's measure), the x advance and
+    the coordinate; with the knee bent at the end the center of mass moves by an amount
+    Pinocchio gives: its distance |com(T) - com(0)| and its x advance then differ, pelvis_tx not."""
     n, duration, d = 9, 0.5, 0.6
     q = np.zeros((gait.nq, n))
     q[gait.configuration_index("pelvis_tx")] = np.linspace(0.0, d, n)
     zeros = np.zeros((gait.nv, n))
     nodes = numeric_nodes(q, zeros, zeros, duration)
-    for module in (st.constraints.AverageSpeed(speed=1.2), st.constraints.AverageSpeed(speed=1.2, joint="pelvis_tx")):
+    for module in (st.constraints.AverageSpeed(speed=1.2), st.constraints.AverageSpeed(speed=1.2, axis="x"),
+                   st.constraints.AverageSpeed(speed=1.2, joint="pelvis_tx")):
         assert constraint(module, problem, nodes) == pytest.approx([d - 1.2 * duration], abs=1e-14)
     q[gait.configuration_index("knee_angle_r"), -1] = -0.8
     nodes = numeric_nodes(q, zeros, zeros, duration)
-    data = gait.pinocchio.createData()  # noqa: the center of mass by Pinocchio's numeric algorithm
-    moved = pin.centerOfMass(gait.pinocchio, data, q[:, -1])[0] - pin.centerOfMass(gait.pinocchio, data, q[:, 0])[0]
+    data = gait.pinocchio.createData()  # the center of mass by Pinocchio's numeric algorithm
+    moved = pin.centerOfMass(gait.pinocchio, data, q[:, -1]) - pin.centerOfMass(gait.pinocchio, data, q[:, 0])
+    assert abs(moved[1]) > 1e-3  # the bent knee lifts the center of mass: distance and x advance differ
     assert constraint(st.constraints.AverageSpeed(speed=1.2), problem, nodes) == pytest.approx(
-        [moved - 1.2 * duration], abs=1e-14)
+        [np.linalg.norm(moved) - 1.2 * duration], abs=1e-14)
+    assert constraint(st.constraints.AverageSpeed(speed=1.2, axis="x"), problem, nodes) == pytest.approx(
+        [moved[0] - 1.2 * duration], abs=1e-14)
     assert constraint(st.constraints.AverageSpeed(speed=1.2, joint="pelvis_tx"), problem, nodes) == pytest.approx(
         [d - 1.2 * duration], abs=1e-14)
-    with pytest.raises(st.ProblemError, match=r"^average_speed: axis must be one of x, y, z, got 'w'$"):
+    with pytest.raises(st.ProblemError, match=r"^average_speed: axis must be one of distance, x, y, z, got 'w'$"):
         st.constraints.AverageSpeed(speed=1.0, axis="w")
 
 
