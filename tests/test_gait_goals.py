@@ -359,6 +359,39 @@ def test_a_solved_mirror_periodic_half_stride_maps_its_end_onto_its_start(gait):
     assert 0.4 < last[index("pelvis_tx")] - first[index("pelvis_tx")] < 0.8
 
 
+def test_the_half_stride_symmetry_and_average_speed_reach_mocos_optimum():
+    """tests/data/tables/legs.osim (a pelvis on a horizontal slider, legs on hips mirrored across
+    x-y), a torque per coordinate, over 0.5 s: tracking a table (weights 0.5, 1, 2), 0.01 times the
+    integral of squared torques, example2DWalking's symmetry pairs (MocoPeriodicityGoal: each _r
+    state starts where its _l partner ends and the reverse, pelvis_tx's value left out, its speed
+    in) and MocoAverageSpeedGoal at 1 m/s, Hermite-Simpson on 20 intervals with free midpoint
+    torques, solved by Moco 4.6 (tests/data/tables/moco_gait_symmetry.py) and here with
+    Periodicity("mirror", exclude=["pelvis_tx"]) and AverageSpeed(1.0) from a standing guess:
+    the same optimum, objective to 1e-10 relative (found: ~1e-14) and states to 1e-6 (found:
+    ~2e-8, the tolerances)."""
+    reference = json.loads((DATA / "moco_gait_symmetry.reference.json").read_text())
+    model = st.Model.from_osim(DATA / "legs.osim")
+    n, duration = reference["intervals"] + 1, reference["duration"]
+    problem = st.Problem(
+        model=model, transcription=st.transcriptions.HermiteSimpson(nodes=n),
+        constraints=[st.constraints.Duration(duration, duration),
+                     st.constraints.Periodicity("mirror", exclude=["pelvis_tx"]),
+                     st.constraints.AverageSpeed(speed=reference["speed"])],
+        objectives=[st.objectives.StateTracking(file=str(DATA / "legs_reference.sto"),
+                                                weights={"pelvis_tx": 0.5, "hip_flexion_r": 2.0}),
+                    st.objectives.TorqueSquared(integral=True, weight=0.01)])
+    nodes = 2 * n - 1
+    q = np.zeros((model.nq, nodes))
+    q[model.configuration_index("pelvis_tx")] = np.linspace(0.0, 0.5, nodes)
+    solution = st.solve(problem, st.Guess(q=q, dt=duration / (nodes - 1)), {"tol": 1e-12}, progress=False,
+                        compiled=False, check_discretisation=False)
+    assert solution.success, solution.status
+    assert solution.objective == pytest.approx(reference["objective"], rel=1e-10)
+    for name in model.joint_names:
+        np.testing.assert_allclose(solution.q[:, model.configuration_index(name)], reference["q"][name], atol=1e-6)
+        np.testing.assert_allclose(solution.v[:, model.velocity_index(name)], reference["v"][name], atol=1e-6)
+
+
 def test_periodicity_exclude_names_joints(gait):
     problem = st.Problem(model=gait, transcription=st.transcriptions.Trapezoidal(nodes=5),
                          constraints=[st.constraints.Periodicity("mirror", exclude=["pelvis_x"])],

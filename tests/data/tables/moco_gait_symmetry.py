@@ -1,111 +1,104 @@
-"""Moco's optimum of example2DWalking's tracking problem made torque-driven, for tests/test_gait_goals.py:
-the half-stride symmetry (left and right swapped, pelvis_tx free, every speed periodic) and the state
-tracking compare with spacetime's Periodicity("mirror", exclude=["pelvis_tx"]) and StateTracking
-(needs `pip install opensim`; the suite reads the JSON).
+"""Moco's optimum of a half-stride problem with example2DWalking's symmetry goal, for
+tests/test_gait_goals.py: MocoPeriodicityGoal with left and right swapped (pelvis_tx's value left out,
+every speed in) and MocoAverageSpeedGoal compare with spacetime's Periodicity("mirror",
+exclude=["pelvis_tx"]) and AverageSpeed (needs `pip install opensim`; the suite reads the JSON).
 
-2D_gait.osim with its muscles and contacts removed and an ideal coordinate actuator (optimal force 1)
-on every coordinate, as residuals; MocoTrack of referenceCoordinates.sto filtered at 6 Hz with the
-speeds from its spline (weight 10), control effort 1e-4, time 0 to 0.470089 s, the example's
-symmetry goal on coordinates and speeds (no muscle states here, no lumbar control pair); trapezoidal
-transcription on 12 intervals, implicit multibody dynamics, tolerances 1e-8.
+tests/data/tables/legs.osim (a pelvis on a horizontal slider, two legs on hips mirrored across the
+x-y plane) with an ideal coordinate actuator of optimal force 1 on each coordinate, over 0.5 s:
+MocoStateTrackingGoal of `legs_reference.sto` (written here; weights pelvis_tx 0.5, hip_flexion_l 1,
+hip_flexion_r 2), 0.01 times the integral of squared controls, the symmetry pairs built as
+example2DWalking.py builds them, an average speed of 1 m/s. Hermite-Simpson on 20 intervals with free
+midpoint controls, tolerances 1e-10.
 
     /work/venv-opensim/bin/python tests/data/tables/moco_gait_symmetry.py
 """
 
 import json
-import os
 import pathlib
 import re
-import tempfile
 
 import numpy as np
 import opensim
 
 HERE = pathlib.Path(__file__).resolve().parent
-DATA = HERE.parents[2] / "models" / "opensim"
-INTERVALS = 12
-DURATION = 0.470089
+MODEL = HERE / "legs.osim"
+REFERENCE = HERE / "legs_reference.sto"
+INTERVALS = 20
+DURATION = 0.5
+SPEED = 1.0
 
 
-def torque_driven_model() -> opensim.Model:
-    model = opensim.Model(str(DATA / "2D_gait.osim"))
-    forces = model.updForceSet()
-    for i in reversed(range(forces.getSize())):
-        forces.remove(i)
-    coordinates = model.getCoordinateSet()
-    for i in range(coordinates.getSize()):
-        name = coordinates.get(i).getName()
-        actuator = opensim.CoordinateActuator(name)
-        actuator.setName(f"tau_{name}")
-        actuator.setOptimalForce(1.0)
-        actuator.setMinControl(-10000)
-        actuator.setMaxControl(10000)
-        model.addForce(actuator)
-    model.finalizeConnections()
-    return model
+def write_reference():
+    t = np.linspace(0.0, DURATION, 26)
+    tx = 1.1 * t + 0.05 * np.sin(4 * np.pi * t)
+    left = 0.4 * np.cos(np.pi * t / DURATION)
+    right = -0.35 * np.cos(np.pi * t / DURATION) + 0.05 * np.sin(np.pi * t / DURATION)
+    lines = ["legs_reference", "version=1", f"nRows={t.size}", "nColumns=4", "inDegrees=no", "endheader",
+             "time\t/jointset/groundPelvis/pelvis_tx/value\t/jointset/hip_l/hip_flexion_l/value\t"
+             "/jointset/hip_r/hip_flexion_r/value"]
+    lines += ["\t".join(f"{x:.17g}" for x in row) for row in np.column_stack([t, tx, left, right])]
+    REFERENCE.write_text("\n".join(lines) + "\n")
 
 
 def main():
     opensim.Logger.setLevelString("error")
-    with tempfile.TemporaryDirectory() as folder:
-        here = os.getcwd()
-        os.chdir(folder)
-        try:
-            model = torque_driven_model()
-            track = opensim.MocoTrack()
-            track.setName("torqueTracking")
-            processor = opensim.TableProcessor(str(DATA / "referenceCoordinates.sto"))
-            processor.append(opensim.TabOpLowPassFilter(6))
-            track.setModel(opensim.ModelProcessor(model))
-            track.setStatesReference(processor)
-            track.set_states_global_tracking_weight(10.0)
-            track.set_allow_unused_references(True)
-            track.set_track_reference_position_derivatives(True)
-            track.set_control_effort_weight(1e-4)
-            track.set_initial_time(0.0)
-            track.set_final_time(DURATION)
-            study = track.initialize()
-            problem = study.updProblem()
-            symmetry = opensim.MocoPeriodicityGoal("symmetryGoal")
-            problem.addGoal(symmetry)
-            model.initSystem()
-            names = list(model.getStateVariableNames().getitem(i) for i in range(model.getNumStateVariables()))
-            for name in names:  # as example2DWalking.py
-                if "_r" in name:
-                    symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name, re.sub(r"_r", "_l", name)))
-                if "_l" in name:
-                    symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name, re.sub(r"_l", "_r", name)))
-                if not ("_r" in name or "_l" in name or "pelvis_tx/value" in name):
-                    symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name))
-            solver = study.initCasADiSolver()
-            solver.set_num_mesh_intervals(INTERVALS)
-            solver.set_transcription_scheme("trapezoidal")
-            # implicit dynamics (accelerations as variables, as spacetime's): the same optimum, and
-            # L-BFGS converges from the tracked states where the explicit form diverged
-            solver.set_multibody_dynamics_mode("implicit")
-            solver.set_optim_convergence_tolerance(1e-8)
-            solver.set_optim_constraint_tolerance(1e-8)
-            solver.set_optim_max_iterations(5000)
-            # the tracked states as the guess (MocoTrack's own guess predates the implicit mode)
-            guess = solver.createGuess()
-            guess.insertStatesTrajectory(opensim.TimeSeriesTable("torqueTracking_tracked_states.sto"), True)
-            solver.setGuess(guess)
-            solution = study.solve()
-            if not solution.success():
-                solution.unseal()
-        finally:
-            os.chdir(here)
-    coordinates = model.getCoordinateSet()
-    out = {"opensim": opensim.GetVersionAndDate(), "intervals": INTERVALS, "duration": DURATION,
+    write_reference()
+    model = opensim.Model(str(MODEL))
+    coordinates = ["pelvis_tx", "hip_flexion_l", "hip_flexion_r"]
+    for coordinate in coordinates:
+        actuator = opensim.CoordinateActuator(coordinate)
+        actuator.setName(f"tau_{coordinate}")
+        actuator.setOptimalForce(1.0)
+        actuator.setMinControl(-1000)
+        actuator.setMaxControl(1000)
+        model.addForce(actuator)
+    model.finalizeConnections()
+    model.initSystem()
+
+    study = opensim.MocoStudy()
+    problem = study.updProblem()
+    problem.setModelAsCopy(model)
+    problem.setTimeBounds(0.0, DURATION)
+    tracking = opensim.MocoStateTrackingGoal("tracking", 1.0)
+    tracking.setReference(opensim.TableProcessor(str(REFERENCE)))
+    for path, weight in (("/jointset/groundPelvis/pelvis_tx/value", 0.5), ("/jointset/hip_l/hip_flexion_l/value", 1.0),
+                         ("/jointset/hip_r/hip_flexion_r/value", 2.0)):
+        tracking.setWeightForState(path, weight)
+    problem.addGoal(tracking)
+    problem.addGoal(opensim.MocoControlGoal("effort", 0.01))
+    symmetry = opensim.MocoPeriodicityGoal("symmetryGoal")
+    problem.addGoal(symmetry)
+    names = [model.getStateVariableNames().getitem(i) for i in range(model.getNumStateVariables())]
+    for name in names:  # as example2DWalking.py
+        if "_r" in name:
+            symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name, re.sub(r"_r", "_l", name)))
+        if "_l" in name:
+            symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name, re.sub(r"_l", "_r", name)))
+        if not ("_r" in name or "_l" in name or "pelvis_tx/value" in name):
+            symmetry.addStatePair(opensim.MocoPeriodicityGoalPair(name))
+    speed = opensim.MocoAverageSpeedGoal("speed")
+    speed.set_desired_average_speed(SPEED)
+    problem.addGoal(speed)
+
+    solver = study.initCasADiSolver()
+    solver.set_num_mesh_intervals(INTERVALS)
+    solver.set_transcription_scheme("hermite-simpson")
+    solver.set_interpolate_control_mesh_interior_points(False)
+    solver.set_optim_convergence_tolerance(1e-10)
+    solver.set_optim_constraint_tolerance(1e-10)
+    solver.set_optim_max_iterations(5000)
+    solution = study.solve()
+    if not solution.success():
+        solution.unseal()
+    out = {"opensim": opensim.GetVersionAndDate(), "intervals": INTERVALS, "duration": DURATION, "speed": SPEED,
            "success": solution.success(), "status": solution.getStatus(), "objective": solution.getObjective(),
-           "terms": {name: solution.getObjectiveTerm(name) for name in solution.getObjectiveTermNames()},
-           "times": np.array(solution.getTimeMat()).tolist(), "q": {}, "v": {}, "tau": {}}
-    for i in range(coordinates.getSize()):
-        coordinate = coordinates.get(i)
-        path = coordinate.getAbsolutePathString()
-        out["q"][coordinate.getName()] = np.array(solution.getStateMat(path + "/value")).tolist()
-        out["v"][coordinate.getName()] = np.array(solution.getStateMat(path + "/speed")).tolist()
-        out["tau"][coordinate.getName()] = np.array(solution.getControlMat(f"/forceset/tau_{coordinate.getName()}")).tolist()
+           "pairs": names, "terms": {name: solution.getObjectiveTerm(name) for name in solution.getObjectiveTermNames()},
+           "times": np.array(solution.getTimeMat()).tolist(), "q": {}, "v": {}}
+    paths = {"pelvis_tx": "/jointset/groundPelvis/pelvis_tx", "hip_flexion_l": "/jointset/hip_l/hip_flexion_l",
+             "hip_flexion_r": "/jointset/hip_r/hip_flexion_r"}
+    for coordinate, path in paths.items():
+        out["q"][coordinate] = np.array(solution.getStateMat(path + "/value")).ravel().tolist()
+        out["v"][coordinate] = np.array(solution.getStateMat(path + "/speed")).ravel().tolist()
     (HERE / "moco_gait_symmetry.reference.json").write_text(json.dumps(out, indent=1) + "\n")
     print(out["success"], out["status"], out["objective"], out["terms"])
 
