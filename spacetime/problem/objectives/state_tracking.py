@@ -18,7 +18,7 @@ SPEED_SOURCES = ("table", "derivative", "none")
 @register
 @dataclass(frozen=True)
 class StateTracking(Objective):
-    """Coordinates (and speeds) against an OpenSim table (.sto or .mot), Moco's MocoStateTrackingGoal:
+    """Coordinates and speeds tracked against an OpenSim table (.sto, .mot), as MocoStateTrackingGoal.
 
         J = weight * int_0^T sum_i w_i (x_i(t) - r_i(t))^2 dt        (divided by T with divide_by_duration)
 
@@ -116,7 +116,7 @@ class StateTracking(Objective):
             if weight:
                 tracked.append((name, kind, weight, natural_spline_of(data.times, values)))
         if not tracked:
-            raise ProblemError(f"{self.name}: no state left to track in {self.file }")
+            raise ProblemError(f"{self.name}: no state left to track in {self.file}")
         return float(data.times[0]), tracked
 
     def label(self) -> str:
