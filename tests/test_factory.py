@@ -99,6 +99,8 @@ EXAMPLES: dict[str, Callable[[Case, Any], dict]] = {
     "frame_tracking": lambda case, model: {"axes": "xz", "times": [0.0, 1.0], "values": [[0.0, 0.0], [0.1, 0.1]]},
     "state_bounds": lambda case, model: {"pattern": ".*/activation", "lower": -0.5, "upper": 0.5},
     "control_bounds": lambda case, model: {"pattern": "hip_motor/.*", "lower": -0.5, "upper": 0.5},
+    "state_tracking": lambda case, model: {"file": str(pathlib.Path(__file__).parent / "data" / "tables" / "factory.sto"),
+                                           "allow_unused": True, "speeds": "derivative"},
 }
 
 
