@@ -37,6 +37,11 @@ class Motion:
     note: str  # why fewer steps than asked, or ""
     contact_points: np.ndarray | None = None  # (m, contacts, 3) m, world positions of the contact frames
     contact_forces: np.ndarray | None = None  # (m, contacts, 3) N, world axes; NaN where not in contact
+    # What the scene drew (`spacetime.views.scene.draw` fills them in): the visual elements, the
+    # force arrows' scale (N per m) and the friction cones by frame ({mu, model}).
+    visuals: tuple = ()
+    force_scale: float | None = None
+    friction: dict | None = None
 
 
 def resample(pin_model, t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:

@@ -1,22 +1,28 @@
-"""The meshcat scene of a motion: every visual element of the URDF (Pinocchio's visual geometry
-model: boxes, cylinders, spheres, capsules, STL/DAE/OBJ meshes, `package://` paths resolved with
-the model's package folders), animated with meshcat's controls; joint torques as discs centred on
+"""The meshcat scene of a motion: every visual element of the model (`spacetime.views.visuals`: the
+URDF's boxes, cylinders, spheres and STL/OBJ/DAE meshes, `package://` paths resolved through the
+model's folders, ROS_PACKAGE_PATH and example-robot-data, a missing mesh drawn as its link's
+inertia box; a stick figure for a model without a URDF), animated with meshcat's controls; joint torques as discs centred on
 each actuated revolute joint, in the plane the joint turns in (red positive about the joint axis,
 on the child link; blue negative; radius proportional to |tau|, `DISC_RADIUS` at the largest
 torque or at `DISC_TORQUE` N m when all are smaller, so numerical noise stays invisible); the
-slope as a plank under a walk; the ground and contact forces as arrows. Coordinates: the motion's
+slope as a plank under a walk; the ground, contact forces as green arrows (`force_scale` N per m:
+the largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force with its
+label) and, where the friction coefficient is known, the friction cone at each contact frame
+(the pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), as tall as
+the largest force's arrow, so that an arrow inside its cone obeys friction. Coordinates: the motion's
 frame turned by its slope angle about y so that world z is up; the camera looks at the sagittal
-(x, z) plane from -y.
+(x, z) plane from -y (a free-flying body: from the front left and above).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import pathlib
 
 import numpy as np
 
-from spacetime.errors import ModelError
+from spacetime.errors import ModelError, ProblemError
 from spacetime.views.motion import FPS, Motion, motion
 
 DISC_RADIUS = 0.15  # m, the torque disc at the largest torque
@@ -24,6 +30,14 @@ DISC_TORQUE = 1.0  # N m: torques are scaled to at least this, so that 1e-10 N m
 ARROW_LENGTH = 0.5  # of the motion's height: the largest contact force's arrow
 ARROW_RADIUS = 0.006  # m
 ROOT = "spacetime"  # scene path of everything drawn, under meshcat's /meshcat
+HEAD_LENGTH = 0.03  # m, a force arrow's head (shorter on an arrow shorter than 2.5 heads)
+HEAD_RADIUS = 0.015  # m
+ARROW_COLOR = 0x2ca02c
+CONE_COLOR = 0x4c9be8
+CONE_SEGMENTS = 32
+OBLIQUE_CAMERA = (0.55, -0.75, 0.4)  # where a free-flying body is seen from (world axes, times a distance)
+DEFAULT_MU = 0.7  # a problem file's contact without mu: spacetime.Contact's default
+FRICTION = ("pyramid", "cone")  # friction models, as spacetime.Contact takes them
 
 
 def visual_model(model):
@@ -95,13 +109,20 @@ def _disc_rotation(axis: np.ndarray) -> np.ndarray:
     return np.eye(3) + skew + skew @ skew / (1 + cosine)
 
 
-def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS, play: bool = True) -> Motion:
-    """Draw the scene into a meshcat Visualizer (live or recording) and set its animation."""
+def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS, play: bool = True,
+         friction: dict | None = None) -> Motion:
+    """Draw the scene into a meshcat Visualizer (live or recording) and set its animation.
+
+    `friction` ({frame: mu, or (mu, "pyramid" | "cone")}) draws the friction cones of those contact
+    frames; by default those of the contacts in the problem file the results record
+    (`contact_friction`). The Motion returned carries the visual elements drawn, the force arrows'
+    scale (`force_scale`, N per m) and the cones drawn (`friction`).
+    """
     import meshcat.animation as ma
     import meshcat.geometry as mg
-    import pinocchio as pin
 
     from spacetime.io.models import results_model
+    from spacetime.views.visuals import placements as visual_placements, visuals
 
     if model is None:
         model = results_model(results)
@@ -109,21 +130,17 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
     # The model whose configurations the motion holds: a system's drawing model (a walker's
     # floating one), a system's model, or the Model itself.
     drawing = getattr(model, "drawing_model", None) or getattr(model, "model", model)
-    geometry = visual_model(drawing)
+    elements = visuals(drawing)
     root = vis[ROOT]
     root.delete()
-    data, geometry_data = played.model.createData(), geometry.createData()
-    placements = np.zeros((len(played.times), len(geometry.geometryObjects), 4, 4))
-    for i, configuration in enumerate(played.configurations):
-        pin.updateGeometryPlacements(played.model, data, geometry, geometry_data, configuration)
-        placements[i] = [placement.homogeneous for placement in geometry_data.oMg]
+    placements = visual_placements(played.model, elements, played.configurations)
     names = []
-    for index, element in enumerate(geometry.geometryObjects):
-        color, opacity = _color(element.meshColor)
+    for index, element in enumerate(elements):
+        color, opacity = _color(element.color)
         material = mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=opacity < 1)
         name = f"{index:02d}_{element.name}"
         names.append(name)
-        for part, (shape, transform) in enumerate(meshcat_shapes(element, drawing.source)):
+        for part, (shape, transform) in enumerate(visual_shapes(element)):
             node = root["body"][name][f"shape{part}"]
             node.set_object(shape, material)
             node.set_transform(transform)
@@ -137,8 +154,21 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
         start, end = min(points[:, 0].min(), 0.0) - 0.3, max(points[:, 0].max(), 0.0) + 0.3
         root["slope"].set_object(mg.Box([end - start, 0.4, 0.03]), mg.MeshLambertMaterial(color=0x6b8e5a))
         root["slope"].set_transform(_translation([(start + end) / 2, 0.0, -0.015]))
+    height = float(high[2] - low[2])
+    cones = {}
     if played.contact_points is not None:
+        scale = force_scale(played, height)
+        records = results.metadata.get("contact_forces") or {}
+        frames = list(records)
+        known = contact_friction(results) if friction is None else _friction_argument(friction)
+        cones = {j: (*known[frame], len(records[frame].get("axes", "xyz"))) for j, frame in enumerate(frames)
+                 if frame in known}
         _draw_ground(root, played, points)
+        _draw_cones(root, cones, height)
+        _draw_legend(root, played, points, scale)
+        played = dataclasses.replace(played, force_scale=scale, friction={
+            frames[j]: {"mu": mu, "model": kind if axes == 3 else "wedge"} for j, (mu, kind, axes) in cones.items()})
+    played = dataclasses.replace(played, visuals=tuple(elements))
     torque_scale = max(float(np.abs(played.tau).max(initial=0.0)), DISC_TORQUE)
     actuated = list(results.trajectory.actuated)
     discs = []
@@ -163,15 +193,79 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
                 frame[path].set_transform(matrix)
                 frame[path]["disc"].set_property("scale", "vector3", [radius, 1.0, radius])
             if played.contact_points is not None:
-                set_force_arrows(frame, played, i, high[2] - low[2])
+                set_force_arrows(frame, played, i, height)
+                set_cones(frame, played, cones, i)
     vis.set_animation(animation, play=play, repetitions=math.inf)
-    _aim_camera(vis, high - low)
+    _aim_camera(vis, high - low, oblique=_floating_in_space(played.model))
     return played
+
+
+def visual_shapes(element) -> list[tuple[object, np.ndarray]]:
+    """meshcat geometries of one `spacetime.views.visuals.Visual`, each with its transform in the
+    element's frame (a mesh's scale; a cylinder turned from meshcat's y axis onto URDF's z)."""
+    import meshcat.geometry as mg
+
+    along_z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+    if element.shape == "sphere":
+        return [(mg.Sphere(element.size[0]), np.eye(4))]
+    if element.shape == "box":
+        return [(mg.Box(list(element.size)), np.eye(4))]
+    if element.shape == "cylinder":
+        radius, length = element.size
+        return [(mg.Cylinder(length, radius), along_z)]
+    return [(mesh_geometry(element.mesh), np.diag([*element.size, 1.0]))]
+
+
+def mesh_geometry(mesh):
+    """meshcat's indexed triangle geometry of a `spacetime.views.meshes.Mesh`, with the key (its
+    file) by which a page embeds each file's triangles once (`spacetime.views.page`)."""
+    import meshcat.geometry as mg
+
+    geometry = mg.TriangularMeshGeometry(mesh.vertices, mesh.faces)
+    geometry.spacetime_mesh = str(mesh.path)
+    return geometry
+
+
+def contact_friction(results) -> dict[str, tuple[float, str]]:
+    """{frame: (mu, "pyramid" | "cone")} of the contacts in the problem file the results record
+    (its [[contacts]] and each phase's): what the solve held its forces to. Empty when the results
+    record no problem file (a solve from Python); `draw(friction=...)` gives them then."""
+    record = results.metadata.get("problem_file") or {}
+    tables = list(record.get("contacts") or [])
+    for phase in record.get("phases") or []:
+        if isinstance(phase, dict):
+            tables += list(phase.get("contacts") or [])
+    out = {}
+    for table in tables:
+        if not isinstance(table, dict) or not isinstance(table.get("frame"), str):
+            continue
+        mu = DEFAULT_MU if table.get("mu") is None else table["mu"]
+        kind = table.get("friction") or "pyramid"
+        if isinstance(mu, (int, float)) and not isinstance(mu, bool) and 0 < mu < math.inf and kind in FRICTION:
+            out.setdefault(table["frame"], (float(mu), kind))
+    return out
+
+
+def _friction_argument(friction: dict) -> dict[str, tuple[float, str]]:
+    out = {}
+    for frame, value in friction.items():
+        mu, kind = tuple(value) if isinstance(value, (tuple, list)) else (value, "cone")
+        if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not 0 < mu < math.inf:
+            raise ProblemError(f"friction: {frame}: mu must be positive and finite, got {mu!r}")
+        if kind not in FRICTION:
+            raise ProblemError(f"friction: {frame}: the friction model must be one of {', '.join(FRICTION)}, "
+                               f"got {kind!r}")
+        out[frame] = (float(mu), kind)
+    return out
+
+
+def _floating_in_space(pin_model) -> bool:
+    return pin_model.njoints > 1 and pin_model.joints[1].shortname() == "JointModelFreeFlyer"
 
 
 def _draw_ground(root, played: Motion, points: np.ndarray) -> None:
     """The ground under a motion with contacts: a plank whose top is at the lowest contact point,
-    and a green arrow per contact frame for its force."""
+    and a green arrow (shaft and head) per contact frame for its force."""
     import meshcat.geometry as mg
 
     ground = float(np.nanmin(played.contact_points[:, :, 2]))
@@ -180,18 +274,28 @@ def _draw_ground(root, played: Motion, points: np.ndarray) -> None:
     root["ground"].set_object(mg.Box([end - start, side, 0.03]), mg.MeshLambertMaterial(color=0x6b8e5a))
     root["ground"].set_transform(_translation([(start + end) / 2, (points[:, 1].max() + points[:, 1].min()) / 2,
                                                ground - 0.015]))
+    material = mg.MeshLambertMaterial(color=ARROW_COLOR)
     for j in range(played.contact_points.shape[1]):
-        root["forces"][f"{j:02d}"]["arrow"].set_object(mg.Cylinder(1.0, ARROW_RADIUS),
-                                                       mg.MeshLambertMaterial(color=0x2ca02c))
+        root["forces"][f"{j:02d}"]["arrow"].set_object(mg.Cylinder(1.0, ARROW_RADIUS), material)
+        root["forces"][f"{j:02d}"]["head"].set_object(
+            mg.Cylinder(HEAD_LENGTH, radiusTop=0.0, radiusBottom=HEAD_RADIUS), material)
+
+
+def force_scale(played: Motion, height: float) -> float:
+    """N per m of the force arrows: the largest force of the motion is ARROW_LENGTH of the motion's
+    height (at least 0.2 m) long."""
+    magnitudes = np.linalg.norm(played.contact_forces, axis=2)
+    largest = max(float(np.nanmax(magnitudes, initial=0.0)), 1e-9)
+    return largest / (ARROW_LENGTH * max(height, 0.2))
 
 
 def set_force_arrows(frame, played: Motion, i: int, height: float) -> None:
-    """Frame i of the force arrows: from each contact point along its force, the largest force of
-    the motion drawn ARROW_LENGTH of the motion's height long; hidden where there is no contact."""
-    magnitudes = np.linalg.norm(played.contact_forces, axis=2)
-    largest = max(float(np.nanmax(magnitudes, initial=0.0)), 1e-9)
+    """Frame i of the force arrows: from each contact point along its force, |f| / `force_scale`
+    long (the largest force of the motion ARROW_LENGTH of the motion's height), the head at the
+    tip; hidden where there is no contact."""
+    scale = force_scale(played, height)
     for j, (point, force) in enumerate(zip(played.contact_points[i], played.contact_forces[i])):
-        length = ARROW_LENGTH * max(height, 0.2) * float(np.linalg.norm(force)) / largest
+        length = float(np.linalg.norm(force)) / scale
         if not np.isfinite(length) or length < 1e-6:
             length, force = 1e-6, np.array([0.0, 0.0, 1.0])
         direction = force / np.linalg.norm(force)
@@ -200,15 +304,110 @@ def set_force_arrows(frame, played: Motion, i: int, height: float) -> None:
         path = f"{ROOT}/forces/{j:02d}"
         frame[path].set_transform(matrix)
         frame[path]["arrow"].set_property("scale", "vector3", [1.0, length, 1.0])
+        head = min(HEAD_LENGTH, 0.4 * length)  # a short arrow keeps a head in proportion
+        frame[path]["head"].set_transform(_translation([0.0, length / 2 - head / 2, 0.0]))
+        frame[path]["head"].set_property("scale", "vector3", [head / HEAD_LENGTH] * 3)
 
 
-def _aim_camera(vis, extent: np.ndarray) -> None:
-    """Look at the origin from -y, level, far enough to frame `extent` (meshcat's camera: fov 75 deg)."""
+def cone_mesh(mu: float, kind: str, axes: int, height: float) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and triangles of the set of forces friction allows, up to a normal force drawn
+    `height` long: the cone |f_t| <= mu f_z (CONE_SEGMENTS sides), the pyramid |f_x|, |f_y| <= mu f_z
+    (a square, along the world axes), or for a sagittal contact (axes 2: x, z) the wedge
+    |f_x| <= mu f_z in the x-z plane. The apex is at the origin, the contact point."""
+    reach = mu * height
+    if axes == 2:
+        rim = np.array([[-reach, 0.0, height], [reach, 0.0, height]])
+    elif kind == "pyramid":
+        rim = np.array([[reach, reach, height], [-reach, reach, height], [-reach, -reach, height],
+                        [reach, -reach, height]])
+    else:
+        angles = np.linspace(0.0, 2 * math.pi, CONE_SEGMENTS, endpoint=False)
+        rim = np.column_stack([reach * np.cos(angles), reach * np.sin(angles), np.full(CONE_SEGMENTS, height)])
+    vertices = np.vstack([[0.0, 0.0, 0.0], rim])
+    n = len(rim)
+    if n == 2:
+        return vertices, np.array([[0, 1, 2]])
+    sides = [[0, 1 + k, 1 + (k + 1) % n] for k in range(n)]
+    cap = [[1, 1 + (k + 1) % n, 1 + k] for k in range(1, n - 1)]
+    return vertices, np.array(sides + cap)
+
+
+def _draw_cones(root, cones: dict, height: float) -> None:
+    """A see-through cone per contact with a known friction coefficient, drawn as tall as the
+    largest force's arrow: an arrow stays inside its cone where the force obeys friction."""
+    import meshcat.geometry as mg
+
+    material = mg.MeshLambertMaterial(color=CONE_COLOR, opacity=0.25, transparent=True)
+    for j, (mu, kind, axes) in cones.items():
+        vertices, faces = cone_mesh(mu, kind, axes, ARROW_LENGTH * max(height, 0.2))
+        root["friction"][f"{j:02d}"]["cone"].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
+
+
+def set_cones(frame, played: Motion, cones: dict, i: int) -> None:
+    """Frame i of the friction cones: each at its contact point, hidden where there is no contact."""
+    for j in cones:
+        held = bool(np.isfinite(played.contact_forces[i, j]).all())
+        path = f"{ROOT}/friction/{j:02d}"
+        frame[path].set_transform(_translation(played.contact_points[i, j]))
+        frame[path]["cone"].set_property("scale", "vector3", [1.0] * 3 if held else [1e-6] * 3)
+
+
+def reference_force(largest: float) -> float:
+    """The legend's arrow: the largest 1, 2 or 5 times a power of ten not above `largest` N."""
+    if not largest > 0:
+        return 1.0
+    power = 10.0 ** math.floor(math.log10(largest))
+    return max(step * power for step in (1.0, 2.0, 5.0) if step * power <= largest * (1 + 1e-12))
+
+
+def _draw_legend(root, played: Motion, points: np.ndarray, scale: float) -> None:
+    """The force scale in the scene: a grey arrow of `reference_force` N, upright beside the ground's
+    near corner, and a label "F N (S N/m)" above it."""
+    import meshcat.geometry as mg
+
+    largest = float(np.nanmax(np.linalg.norm(played.contact_forces, axis=2), initial=0.0))
+    force = reference_force(largest)
+    length = force / scale
+    ground = float(np.nanmin(played.contact_points[:, :, 2]))
+    corner = np.array([points[:, 0].min() - 0.15, points[:, 1].min() - 0.1, ground])
+    legend = root["legend"]
+    material = mg.MeshLambertMaterial(color=0x777777)
+    up = np.eye(4)
+    up[:3, :3] = _disc_rotation(np.array([0.0, 0.0, 1.0]))
+    legend["arrow"].set_object(mg.Cylinder(max(length - HEAD_LENGTH, 1e-6), ARROW_RADIUS), material)
+    legend["arrow"].set_transform(_translation(corner + [0, 0, max(length - HEAD_LENGTH, 1e-6) / 2]) @ up)
+    legend["head"].set_object(mg.Cylinder(HEAD_LENGTH, radiusTop=0.0, radiusBottom=HEAD_RADIUS), material)
+    legend["head"].set_transform(_translation(corner + [0, 0, max(length - HEAD_LENGTH / 2, HEAD_LENGTH / 2)]) @ up)
+    text = mg.GenericTexture({"type": "_text", "text": legend_text(force, scale), "font_size": 40,
+                              "font_face": "sans-serif"})
+    size = 0.25
+    label = mg.MeshBasicMaterial(map=text, transparent=True, side=0)  # front only: the back would show it mirrored
+    legend["label"].set_object(mg.Box([size, size, 0.001]), label)
+    # The box's +z face carries the text upright: turned to face the camera, its y axis up.
+    toward = np.array(OBLIQUE_CAMERA[:2] if _floating_in_space(played.model) else (0.0, -1.0))
+    toward /= np.linalg.norm(toward)
+    facing = np.eye(4)
+    facing[:3, :3] = np.column_stack([[-toward[1], toward[0], 0.0], [0.0, 0.0, 1.0], [toward[0], toward[1], 0.0]])
+    legend["label"].set_transform(_translation(corner + [0, 0, length + size / 4]) @ facing)
+
+
+def legend_text(force: float, scale: float) -> str:
+    return f"{force:g} N ({scale:.3g} N/m)"
+
+
+def _aim_camera(vis, extent: np.ndarray, oblique: bool = False) -> None:
+    """Look at the origin from -y, level, far enough to frame `extent` (meshcat's camera: fov 75 deg);
+    `oblique` (a body that moves in space): from the front left and above, so that depth shows."""
     width, height = extent[0] + 0.8, extent[2] + 0.8
     half_fov = math.tan(math.radians(75 / 2))
     distance = 1.15 * max(height / (2 * half_fov), width / (2 * half_fov * 1.8), 1.0)
     # The camera sits in meshcat's "rotated" frame (y up): (x, y, z) there is (x, -z, y) in the
     # world. Slightly above the motion, so that the slope shows as a surface.
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.15 * distance, distance])
+    if oblique:
+        distance = max(1.15 * (max(extent[0], extent[1], extent[2]) + 0.6) / (2 * half_fov), 0.8)
+        x, y, z = (distance * c for c in OBLIQUE_CAMERA)
+        vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+    else:
+        vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 0.15 * distance, distance])
     vis["/Grid"].set_property("visible", False)
     vis["/Axes"].set_property("visible", False)
