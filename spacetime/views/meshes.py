@@ -29,7 +29,7 @@ import numpy as np
 
 from spacetime.errors import ModelError
 
-MAX_TRIANGLES = 4000  # per mesh file, after simplification
+MAX_TRIANGLES = 8000  # per mesh file, after simplification
 FORMATS = (".stl", ".obj", ".dae")
 
 

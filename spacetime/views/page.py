@@ -143,8 +143,7 @@ def _legend(data: dict) -> str:
     if data["force_scale_N_per_m"] is None:
         return ""
     scale, force = data["force_scale_N_per_m"], data["reference_force_N"]
-    text = (f"Contact forces: green arrows, {scale:.3g} N per m (the grey arrow: "
-            f"{legend_text(force, scale)})")
+    text = f"Contact forces: green arrows (the grey arrow: {legend_text(force, scale)})"
     if data["friction"]:
         cones = ", ".join(f"{frame} mu {value['mu']:g} ({value['model']})" for frame, value in data["friction"].items())
         text += f". Friction cones (blue): {cones}"

@@ -8,8 +8,8 @@ torque or at `DISC_TORQUE` N m when all are smaller, so numerical noise stays in
 slope as a plank under a walk; the ground, contact forces as green arrows (`force_scale` N per m:
 the largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force with its
 label) and, where the friction coefficient is known, the friction cone at each contact frame
-(the pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), as tall as
-the largest force's arrow, so that an arrow inside its cone obeys friction. Coordinates: the motion's
+(the pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), its apex at
+the contact point, so that an arrow that leaves its cone through the side violates friction. Coordinates: the motion's
 frame turned by its slope angle about y so that world z is up; the camera looks at the sagittal
 (x, z) plane from -y (a free-flying body: from the front left and above).
 """
@@ -35,6 +35,7 @@ HEAD_RADIUS = 0.015  # m
 ARROW_COLOR = 0x2ca02c
 CONE_COLOR = 0x4c9be8
 CONE_SEGMENTS = 32
+CONE_HEIGHT = 0.4  # of the largest force's arrow: the cone shows the angle without hiding the body
 OBLIQUE_CAMERA = (0.55, -0.75, 0.4)  # where a free-flying body is seen from (world axes, times a distance)
 DEFAULT_MU = 0.7  # a problem file's contact without mu: spacetime.Contact's default
 FRICTION = ("pyramid", "cone")  # friction models, as spacetime.Contact takes them
@@ -333,13 +334,13 @@ def cone_mesh(mu: float, kind: str, axes: int, height: float) -> tuple[np.ndarra
 
 
 def _draw_cones(root, cones: dict, height: float) -> None:
-    """A see-through cone per contact with a known friction coefficient, drawn as tall as the
-    largest force's arrow: an arrow stays inside its cone where the force obeys friction."""
+    """A see-through cone per contact with a known friction coefficient, CONE_HEIGHT of the largest
+    force's arrow tall: an arrow leaves its cone through the side only where friction is violated."""
     import meshcat.geometry as mg
 
     material = mg.MeshLambertMaterial(color=CONE_COLOR, opacity=0.25, transparent=True)
     for j, (mu, kind, axes) in cones.items():
-        vertices, faces = cone_mesh(mu, kind, axes, ARROW_LENGTH * max(height, 0.2))
+        vertices, faces = cone_mesh(mu, kind, axes, CONE_HEIGHT * ARROW_LENGTH * max(height, 0.2))
         root["friction"][f"{j:02d}"]["cone"].set_object(mg.TriangularMeshGeometry(vertices, faces), material)
 
 
@@ -392,7 +393,8 @@ def _draw_legend(root, played: Motion, points: np.ndarray, scale: float) -> None
 
 
 def legend_text(force: float, scale: float) -> str:
-    return f"{force:g} N ({scale:.3g} N/m)"
+    """The legend's label: "200 N (1760 N/m)", the scale to three significant digits."""
+    return f"{force:g} N ({float(f'{scale:.3g}'):g} N/m)"
 
 
 def _aim_camera(vis, extent: np.ndarray, oblique: bool = False) -> None:

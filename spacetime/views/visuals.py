@@ -10,8 +10,8 @@ is drawn as a simple shape: the box with the link's inertia (`inertia_box`) wher
 mass, else a small sphere at the link's origin; one warning line names the file and the link.
 
 Without a URDF (an OpenSim model, `Model.from_osim`, ships no mesh files here): a stick figure
-(`stick_figure`), a sphere at each joint and a cylinder from each joint to each child joint, and
-for a body without children, to twice its centre of mass.
+(`stick_figure`), a sphere at each joint (but a prismatic one) and a cylinder from each joint to
+each child joint, and for a body without children, to twice its centre of mass.
 """
 
 from __future__ import annotations
@@ -104,20 +104,25 @@ def urdf_visuals(pin_model, urdf: str, package_dirs=(), source: str = "model") -
     robot = ET.fromstring(urdf)
     colors = {m.get("name"): _rgba(m) for m in robot.findall("material") if _rgba(m) is not None}
     folders = search_folders(package_dirs)
-    out = []
+    out, links = [], []
     for link in robot.findall("link"):
+        if not link.findall("visual"):
+            continue
+        frame_id = pin_model.getFrameId(link.get("name"), pin.FrameType.BODY)
+        if frame_id >= len(pin_model.frames):  # a link Pinocchio did not keep: nothing to fix it to
+            log.warning("%s: link '%s' has no body frame in the model; its visuals are not drawn", source,
+                        link.get("name"))
+            continue
+        links.append((frame_id, link))
+    # In the order of the model's body frames (the tree, depth first), as Pinocchio's geometry
+    # loader lists them: the scene's element numbers do not depend on the file's order of links.
+    for frame_id, link in sorted(links, key=lambda pair: pair[0]):
         name = link.get("name")
         visual_elements = link.findall("visual")
-        if not visual_elements:
-            continue
-        frame_id = pin_model.getFrameId(name, pin.FrameType.BODY)
-        if frame_id >= len(pin_model.frames):  # a link Pinocchio did not keep: nothing to fix it to
-            log.warning("%s: link '%s' has no body frame in the model; its visuals are not drawn", source, name)
-            continue
         frame = pin_model.frames[frame_id]
         in_joint = frame.placement.homogeneous
         for k, visual in enumerate(visual_elements):
-            element_name = visual.get("name") or f"{name}_{k}"
+            element_name = f"{name}_{k}"  # as Pinocchio names its geometry objects
             material = visual.find("material")
             color = None
             if material is not None:
@@ -204,7 +209,8 @@ def stick_figure(pin_model) -> list[Visual]:
     out = []
     for j in range(1, pin_model.njoints):
         name = pin_model.names[j]
-        out.append(Visual(f"{name}_joint", name, j, np.eye(4), "sphere", (JOINT_RADIUS,), GREY))
+        if "P" not in pin_model.joints[j].shortname().removeprefix("JointModel")[:1]:  # no ball on a slider
+            out.append(Visual(f"{name}_joint", name, j, np.eye(4), "sphere", (JOINT_RADIUS,), GREY))
         ends = [pin_model.jointPlacements[c].translation for c in children.get(j, [])]
         if not ends:
             com = np.asarray(pin_model.inertias[j].lever, dtype=float)
