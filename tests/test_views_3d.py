@@ -321,6 +321,31 @@ def test_stl_obj_and_dae_files_read_back_their_triangles(tmp_path):
         meshes.load(tmp_path / "broken.stl")
 
 
+@pytest.mark.slow  # trimesh reads Go1's large Collada files in about 15 s
+def test_dae_meshes_have_the_extent_pinocchios_own_loader_gives():
+    """Go1's Collada meshes (example-robot-data), read through trimesh: each one's bounding box is
+    the one of the triangles Pinocchio's geometry loader (coal, through assimp) reads from the same
+    file, to 1e-6 m (float32 corners of parts up to 0.3 m), for every file not simplified (a
+    simplified one's merged vertices sit inside the original box)."""
+    model = st.Model.from_robot("go1", root="free-flyer")
+    geometry = pin.buildGeomFromUrdfString(model.pinocchio, model.urdf, pin.GeometryType.VISUAL,
+                                           package_dirs=list(model.package_dirs))
+    reference = {g.name: g for g in geometry.geometryObjects}
+    checked = 0
+    for element in visuals.visuals(model):
+        if element.mesh is None or element.mesh.path.suffix.lower() != ".dae":
+            continue
+        corners = np.asarray(reference[element.name].geometry.vertices())
+        low, high = element.mesh.vertices.min(axis=0), element.mesh.vertices.max(axis=0)
+        if element.mesh.triangles < element.mesh.file_triangles:
+            assert (low >= corners.min(axis=0) - 1e-6).all() and (high <= corners.max(axis=0) + 1e-6).all()
+            continue
+        np.testing.assert_allclose(low, corners.min(axis=0), atol=1e-6)
+        np.testing.assert_allclose(high, corners.max(axis=0), atol=1e-6)
+        checked += 1
+    assert checked >= 8  # of its 21 Collada visuals, the others simplified
+
+
 def test_a_fine_mesh_is_simplified_within_budget_keeping_its_shape():
     """A sphere of 81920 triangles (radius 0.1 m) simplified to at most 8000: its vertices stay
     within one grid cell of the sphere (the cell is at most a few % of the radius at that budget:

@@ -177,10 +177,23 @@ def _indexed(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _merge(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each distinct vertex once; triangles that have become degenerate (two equal corners) dropped."""
-    unique, inverse = np.unique(np.asarray(vertices, dtype=np.float32), axis=0, return_inverse=True)
-    faces = inverse.reshape(-1)[faces]
-    return unique.astype(float), _proper(faces)
+    """Each distinct vertex once (equal float32 coordinates); triangles that have become
+    degenerate (two equal corners) dropped."""
+    single = np.ascontiguousarray(vertices, dtype=np.float32)
+    first, inverse = _unique_rows(single.view(np.uint32).reshape(-1, 3))
+    return single[first].astype(float), _proper(inverse[faces])
+
+
+def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(index of each distinct row's first occurrence, each row's number among the distinct ones),
+    by one stable lexicographic sort of integer columns (numpy's unique over rows is far slower)."""
+    order = np.lexsort(rows.T[::-1])
+    ordered = rows[order]
+    new = np.ones(len(rows), dtype=bool)
+    new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    inverse = np.empty(len(rows), dtype=np.int64)
+    inverse[order] = np.cumsum(new) - 1
+    return order[new], inverse
 
 
 def _proper(faces: np.ndarray) -> np.ndarray:
@@ -189,15 +202,14 @@ def _proper(faces: np.ndarray) -> np.ndarray:
     if not len(faces):
         return faces
     # The same triangle twice (clustering folds a thin part onto itself): once.
-    _, first = np.unique(np.sort(faces, axis=1), axis=0, return_index=True)
+    first, _ = _unique_rows(np.sort(faces, axis=1))
     return faces[np.sort(first)]
 
 
 def cluster(vertices: np.ndarray, faces: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """Vertex clustering on a grid of `cell`: each occupied cell's vertices merged at their mean."""
     keys = np.floor((vertices - vertices.min(axis=0)) / cell).astype(np.int64)
-    _, inverse = np.unique(keys, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    _, inverse = _unique_rows(keys)
     counts = np.bincount(inverse)
     merged = np.column_stack([np.bincount(inverse, weights=vertices[:, k]) for k in range(3)]) / counts[:, None]
     return merged, _proper(inverse[faces])
