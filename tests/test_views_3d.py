@@ -529,7 +529,7 @@ def test_the_squat_report_shows_the_3d_animation_with_forces_and_cones(squat):
     data = scene_data(frame)
     assert data["visuals"] == 17 and len(data["meshes"]) == 10 and len(data["friction"]) == 4
     assert "Contact forces: green arrows from the contact frames, the grey arrow" in report
-    assert "FL_FOOT mu 0.8 (pyramid)" in report
+    assert "Friction cones (blue, apex at the contact): mu 0.8 (pyramid) at FL_FOOT, FR_FOOT, HL_FOOT, HR_FOOT;" in report
 
 
 def test_a_talos_page_embeds_each_mesh_file_once(tmp_path):

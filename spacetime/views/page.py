@@ -88,7 +88,7 @@ def animation_page(results, model=None, *, steps: int | None = None, fps: float 
     return f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>{_escape(title)}</title>
 <style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}
-#legend {{position: absolute; left: 8px; bottom: 8px; font: 13px sans-serif; color: #222;
+#legend {{position: absolute; left: 8px; bottom: 8px; font: 12px sans-serif; color: #222;
 background: rgba(255, 255, 255, 0.8); padding: 4px 8px; border-radius: 4px;}}</style>
 </head><body><div id="meshcat-pane"></div>{legend}
 <script type="application/json" id="{SCENE_DATA}">{_json(data)}</script>
@@ -143,11 +143,18 @@ def _legend(data: dict) -> str:
     if data["force_scale_N_per_m"] is None:
         return ""
     scale, force = data["force_scale_N_per_m"], data["reference_force_N"]
-    text = f"Contact forces: green arrows (the grey arrow: {legend_text(force, scale)})"
+    text = f"Contact forces: green arrows (grey: {legend_text(force, scale)})"
     if data["friction"]:
-        cones = ", ".join(f"{frame} mu {value['mu']:g} ({value['model']})" for frame, value in data["friction"].items())
-        text += f". Friction cones (blue): {cones}"
+        text += f"; friction cones (blue): {friction_text(data['friction'])}"
     return f'<div id="legend">{_escape(text)}</div>'
+
+
+def friction_text(friction: dict) -> str:
+    """ "mu 0.8 (pyramid) at FL_FOOT, FR_FOOT": the cones drawn, frames of one coefficient together."""
+    groups: dict[tuple, list[str]] = {}
+    for frame, value in friction.items():
+        groups.setdefault((value["mu"], value["model"]), []).append(frame)
+    return "; ".join(f"mu {mu:g} ({model}) at {', '.join(frames)}" for (mu, model), frames in groups.items())
 
 
 def scene_data(page: str) -> dict:

@@ -143,16 +143,15 @@ def report_html(results, model=None, *, steps: int | None = None, plots: dict[st
         note = f"<p class=note>{html.escape(played.note)}</p>" if played.note else ""
         forces = ""
         if played.force_scale is not None:
-            from spacetime.views.page import scene_summary
+            from spacetime.views.page import friction_text, scene_summary
             from spacetime.views.scene import legend_text
 
             summary = scene_summary(played)
             forces = (" Contact forces: green arrows from the contact frames, the grey arrow "
                       f"{html.escape(legend_text(summary['reference_force_N'], played.force_scale))}.")
             if played.friction:
-                forces += (" Friction cones (blue, apex at the contact): " + html.escape(", ".join(
-                    f"{frame} mu {value['mu']:g} ({value['model']})" for frame, value in played.friction.items())) +
-                    "; an arrow leaves its cone through the side only where friction is violated.")
+                forces += (f" Friction cones (blue, apex at the contact): {html.escape(friction_text(played.friction))}"
+                           "; an arrow leaves its cone through the side only where friction is violated.")
         animation = (f'<iframe id="animation" title="3-D animation" srcdoc="{html.escape(scene, quote=True)}">'
                      f"</iframe><p class=caption>{walked}Real time; controls (play, pause, reset, time, time "
                      "scale) at the top right. Torques: discs at the actuated joints, red positive, blue "

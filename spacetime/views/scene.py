@@ -4,7 +4,8 @@ model's folders, ROS_PACKAGE_PATH and example-robot-data, a missing mesh drawn a
 inertia box; a stick figure for a model without a URDF), animated with meshcat's controls; joint torques as discs centred on
 each actuated revolute joint, in the plane the joint turns in (red positive about the joint axis,
 on the child link; blue negative; radius proportional to |tau|, `DISC_RADIUS` at the largest
-torque or at `DISC_TORQUE` N m when all are smaller, so numerical noise stays invisible); the
+torque or at `DISC_TORQUE` N m when all are smaller, so numerical noise stays invisible, and in
+proportion to the motion's height below `DISC_HEIGHT`); the
 slope as a plank under a walk; the ground, contact forces as green arrows (`force_scale` N per m:
 the largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force with its
 label) and, where the friction coefficient is known, the friction cone at each contact frame
@@ -27,6 +28,7 @@ from spacetime.views.motion import FPS, Motion, motion
 
 DISC_RADIUS = 0.15  # m, the torque disc at the largest torque
 DISC_TORQUE = 1.0  # N m: torques are scaled to at least this, so that 1e-10 N m stays invisible
+DISC_HEIGHT = 0.8  # m: a motion less tall than this (Solo, 0.3 m) has its discs smaller in proportion
 ARROW_LENGTH = 0.5  # of the motion's height: the largest contact force's arrow
 ARROW_RADIUS = 0.006  # m
 ROOT = "spacetime"  # scene path of everything drawn, under meshcat's /meshcat
@@ -171,6 +173,7 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
             frames[j]: {"mu": mu, "model": kind if axes == 3 else "wedge"} for j, (mu, kind, axes) in cones.items()})
     played = dataclasses.replace(played, visuals=tuple(elements))
     torque_scale = max(float(np.abs(played.tau).max(initial=0.0)), DISC_TORQUE)
+    disc_radius = DISC_RADIUS * min(1.0, height / DISC_HEIGHT)  # a small robot's discs do not hide it
     actuated = list(results.trajectory.actuated)
     discs = []
     for j, joint in enumerate(actuated):
@@ -187,7 +190,7 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
             for index, name in enumerate(names):
                 frame[ROOT]["body"][name].set_transform(placements[i, index])
             for node, j, sign in discs:
-                radius = max(DISC_RADIUS * sign * played.tau[i, j] / torque_scale, 1e-6)
+                radius = max(disc_radius * sign * played.tau[i, j] / torque_scale, 1e-6)
                 matrix = _translation(played.joint_positions[i, j])
                 matrix[:3, :3] = _disc_rotation(played.joint_axes[i, j])
                 path = node.path.lower().split("/", 2)[2]  # drop the leading "/meshcat/"
