@@ -321,7 +321,7 @@ def test_stl_obj_and_dae_files_read_back_their_triangles(tmp_path):
         meshes.load(tmp_path / "broken.stl")
 
 
-@pytest.mark.slow  # trimesh reads Go1's large Collada files in about 15 s
+@pytest.mark.slow  # trimesh takes a while over Go1's large Collada files
 def test_dae_meshes_have_the_extent_pinocchios_own_loader_gives():
     """Go1's Collada meshes (example-robot-data), read through trimesh: each one's bounding box is
     the one of the triangles Pinocchio's geometry loader (coal, through assimp) reads from the same

@@ -1,18 +1,20 @@
-"""The meshcat scene of a motion: every visual element of the model (`spacetime.views.visuals`: the
-URDF's boxes, cylinders, spheres and STL/OBJ/DAE meshes, `package://` paths resolved through the
-model's folders, ROS_PACKAGE_PATH and example-robot-data, a missing mesh drawn as its link's
-inertia box; a stick figure for a model without a URDF), animated with meshcat's controls; joint torques as discs centred on
-each actuated revolute joint, in the plane the joint turns in (red positive about the joint axis,
-on the child link; blue negative; radius proportional to |tau|, `DISC_RADIUS` at the largest
-torque or at `DISC_TORQUE` N m when all are smaller, so numerical noise stays invisible, and in
-proportion to the motion's height below `DISC_HEIGHT`); the
-slope as a plank under a walk; the ground, contact forces as green arrows (`force_scale` N per m:
-the largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force with its
-label) and, where the friction coefficient is known, the friction cone at each contact frame
-(the pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), its apex at
-the contact point, so that an arrow that leaves its cone through the side violates friction. Coordinates: the motion's
-frame turned by its slope angle about y so that world z is up; the camera looks at the sagittal
-(x, z) plane from -y (a free-flying body: from the front left and above).
+"""The meshcat scene of a motion: every visual element of the model (`spacetime.views.visuals`:
+the URDF's boxes, cylinders, spheres and STL/OBJ/DAE meshes, `package://` paths resolved through
+the model's folders, ROS_PACKAGE_PATH and example-robot-data, a missing mesh drawn as its link's
+inertia box; a stick figure for a model without a URDF), animated with meshcat's controls; joint
+torques as discs centred on each actuated revolute joint, in the plane the joint turns in (red
+positive about the joint axis, on the child link; blue negative; radius proportional to |tau|,
+`DISC_RADIUS` at the largest torque or at `DISC_TORQUE` N m when all are smaller, so numerical
+noise stays invisible, and in proportion to the motion's height below `DISC_HEIGHT`); the slope
+as a plank under a walk; the ground; contact forces as green arrows (`force_scale` N per m: the
+largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force, labelled)
+and, where the friction coefficient is known, the friction cone at each contact frame (the
+pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), its apex at the
+contact point, so that an arrow that leaves its cone through the side violates friction.
+Coordinates: the motion's frame turned by its slope angle about y so that world z is up; the
+camera looks at the sagittal (x, z) plane from -y (a free-flying body: from the front left and
+above). `visual_model` and `meshcat_shapes` are Pinocchio's own view of the URDF's geometry, kept
+for callers that want it; the scene is drawn from `spacetime.views.visuals`.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from spacetime.views.motion import FPS, Motion, motion
 
 DISC_RADIUS = 0.15  # m, the torque disc at the largest torque
 DISC_TORQUE = 1.0  # N m: torques are scaled to at least this, so that 1e-10 N m stays invisible
-DISC_HEIGHT = 0.8  # m: a motion less tall than this (Solo, 0.3 m) has its discs smaller in proportion
+DISC_HEIGHT = 0.8  # m: a motion less tall than this has its discs smaller in proportion
 ARROW_LENGTH = 0.5  # of the motion's height: the largest contact force's arrow
 ARROW_RADIUS = 0.006  # m
 ROOT = "spacetime"  # scene path of everything drawn, under meshcat's /meshcat
