@@ -252,6 +252,36 @@ def test_the_friction_coefficients_come_from_the_problem_file_or_the_caller(squa
         view.animation_html(without, friction={"FL_FOOT": (0.5, "disc")})
 
 
+def test_a_sagittal_contact_gets_a_wedge_in_the_x_z_plane(tmp_path):
+    """The jumper (planar-xz, forces recorded on axes x, z): its toe's friction set is the wedge
+    |f_x| <= mu f_z in the x-z plane (corners at y = 0, x = +-mu z), and the heel, out of contact
+    (NaN) for the second half, has its arrow and cone shrunk to nothing there."""
+    model = st.Model.from_urdf(pathlib.Path(__file__).resolve().parent.parent / "models" / "jumper.urdf",
+                               root="planar-xz")
+    heel = np.column_stack([np.full(5, 1.0), np.full(5, 20.0)])
+    heel[3:] = np.nan
+    contacts = {"toe": {"axes": "xz", "N": np.column_stack([np.linspace(-2, 2, 5), np.full(5, 30.0)])},
+                "heel": {"axes": "xz", "N": heel}}
+    page, played = view.animation_page(synthetic_results(model, tmp_path, contacts), model,
+                                       friction={"toe": 0.5, "heel": (0.5, "pyramid")})
+    assert played.friction == {"toe": {"mu": 0.5, "model": "wedge"}, "heel": {"mu": 0.5, "model": "wedge"}}
+    (cone,) = [c for kind, c in page_statements(page) if kind == "run" and c["type"] == "set_object"
+               and c["path"] == "/meshcat/spacetime/friction/00/cone"]
+    corners = np.frombuffer(cone["object"]["geometries"][0]["data"]["attributes"]["position"]["array"].data,
+                            dtype="<f4").reshape(-1, 3)
+    assert len(corners) == 3
+    np.testing.assert_array_equal(corners[:, 1], 0.0)
+    np.testing.assert_allclose(np.abs(corners[1:, 0]) / corners[1:, 2], 0.5, rtol=1e-6)
+    tracks = animation_tracks(page)
+    frames, scales = tracks["/meshcat/spacetime/friction/01/cone"]["scale"]
+    times = frames / tracks["/meshcat/spacetime/friction/01/cone"]["fps"]
+    held = np.array([s[0] for s in scales]) == 1.0
+    # Out of contact from the first instant the interpolated force is NaN (between nodes 2 and 3).
+    np.testing.assert_array_equal(held, times <= 0.5 + 1e-12)
+    lengths = np.array([s[1] for s in tracks["/meshcat/spacetime/forces/01/arrow"]["scale"][1]])
+    assert (lengths[~held] <= 1e-6).all() and (lengths[held] > 0.01).all()
+
+
 # --- mesh files ---------------------------------------------------------------------------------
 def box_inertia(mass: float, sides) -> tuple[float, float, float]:
     a, b, c = sides
