@@ -166,6 +166,56 @@ def test_each_visual_sits_where_pinocchios_geometry_loader_puts_it(robot):
             np.testing.assert_array_equal(element.size, reference.meshScale)
 
 
+PRIMITIVES_URDF = """<robot name="primitives">
+  <material name="red"><color rgba="0.8 0.1 0.1 1"/></material>
+  <link name="base">
+    <visual><origin xyz="0.1 -0.2 0.3" rpy="0.3 -0.5 1.1"/><geometry><box size="0.1 0.2 0.3"/></geometry>
+      <material name="red"/></visual>
+    <visual><origin xyz="0 0 0.5" rpy="1.2 0.1 -0.4"/><geometry><cylinder radius="0.04" length="0.3"/></geometry></visual>
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="arm">
+    <visual><origin xyz="0.2 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.03" length="0.4"/></geometry>
+      <material name="blue"><color rgba="0.1 0.2 0.9 0.5"/></material></visual>
+    <inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="hand"><visual><origin xyz="0.05 0.01 0" rpy="-0.7 0.2 2.9"/><geometry><sphere radius="0.05"/></geometry></visual></link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/><origin xyz="0 0.1 0.6" rpy="0.2 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="10" velocity="10"/></joint>
+  <joint name="wrist" type="fixed"><parent link="arm"/><child link="hand"/><origin xyz="0.4 0 0" rpy="0 0.4 0"/></joint>
+</robot>"""
+
+
+def test_primitive_shapes_and_rotated_origins_are_pinocchios(tmp_path):
+    """Boxes, cylinders and spheres with rotated origins, a link merged by a fixed joint:
+    the same placements (1e-12), sizes and colours as Pinocchio's geometry loader reads (coal
+    shapes: half sides, half lengths; a material named at the robot's top level)."""
+    import coal
+
+    urdf = tmp_path / "primitives.urdf"
+    urdf.write_text(PRIMITIVES_URDF)
+    model = st.Model.from_urdf(urdf, root="free-flyer")
+    elements = visuals.visuals(model)
+    geometry = pin.buildGeomFromUrdfString(model.pinocchio, model.urdf, pin.GeometryType.VISUAL)
+    assert [v.shape for v in elements] == ["box", "cylinder", "cylinder", "sphere"]
+    q = pin.integrate(model.pinocchio, pin.neutral(model.pinocchio), np.random.default_rng(1).normal(size=model.nv))
+    (drawn,) = visuals.placements(model.pinocchio, elements, q[None])
+    data, geometry_data = model.pinocchio.createData(), geometry.createData()
+    pin.updateGeometryPlacements(model.pinocchio, data, geometry, geometry_data, q)
+    for placement, element, reference, placed in zip(drawn, elements, geometry.geometryObjects, geometry_data.oMg):
+        assert element.name == reference.name
+        np.testing.assert_allclose(placement, placed.homogeneous, atol=1e-12)
+        np.testing.assert_allclose(element.color, reference.meshColor, atol=1e-12)
+        shape = reference.geometry
+        size = {coal.Box: lambda: tuple(2 * np.asarray(shape.halfSide)), coal.Sphere: lambda: (shape.radius,),
+                coal.Cylinder: lambda: (shape.radius, 2 * shape.halfLength),
+                coal.Capsule: lambda: (shape.radius, 2 * shape.halfLength)}[type(shape)]()
+        assert element.size == pytest.approx(size, abs=1e-15)
+    # A capsule (Pinocchio's extension, which spacetime's URDF checks refuse in a file) is drawn
+    # as a cylinder and two balls at its ends.
+    parts = scene.visual_shapes(visuals.Visual("c", "base", 1, np.eye(4), "capsule", (0.04, 0.3), (1, 1, 1, 1)))
+    assert [type(p).__name__ for p, _ in parts] == ["Cylinder", "Sphere", "Sphere"]
+    assert [t[2, 3] for _, t in parts[1:]] == [0.15, -0.15]
+
+
 def test_force_arrows_are_force_over_scale_along_the_force_and_inside_the_pyramid(squat, squat_page):
     """For each foot and every tenth frame: the arrow's length in the page is |f(t)| / scale (f
     linearly interpolated here from result.json's nodes; scale from the page's scene data) to

@@ -219,6 +219,10 @@ def visual_shapes(element) -> list[tuple[object, np.ndarray]]:
     if element.shape == "cylinder":
         radius, length = element.size
         return [(mg.Cylinder(length, radius), along_z)]
+    if element.shape == "capsule":
+        radius, length = element.size
+        ends = [_translation([0.0, 0.0, s * length / 2]) for s in (1, -1)]
+        return [(mg.Cylinder(length, radius), along_z), *((mg.Sphere(radius), end) for end in ends)]
     return [(mesh_geometry(element.mesh), np.diag([*element.size, 1.0]))]
 
 

@@ -1,8 +1,9 @@
 """What a view draws of a model's bodies: its visual elements, each fixed to a joint of the
 Pinocchio model with a placement in that joint's frame.
 
-From a URDF (`urdf_visuals`): every `<visual>` of every link, in the file's order (boxes,
-cylinders, spheres, and meshes through `spacetime.views.meshes`, scaled as `<mesh scale>` says),
+From a URDF (`urdf_visuals`): every `<visual>` of every link, in the order of the model's body
+frames as Pinocchio's geometry loader lists them (boxes, cylinders, spheres, capsules, and meshes
+through `spacetime.views.meshes`, scaled as `<mesh scale>` says),
 its `<origin>` in the link's frame, its colour from its `<material>` (inline, or named at the
 robot's top level). The link's frame is Pinocchio's body frame of that name, so links merged by
 fixed joints ride on the joint they were merged into. A mesh whose file cannot be found or read
@@ -27,7 +28,7 @@ from spacetime.views.meshes import Mesh, load, resolve, search_folders
 
 log = logging.getLogger(__name__)
 
-GREY = (0.75, 0.75, 0.78, 1.0)  # a visual without a colour of its own
+GREY = (0.9, 0.9, 0.9, 1.0)  # a visual without a colour of its own (as Pinocchio draws it)
 MISSING = (0.9, 0.55, 0.2, 0.6)  # a link whose mesh is missing: its simple shape, see-through orange
 STICK_RADIUS = 0.015  # m, a stick figure's segments
 JOINT_RADIUS = 0.025  # m, a stick figure's joints
@@ -36,8 +37,8 @@ SMALL_SPHERE = 0.02  # m, a massless link whose mesh is missing
 
 @dataclass(frozen=True, eq=False)
 class Visual:
-    """One visual element: `shape` "box" (size: full sides), "sphere" (radius), "cylinder"
-    (radius, length, along z) or "mesh" (size: the scale per axis) with its `mesh`; `placement`
+    """One visual element: `shape` "box" (size: full sides), "sphere" (radius), "cylinder" or
+    "capsule" (radius, length, along z) or "mesh" (size: the scale per axis) with its `mesh`; `placement`
     (4 x 4) in the frame of Pinocchio joint `joint`; `missing` is the mesh file name a simple shape
     stands in for ("" otherwise)."""
 
@@ -150,28 +151,29 @@ def _element(shape, name, link, joint, in_joint, origin, color, folders, source)
         return Visual(name, link_name, joint, placement, "box", _numbers(shape.get("size"), 3, (0.1, 0.1, 0.1)), color)
     if tag == "sphere":
         return Visual(name, link_name, joint, placement, "sphere", (float(shape.get("radius", 0.05)),), color)
-    if tag == "cylinder":
-        return Visual(name, link_name, joint, placement, "cylinder",
+    if tag in ("cylinder", "capsule"):  # a capsule (Pinocchio's URDF extension): a cylinder with round ends
+        return Visual(name, link_name, joint, placement, tag,
                       (float(shape.get("radius", 0.05)), float(shape.get("length", 0.1))), color)
     filename = "" if shape is None else shape.get("filename", "")
     if tag == "mesh":
         scale = _numbers(shape.get("scale"), 3, (1.0, 1.0, 1.0))
         path = resolve(filename, folders)
         if path is None:
-            why = "not found"
+            why = f"mesh {filename} not found"
         else:
             try:
                 return Visual(name, link_name, joint, placement, "mesh", scale, color, load(path))
             except Exception as exc:  # noqa: BLE001  a file that does not read is a missing mesh, never a crash
-                why = f"unreadable: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+                why = f"mesh {filename} unreadable: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
     else:
-        why = f"<{tag}> is not a shape drawn here" if tag is not None else "no geometry"
-    log.warning("%s: link '%s': mesh %s %s; drawn as a simple shape", source, link_name, filename or "(none)", why)
+        why = f"<{tag}> is not a shape drawn here" if tag is not None else "a visual without a geometry"
+    missing = filename or (f"<{tag}>" if tag else "")
+    log.warning("%s: link '%s': %s; drawn as a simple shape", source, link_name, why)
     box = inertia_box(link)
     if box is None:
-        return Visual(name, link_name, joint, placement, "sphere", (SMALL_SPHERE,), MISSING, missing=filename or tag or "")
+        return Visual(name, link_name, joint, placement, "sphere", (SMALL_SPHERE,), MISSING, missing=missing)
     centre, sides = box  # at the link's centre of mass, along its principal axes (not at the visual's origin)
-    return Visual(name, link_name, joint, in_joint @ centre, "box", sides, MISSING, missing=filename or tag or "")
+    return Visual(name, link_name, joint, in_joint @ centre, "box", sides, MISSING, missing=missing)
 
 
 def inertia_box(link) -> tuple[np.ndarray, tuple[float, float, float]] | None:
