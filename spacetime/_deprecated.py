@@ -109,6 +109,7 @@ MOVED_MODULES = {
 ALIASES = {
     "spacetime.constraints": "spacetime.problem.constraints",
     "spacetime.objectives": "spacetime.problem.objectives",
+    "spacetime.forces": "spacetime.problem.forces",
 }
 
 

@@ -50,7 +50,7 @@ def test_the_documentation_builds_without_warnings(tmp_path):
         namespace = importlib.import_module(path)
         if hasattr(namespace, "_PUBLIC"):  # a namespace package (constraints and objectives: modules, listed whole)
             entries += [f"{space}.{name}" for name in namespace.__all__
-                        if name not in st.__all__ and f'id="spacetime.{space}.{name}"' not in api]
+                        if name not in st.__all__ and f'id="{path}.{name}"' not in api]
     assert not entries, f"namespace names without an API entry: {entries}"
     cli = (out / "reference" / "cli.html").read_text(encoding="utf-8")
     for command in ("solve", "simulate", "sweep", "search", "bifurcation", "report", "view"):
