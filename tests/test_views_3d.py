@@ -660,3 +660,21 @@ def test_the_squat_page_renders_its_meshes_in_chromium(squat, squat_page, tmp_pa
             shots.append(browser.screenshot().astype(int))
         assert shots[0].std() > 10
         assert (np.abs(shots[1] - shots[0]).sum(axis=2) > 30).sum() > 200
+
+
+def test_an_opensim_model_stands_upright_in_the_scene():
+    """OpenSim's up is y; meshcat's is z. The scene turns y to z (a proper rotation, det +1), so
+    2D_gait standing in its default pose has its torso above its heels and its sagittal (x, y)
+    plane in meshcat's x-z plane, where the camera looks from -y; URDF models are not turned."""
+    from spacetime.views import scene
+
+    model = st.Model.from_osim(st.model.models_folder() / "opensim" / "2D_gait.osim")
+    turn = scene._upright(model.up_axis)[:3, :3]
+    np.testing.assert_allclose(np.linalg.det(turn), 1.0)
+    np.testing.assert_allclose(turn @ [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], atol=1e-15)
+    data = model.pinocchio.createData()
+    pin.framesForwardKinematics(model.pinocchio, data, np.array(model.pinocchio.referenceConfigurations["default"]))
+    drawn = {name: turn @ data.oMf[model.frame_id(name)].translation for name in ("torso", "calcn_r", "calcn_l")}
+    assert drawn["torso"][2] > max(drawn["calcn_r"][2], drawn["calcn_l"][2]) + 0.5
+    assert all(abs(point[1]) < 0.2 for point in drawn.values())  # out of the sagittal plane only by the hips' width
+    np.testing.assert_array_equal(scene._upright(2), np.eye(4))

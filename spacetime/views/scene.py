@@ -11,7 +11,8 @@ largest force ARROW_LENGTH of the motion's height; a legend arrow of a round for
 and, where the friction coefficient is known, the friction cone at each contact frame (the
 pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), its apex at the
 contact point, so that an arrow that leaves its cone through the side violates friction.
-Coordinates: the motion's frame turned by its slope angle about y so that world z is up; the
+Coordinates: the motion's frame turned by its slope angle about y so that world z is up (a model
+whose up axis is y, OpenSim's, turned about x first, its sagittal (x, y) plane to meshcat's x-z); the
 camera looks at the sagittal (x, z) plane from -y (a free-flying body: from the front left and
 above). `visual_model` and `meshcat_shapes` are Pinocchio's own view of the URDF's geometry, kept
 for callers that want it; the scene is drawn from `spacetime.views.visuals`.
@@ -98,6 +99,15 @@ def _rotation_y(angle: float) -> np.ndarray:
     return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1.0]])
 
 
+def _upright(up_axis: int) -> np.ndarray:
+    """The rotation that turns a model's up axis (`Model.up_axis`: y for OpenSim's) into meshcat's z."""
+    if up_axis == 1:  # about x by +90 deg: y -> z, z -> -y
+        return np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1.0]])
+    if up_axis == 0:  # about y by -90 deg: x -> z
+        return _rotation_y(-math.pi / 2)
+    return np.eye(4)
+
+
 def _translation(p) -> np.ndarray:
     matrix = np.eye(4)
     matrix[:3, 3] = p
@@ -151,8 +161,9 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
             node.set_transform(transform)
         root["body"][name].set_transform(placements[0, index])
     points = placements[:, :, :3, 3].reshape(-1, 3)
-    # World z up; the motion's centre at the world origin, where meshcat's camera looks.
-    turn = _rotation_y(played.slope)
+    # World z up (an OpenSim model's y turned to it); the motion's centre at the world origin,
+    # where meshcat's camera looks.
+    turn = _upright(getattr(drawing, "up_axis", 2)) @ _rotation_y(played.slope)
     low, high = (turn[:3, :3] @ points.T).min(axis=1), (turn[:3, :3] @ points.T).max(axis=1)
     root.set_transform(_translation(-(low + high) / 2) @ turn)
     if played.step_length is not None:  # the slope: a plank under the walk, its top at z = 0
