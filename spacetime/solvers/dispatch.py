@@ -26,10 +26,19 @@ from spacetime.nlp.checkpoint import Checkpoint, CheckpointWriter, IterateRecord
 from spacetime.nlp.nlp import NLP
 from spacetime.solvers.ipopt import (DEFAULT_IPOPT, RESUME_IPOPT, ipopt_solver, iteration_recorder, refused_options,
                                      reported_iterations)
+from spacetime.solvers.fatrop import fatrop_solver, fatrop_status, hpipm_qpsol_options
 from spacetime.solvers.sqp import DEFAULT_SQPMETHOD, sqpmethod_solver
 
-SOLVERS = ("ipopt", "witkin-kass", "sqpmethod")
+SOLVERS = ("ipopt", "witkin-kass", "sqpmethod", "fatrop")
+# Solvers that take the NLP laid out stage by stage (spacetime.nlp.stagewise): built with
+# casadi.SX symbols, the front end says which node each decision belongs to (`stages`).
 CHECKPOINT_SOLVERS = ("ipopt", "sqpmethod")  # those with CasADi's iteration_callback
+
+
+def stagewise_solver(solver: str, options: dict | None = None) -> bool:
+    """Whether `solver` with `options` solves the stage-wise layout: FATROP, and sqpmethod with
+    the structure-exploiting QP solver HPIPM (qpsol "hpipm")."""
+    return solver == "fatrop" or (solver == "sqpmethod" and (options or {}).get("qpsol") == "hpipm")
 
 
 def check_solver(name: str, where: str = "solver") -> str:
@@ -84,7 +93,7 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
               options: dict | None = None, progress: bool = True, compiled: bool | None = None,
               worth_compiling: bool = False, writer: CheckpointWriter | None = None,
               warm: Checkpoint | None = None, on_iteration: Callable[[dict], None] | None = None,
-              started: float | None = None) -> SolverRun:
+              started: float | None = None, stages: tuple[dict, int] | None = None) -> SolverRun:
     """Solve `nlp` from `x0` with `solver` (one of SOLVERS, checked by the caller); `name` (the
     problem's) starts every error message.
 
@@ -94,8 +103,16 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
     iterates in a checkpoint; `warm`, a checkpoint whose multipliers start IPOPT again where it
     stopped (x0 then being its iterate); `on_iteration`: progress reports (see `solve`).
     `started`: the time.perf_counter() at which the caller started building `nlp`, from which the
-    run's build time counts (default: now)."""
+    run's build time counts (default: now). `stages` (for `stagewise_solver`s, whose `nlp` has
+    casadi.SX symbols): the node of each decision (`spacetime.solvers.fatrop.stage_nodes`)."""
     started = time.perf_counter() if started is None else started
+    if stagewise_solver(solver, options):
+        if stages is None or nlp.symbols is not casadi.SX:
+            raise SolverError(f"{name}: {solver} needs the NLP built with casadi.SX symbols and its stages")
+        if writer is not None or warm is not None:
+            raise SolverError(f"{name}: checkpoints are for {' and '.join(CHECKPOINT_SOLVERS)} (not the stage-wise "
+                              f"{solver})")
+        return _stagewise_run(name, nlp, x0, solver, options, progress, compiled, started, stages)
     if solver == "witkin-kass":
         from spacetime.solvers.witkin_kass import WitkinKassOptions, minimize
 
@@ -128,6 +145,29 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
     if writer is not None:
         writer.record(result["x"], result["lam_x"], result["lam_g"], iterations, force=True)
     return SolverRun(x=np.array(result["x"]).ravel(), status=stats["return_status"], success=bool(stats["success"]),
+                     iterations=iterations, solve_time_s=solve_time, build_time_s=build_time, solver=solver)
+
+
+def _stagewise_run(name: str, nlp: NLP, x0: np.ndarray, solver: str, options: dict | None, progress: bool,
+                   compiled: bool | None, started: float, stages: tuple[dict, int]) -> SolverRun:
+    """FATROP, or sqpmethod with HPIPM, on the stage-wise layout of `nlp`; the run in `nlp`'s decisions."""
+    if solver == "fatrop":
+        nlpsol, layout, _ = fatrop_solver(name, nlp, stages, options, progress, compiled)
+    else:
+        from spacetime.solvers.fatrop import CACHE
+
+        layout, _ = CACHE.layout(name, nlp, stages)
+        settings = {**DEFAULT_SQPMETHOD, **(options or {})}
+        settings["qpsol_options"] = hpipm_qpsol_options(layout, settings.get("qpsol_options"))
+        nlpsol = sqpmethod_solver(name, layout, settings, progress)
+    build_time = time.perf_counter() - started
+    result, solve_time = run_nlpsol(f"{name}: {solver}", nlpsol, layout, layout.to_stagewise(x0))
+    stats = nlpsol.stats()
+    if solver == "fatrop":
+        status, success, iterations = fatrop_status(stats)
+    else:
+        status, success, iterations = stats["return_status"], bool(stats["success"]), reported_iterations(stats, solver)
+    return SolverRun(x=layout.to_original(np.array(result["x"]).ravel()), status=status, success=success,
                      iterations=iterations, solve_time_s=solve_time, build_time_s=build_time, solver=solver)
 
 

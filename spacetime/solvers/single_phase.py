@@ -11,11 +11,13 @@ import os
 import time
 from collections.abc import Callable
 
+import casadi
 import numpy as np
 
 from spacetime.nlp.checkpoint import Checkpoint, CheckpointWriter
 from spacetime.problem.problem import Problem
-from spacetime.solvers.dispatch import check_solver, solve_nlp, start_point
+from spacetime.solvers.dispatch import check_solver, solve_nlp, stagewise_solver, start_point
+from spacetime.solvers.fatrop import stage_nodes
 from spacetime.solvers.ipopt import COMPILE_FROM_DOF
 from spacetime.solvers.solution import Solution, solution_at, with_discretisation_error
 from spacetime.transcriptions import Guess
@@ -54,10 +56,12 @@ def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: b
     """
     check_solver(solver)
     started = time.perf_counter()
-    nlp, nodes = problem.build(guess)
+    stagewise = stagewise_solver(solver, options)
+    nlp, nodes = problem.build(guess, symbols=casadi.SX if stagewise else None)
     x, writer, warm = start_point(problem.name, nlp, x0, solver, checkpoint, resume_from)
     run = solve_nlp(problem.name, nlp, x, solver=solver, ipopt=ipopt, options=options, progress=progress,
                     compiled=compiled, worth_compiling=problem.model.nv >= COMPILE_FROM_DOF, writer=writer,
-                    warm=warm, on_iteration=on_iteration, started=started)
+                    warm=warm, on_iteration=on_iteration, started=started,
+                    stages=stage_nodes(nlp, nodes) if stagewise else None)
     solution = solution_at(problem, nlp, nodes, run, violation_tolerance)
     return with_discretisation_error(problem, solution) if check_discretisation else solution
