@@ -148,7 +148,10 @@ def stagewise(nlp: NLP, nodes_of: Mapping[str, Sequence[int] | None], n: int, wh
                 raise ProblemError(f"{where}: '{name}' has {block.shape[1]} columns, {len(columns)} nodes given")
             node += [int(columns[i // rows]) for i in range(block.numel())]
     node = np.asarray(node, dtype=int)
-    intro = np.maximum(node, 0)  # a global decision enters at the first stage
+    # A decision enters as a control of its node's stage (a global one at the first stage), the
+    # last node's at the stage before, carried into the last as states: the last stage has no
+    # controls, as HPIPM's structure requires (FATROP takes either).
+    intro = np.clip(node, 0, max(n - 2, 0))
     x, g = nlp.x, nlp.g
     size, rows = x.numel(), g.numel()
 
@@ -168,7 +171,7 @@ def stagewise(nlp: NLP, nodes_of: Mapping[str, Sequence[int] | None], n: int, wh
     def stages_of(sparsity, label):
         stage = np.zeros(sparsity.size1(), dtype=int)
         for i, read in enumerate(_row_nodes(sparsity, node)):
-            nodes = set(intro[read].tolist()) | ({0} if (node[read] < 0).any() else set())
+            nodes = set(np.maximum(node[read], 0).tolist())
             local = {k for k in node[read].tolist() if k >= 0}
             if len(local) > MAX_NODES_PER_ROW:
                 raise ProblemError(f"{where}: {label(i)} couples {len(local)} nodes in one expression; the stage-wise "

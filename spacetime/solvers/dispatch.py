@@ -157,17 +157,24 @@ def _stagewise_run(name: str, nlp: NLP, x0: np.ndarray, solver: str, options: di
         from spacetime.solvers.fatrop import CACHE
 
         layout, _ = CACHE.layout(name, nlp, stages)
-        settings = {**DEFAULT_SQPMETHOD, **(options or {})}
+        # HPIPM solves convex QPs: the exact Hessian is regularised to positive definite
+        settings = {**DEFAULT_SQPMETHOD, "convexify_strategy": "regularize", **(options or {})}
         settings["qpsol_options"] = hpipm_qpsol_options(layout, settings.get("qpsol_options"))
         nlpsol = sqpmethod_solver(name, layout, settings, progress)
     build_time = time.perf_counter() - started
     result, solve_time = run_nlpsol(f"{name}: {solver}", nlpsol, layout, layout.to_stagewise(x0))
-    stats = nlpsol.stats()
+    try:
+        stats = nlpsol.stats()
+    except RuntimeError:  # sqpmethod leaves no return status when HPIPM fails on its first QP
+        stats = {"return_status": "QP_Failed", "success": False}
     if solver == "fatrop":
         status, success, iterations = fatrop_status(stats)
     else:
         status, success, iterations = stats["return_status"], bool(stats["success"]), reported_iterations(stats, solver)
-    return SolverRun(x=layout.to_original(np.array(result["x"]).ravel()), status=status, success=success,
+    # FATROP relaxes the bounds by about its tolerance; the answer is put back inside them, as
+    # IPOPT's is (honor_original_bounds)
+    x = np.clip(layout.to_original(np.array(result["x"]).ravel()), nlp.lbx, nlp.ubx)
+    return SolverRun(x=x, status=status, success=success,
                      iterations=iterations, solve_time_s=solve_time, build_time_s=build_time, solver=solver)
 
 

@@ -36,8 +36,12 @@ log = logging.getLogger(__name__)
 # floor (1e-8..1e-7 on the walkers) and ends with StopAtTinyStep.
 DEFAULT_FATROP = {
     "tol": 1e-8,
+    "constr_viol_tol": 1e-10,  # as IPOPT's (spacetime.solvers.ipopt.DEFAULT_IPOPT)
     "max_iter": 1000,
 }
+# Starting from a known solution (a warm start to polish or compare): a small barrier parameter and
+# no push off the bounds, so that the iterate is not moved far from where it starts.
+WARM_FATROP = {"mu_init": 1e-9, "bound_push": 1e-12, "bound_frac": 1e-12}
 # FATROP's return flags (fatrop::IpSolverReturnFlag), by value; the first and the acceptable
 # point are successes, as IPOPT's Solve_Succeeded and Solved_To_Acceptable_Level are.
 RETURN_FLAGS = ("Success", "MaxIterExceeded", "StopAtTinyStep", "StopAtAcceptablePoint", "LocalInfeasibility",
@@ -47,6 +51,8 @@ SUCCESS_FLAGS = ("Success", "StopAtAcceptablePoint")
 # The functions FATROP calls, as nlpsol names them; compiled together into one library.
 DERIVATIVES = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 STRUCTURES = ("manual", "auto")
+# HPIPM's residual tolerances (its defaults, 1e-8, stall sqpmethod's 1e-10 tests a step earlier)
+HPIPM_TOLERANCES = {"res_g_max": 1e-12, "res_b_max": 1e-12, "res_d_max": 1e-12, "res_m_max": 1e-12}
 
 
 def stage_nodes(nlp: NLP, nodes) -> tuple[dict, int]:
@@ -189,7 +195,4 @@ def fatrop_status(stats: dict) -> tuple[str, bool, int]:
 
 def hpipm_qpsol_options(layout: StageLayout, given: dict | None = None) -> dict:
     """sqpmethod's qpsol_options for HPIPM on `layout`: its stage structure, quiet, over `given`."""
-    structure = layout.structure()
-    return {**structure, "hpipm": {"warm_start": False, "iter_max": 100, "tol_stat": 1e-10, "tol_eq": 1e-10,
-                                   "tol_ineq": 1e-10, "tol_comp": 1e-10}, "error_on_fail": False,
-            **(given or {})}
+    return {**layout.structure(), "error_on_fail": False, "hpipm": dict(HPIPM_TOLERANCES), **(given or {})}
