@@ -31,7 +31,7 @@ import sys
 import time
 
 FOLDER = pathlib.Path(__file__).resolve().parent
-BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time")
+BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "fatrop")
 
 
 def available() -> list[str]:

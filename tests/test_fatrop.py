@@ -19,6 +19,7 @@ import spacetime as st
 from spacetime.nlp.stagewise import MAX_NODES_PER_ROW, check_structure, stagewise
 from spacetime.problem.modules import Constraint
 from spacetime.problem_files.loader import load_problem
+from spacetime.problem_files.paths import problems_folder
 from spacetime.solvers import solve
 from spacetime.solvers.fatrop import WARM_FATROP, stage_nodes
 
@@ -190,8 +191,19 @@ def test_fatrop_refuses_b_splines_checkpoints_and_an_unknown_structure(tmp_path)
     problem, guess, _ = loaded("downhill-walk", 12, "trapezoidal")
     with pytest.raises(st.SolverError, match="checkpoints are for ipopt and sqpmethod, not fatrop"):
         solve(problem, guess, progress=False, solver="fatrop", checkpoint=tmp_path / "c.json")
-    with pytest.raises(st.SolverError, match="unknown structure 'diagonal'; choices: manual, auto"):
+    with pytest.raises(st.SolverError, match="fatrop: option 'structure': must be one of manual, auto, got str 'diagonal'"):
         solve(problem, guess, progress=False, solver="fatrop", options={"structure": "diagonal"})
+    with pytest.raises(st.SolverError, match="fatrop: option 'mu_strategy': not an option of fatrop.*accepted: tol, "):
+        solve(problem, guess, progress=False, solver="fatrop", options={"mu_strategy": "monotone"})
+
+
+def test_a_problem_files_fatrop_options_are_checked_naming_the_file(tmp_path):
+    """[solver.options] of fatrop: FATROP's options only, each of its kind, the file named."""
+    text = (problems_folder() / "downhill-walk.toml").read_text().replace(
+        "multistart = true", 'name = "fatrop"\noptions = {tol = "small"}')
+    (tmp_path / "walk.toml").write_text(text.replace('urdf = "models/', f'urdf = "{problems_folder().parent}/models/'))
+    with pytest.raises(st.ProblemError, match=r"walk.toml: line \d+: solver.options.tol: must be a number, got str 'small'"):
+        load_problem(tmp_path / "walk.toml")
 
 
 def test_a_problem_file_chooses_fatrop():

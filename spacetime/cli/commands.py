@@ -608,7 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "e.g. transcription.control_points=12 with --transcription b_spline")
     solving.add_argument("--guess-amplitude-deg", type=float, help="initial guess: leg angles from -A to +A")
     solving.add_argument("--guess-rate-deg-per-s", type=float, help="initial guess: leg angular speed")
-    solving.add_argument("--solver", help="ipopt (default), witkin-kass or sqpmethod (default: the file's "
+    solving.add_argument("--solver", help="ipopt (default), witkin-kass, sqpmethod or fatrop (default: the file's "
                          "[solver] name)")
     solving.add_argument("--solver-option", action="append", default=[], metavar="KEY=VALUE",
                          help="an option of the solver (repeatable); VALUE is read as an int, a float or a string")

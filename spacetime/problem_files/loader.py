@@ -74,7 +74,7 @@ is accepted as an alias. Problem names are file names and stay kebab-case (`down
     # point = [0.2, 0.1, 0.0]                 # optional: where (m); default its first-node position
 
     [solver]                                  # optional
-    name = "ipopt"                            # or "witkin_kass", "sqpmethod" (spacetime.solvers.dispatch.SOLVERS)
+    name = "ipopt"                            # or "witkin_kass", "sqpmethod", "fatrop" (spacetime.solvers.dispatch.SOLVERS)
     multistart = true                         # spacetime.solvers.solve_multistart; default false
     durations = [0.4, 0.6, 0.8]               # optional: its start durations (s)
 

@@ -197,7 +197,7 @@ class ContactTable(Table):
 class SolverSection(Table):
     """[solver]: which solver, one solve or a multistart, and the solver's options."""
 
-    name: str = key("a string", "ipopt", "ipopt, witkin_kass, sqpmethod")
+    name: str = key("a string", "ipopt", "ipopt, witkin_kass, sqpmethod, fatrop")
     multistart: bool = key("true or false", False, "spacetime.solvers.solve_multistart")
     durations: Positives | None = key("an array of positive numbers (s)", None, "the multistart's start durations (s)")
     options: dict[str, Value | bool] = Field(

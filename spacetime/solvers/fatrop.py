@@ -28,6 +28,7 @@ from spacetime.nlp import codegen
 from spacetime.nlp.nlp import NLP
 from spacetime.nlp.stagewise import StageLayout, check_structure, stagewise
 from spacetime.solvers.ipopt import COMPILE_AT_MOST_BYTES
+from spacetime.solvers.options import check_fatrop
 
 log = logging.getLogger(__name__)
 
@@ -50,7 +51,6 @@ RETURN_FLAGS = ("Success", "MaxIterExceeded", "StopAtTinyStep", "StopAtAcceptabl
 SUCCESS_FLAGS = ("Success", "StopAtAcceptablePoint")
 # The functions FATROP calls, as nlpsol names them; compiled together into one library.
 DERIVATIVES = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
-STRUCTURES = ("manual", "auto")
 # HPIPM's residual tolerances (its defaults, 1e-8, stall sqpmethod's 1e-10 tests a step earlier)
 HPIPM_TOLERANCES = {"res_g_max": 1e-12, "res_b_max": 1e-12, "res_d_max": 1e-12, "res_m_max": 1e-12}
 
@@ -162,14 +162,12 @@ CACHE = FatropCache()
 
 
 def fatrop_settings(options: dict | None, progress: bool) -> tuple[dict, str]:
-    """FATROP's options over DEFAULT_FATROP (print_level 0 unless `progress`), and the structure
-    detection: `structure` ("manual", the layout's own, or "auto", CasADi's detection) is
-    spacetime's option, not FATROP's."""
-    settings = {**DEFAULT_FATROP, "print_level": 5 if progress else 0, **(options or {})}
-    structure = settings.pop("structure", "manual")
-    if structure not in STRUCTURES:
-        raise SolverError(f"fatrop: unknown structure '{structure}'; choices: {', '.join(STRUCTURES)}")
-    return settings, structure
+    """FATROP's options over DEFAULT_FATROP (print_level 0 unless `progress`), checked
+    (`spacetime.solvers.options.check_fatrop`), and the structure: "manual" (the layout's own,
+    the default) or "auto" (CasADi's detection from the Jacobian's sparsity), spacetime's option."""
+    given = check_fatrop(options or {}, lambda key, message: SolverError(f"fatrop: option '{key}': {message}"))
+    settings = {**DEFAULT_FATROP, "print_level": 5 if progress else 0, **given}
+    return settings, settings.pop("structure", "manual")
 
 
 def fatrop_solver(name: str, nlp: NLP, stages: tuple[dict, int], options: dict | None = None,

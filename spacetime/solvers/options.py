@@ -206,7 +206,12 @@ PROBLEM_FILE_SQPMETHOD = ("max_iter", "min_iter", "tol_pr", "tol_du", "min_step_
                           "init_feasible", "second_order_corrections", "qpsol")
 SQPMETHOD_CHOICES = {"hessian_approximation": ("exact", "limited-memory"),
                      "convexify_strategy": ("NONE", "regularize", "eigen-reflect", "eigen-clip"),
-                     "qpsol": ("qrqp", "osqp", "piqp", "qpoases", "daqp", "highs", "proxqp", "ipqp")}
+                     "qpsol": ("qrqp", "osqp", "piqp", "qpoases", "daqp", "highs", "proxqp", "ipqp", "hpipm")}
+# FATROP's options (those its CasADi interface passes on: others it refuses when solving) and
+# spacetime's `structure` (spacetime.solvers.fatrop): name -> "number", "integer" or choices.
+FATROP_OPTIONS = {"tol": "number", "constr_viol_tol": "number", "max_iter": "integer", "mu_init": "number",
+                  "bound_push": "number", "bound_frac": "number", "print_level": "integer",
+                  "structure": ("manual", "auto")}
 
 
 def check_ipopt(options: Mapping[str, Value], where: str, from_file: Callable[[str], bool] = lambda key: False,
@@ -418,6 +423,27 @@ def check_sqpmethod(options: Mapping[str, Value], from_file: Callable[[str], boo
     return checked
 
 
+def check_fatrop(options: Mapping[str, Value], error: Callable[[str, str], Exception]) -> dict[str, Value]:
+    """FATROP's options (a problem file's or the command line's): names of FATROP_OPTIONS, values
+    of their kinds; `error(key, message)` makes the error naming where they came from."""
+    checked = dict(options)
+    for key, value in options.items():
+        kind = FATROP_OPTIONS.get(key)
+        if kind is None:
+            raise error(key, f"not an option of fatrop{_close(key, tuple(FATROP_OPTIONS))}; accepted: "
+                             f"{', '.join(FATROP_OPTIONS)}")
+        if isinstance(kind, tuple):
+            if value not in kind:
+                raise error(key, f"must be one of {', '.join(kind)}, got {_shown(value)}")
+        elif isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise error(key, f"must be a number, got {_shown(value)}")
+        elif kind == "integer":
+            if value != int(value):
+                raise error(key, f"must be an integer, got {_shown(value)}")
+            checked[key] = int(value)
+    return checked
+
+
 def check_problem_file(solver: str, options: Mapping[str, Value], section: str, overrides: Mapping[str, Value],
                        error: Callable[[str, str], Exception]) -> dict[str, Value]:
     """A problem file's options for `solver` (its [ipopt] table, or [solver.options] of that
@@ -433,6 +459,8 @@ def check_problem_file(solver: str, options: Mapping[str, Value], section: str, 
         return check_ipopt(options, "", from_file, located)
     if solver == "sqpmethod":
         return check_sqpmethod(options, from_file, located)
+    if solver == "fatrop":
+        return check_fatrop(options, located)
     from spacetime.solvers.witkin_kass import WitkinKassOptions
 
     try:

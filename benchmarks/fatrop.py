@@ -1,0 +1,92 @@
+"""FATROP with compiled functions against IPOPT + MUMPS as spacetime runs it, and each part alone.
+
+The problem: the seed's downhill walk (problems/downhill-walk.toml, trapezoidal collocation) at
+100, 200, 400 and 800 nodes. IPOPT first solves it from the seed's +-1 deg guess (the passive
+gait); every timed solve then starts from that solution perturbed by 3% (one fixed perturbation),
+so that all methods solve the same problem from the same start near the same minimum:
+
+- ipopt: IPOPT + MUMPS as `spacetime.solve` runs it today (casadi.MX, CasADi's virtual machine:
+  a two-degree-of-freedom model is below the size that compiles by default);
+- ipopt compiled: the same with compiled functions (`compiled=True`): compiled evaluation alone;
+- fatrop: FATROP on the stage-wise layout, functions not compiled: the structure alone;
+- fatrop compiled: both (the default of `--solver fatrop` when the C is small enough).
+
+Times are inside the solver (`Solution.solve_time_s`), the minimum over `repeats` rounds (each
+round runs every method once in turn, as the machine is shared); the build of each method's
+solver (layout, derivatives, and the first time, compiling) is reported apart, from its first
+round. The optimum (objective, and the largest angle difference from IPOPT's) says whether the
+methods agree. No timing is asserted anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from spacetime.problem_files.loader import load_problem
+from spacetime.solvers import solve
+
+NODES = (100, 200, 400, 800)
+METHODS = {"ipopt": ("ipopt", None), "ipopt compiled": ("ipopt", True),
+           "fatrop": ("fatrop", False), "fatrop compiled": ("fatrop", True)}
+DEGREE = math.pi / 180
+
+
+def _start(nodes: int):
+    problem, guess, ipopt, _ = load_problem("downhill-walk", nodes=nodes, transcription="trapezoidal",
+                                            guess_amplitude=1 * DEGREE, guess_rate=3 * DEGREE)
+    reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
+    noise = np.random.default_rng(0).standard_normal(reference.x.size)
+    return problem, guess, ipopt, reference, reference.x * (1 + 0.03 * noise) + 0.03 * noise
+
+
+def run(nodes=NODES, repeats: int = 2) -> dict:
+    rows = []
+    for n in nodes:
+        problem, guess, ipopt, reference, start = _start(n)
+        found = {name: {"solve_s": math.inf} for name in METHODS}
+        for round_ in range(repeats):
+            for name, (solver, compiled) in METHODS.items():
+                started = time.perf_counter()
+                solution = solve(problem, guess, ipopt if solver == "ipopt" else None, progress=False, x0=start,
+                                 solver=solver, compiled=compiled, check_discretisation=False)
+                whole = time.perf_counter() - started
+                entry = found[name]
+                if round_ == 0:
+                    entry.update(first_build_s=solution.build_time_s, first_call_s=whole)
+                entry.update(status=solution.status, iterations=solution.iterations,
+                             objective=solution.objective, solve_s=min(entry["solve_s"], solution.solve_time_s),
+                             build_s=solution.build_time_s,
+                             max_angle_difference_rad=float(np.abs(solution.q - reference.q).max()))
+        baseline = found["ipopt"]["solve_s"]
+        for entry in found.values():
+            entry["time_ratio_to_ipopt"] = entry["solve_s"] / baseline
+        rows.append({"nodes": n, "reference_objective": reference.objective, "methods": found})
+    return {"problem": "downhill-walk (trapezoidal), start: IPOPT's passive gait perturbed by 3%",
+            "repeats": repeats, "rows": rows}
+
+
+def table(result: dict) -> str:
+    lines = [f"{'nodes':>5} {'method':<16} {'status':<20} {'iter':>5} {'objective':>10} {'solve s':>9} "
+             f"{'ratio':>6} {'build s':>8} {'1st build s':>11}"]
+    for row in result["rows"]:
+        for name, entry in row["methods"].items():
+            lines.append(f"{row['nodes']:>5} {name:<16} {entry['status']:<20} {entry['iterations']:>5} "
+                         f"{entry['objective']:>10.2e} {entry['solve_s']:>9.3f} {entry['time_ratio_to_ipopt']:>6.2f} "
+                         f"{entry['build_s']:>8.2f} {entry['first_build_s']:>11.2f}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import json
+    import pathlib
+
+    output = pathlib.Path(__file__).resolve().parent / "measured-fatrop.json"
+    measured = None
+    for count in NODES:  # written after each node count: a long run leaves what it measured
+        part = run(nodes=(count,))
+        measured = part if measured is None else {**measured, "rows": measured["rows"] + part["rows"]}
+        output.write_text(json.dumps(measured, indent=1))
+        print(table(part), flush=True)
