@@ -213,3 +213,14 @@ def test_a_problem_file_chooses_fatrop():
     assert loaded_file.metadata["solver"]["name"] == "fatrop"
     solution = loaded_file.solve(progress=False, compiled=False)
     assert solution.solver == "fatrop" and solution.iterations > 0
+
+
+def test_fatrop_refuses_a_multiphase_motion_in_one_line():
+    """The stage-wise layout is of one phase's nodes: a multiphase motion is refused, naming it."""
+    from spacetime.problem.multiphase import MultiphaseProblem, Phase
+    from spacetime.solvers.multiphase import solve_multiphase
+
+    problem, guess, _ = loaded("downhill-walk", 8, "trapezoidal")
+    motion = MultiphaseProblem([Phase(problem, name="one")], name="motion")
+    with pytest.raises(st.SolverError, match="motion: fatrop solves single-phase problems .* solve this one with ipopt"):
+        solve_multiphase(motion, [guess], progress=False, solver="fatrop")

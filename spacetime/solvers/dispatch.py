@@ -108,7 +108,8 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
     started = time.perf_counter() if started is None else started
     if stagewise_solver(solver, options):
         if stages is None or nlp.symbols is not casadi.SX:
-            raise SolverError(f"{name}: {solver} needs the NLP built with casadi.SX symbols and its stages")
+            raise SolverError(f"{name}: {solver} solves single-phase problems (solve, solve_multistart), whose NLP is "
+                              "laid out stage by stage; solve this one with ipopt")
         if writer is not None or warm is not None:
             raise SolverError(f"{name}: checkpoints are for {' and '.join(CHECKPOINT_SOLVERS)} (not the stage-wise "
                               f"{solver})")
