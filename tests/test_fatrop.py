@@ -103,7 +103,8 @@ def assert_same_optimum(a, b, angle_tolerance, objective_scale):
 
 
 @pytest.mark.parametrize("transcription, amplitude, compiled, statuses, nodes", [
-    ("finite_differences", None, None, ("Success", "StopAtTinyStep"), 25), ("trapezoidal", 1.0, False, ("Success",), 25),
+    ("finite_differences", None, None, ("Success", "StopAtTinyStep"), 25),
+    ("trapezoidal", 1.0, False, ("Success",), 25),
     pytest.param("trapezoidal", 1.0, None, ("Success",), 200, marks=pytest.mark.slow),
     pytest.param("trapezoidal", 1.0, None, ("Success",), 800, marks=pytest.mark.slow)])
 def test_fatrop_returns_to_the_passive_gait_ipopt_finds(transcription, amplitude, compiled, statuses, nodes):
@@ -117,7 +118,8 @@ def test_fatrop_returns_to_the_passive_gait_ipopt_finds(transcription, amplitude
     StopAtTinyStep (its steps vanish while the dual infeasibility, scaled by a zero objective,
     stays above 1e-8), which is not reported as a success; the gait is what is checked. The slow
     cases: 200 and 800 nodes, compiled (the default)."""
-    overrides = {} if amplitude is None else {"guess_amplitude": amplitude * DEGREE, "guess_rate": 3 * amplitude * DEGREE}
+    overrides = {} if amplitude is None else {"guess_amplitude": amplitude * DEGREE,
+                                              "guess_rate": 3 * amplitude * DEGREE}
     problem, guess, ipopt = loaded("downhill-walk", nodes, transcription, **overrides)
     reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
     assert reference.success and reference.objective < 1e-10, (reference.status, reference.objective)
@@ -194,7 +196,8 @@ def test_fatrop_refuses_b_splines_checkpoints_and_an_unknown_structure(tmp_path)
     problem, guess, _ = loaded("downhill-walk", 12, "trapezoidal")
     with pytest.raises(st.SolverError, match="checkpoints are for ipopt and sqpmethod, not fatrop"):
         solve(problem, guess, progress=False, solver="fatrop", checkpoint=tmp_path / "c.json")
-    with pytest.raises(st.SolverError, match="fatrop: option 'structure': must be one of manual, auto, got str 'diagonal'"):
+    with pytest.raises(st.SolverError,
+                       match="fatrop: option 'structure': must be one of manual, auto, got str 'diagonal'"):
         solve(problem, guess, progress=False, solver="fatrop", options={"structure": "diagonal"})
     with pytest.raises(st.SolverError, match="fatrop: option 'mu_strategy': not an option of fatrop.*accepted: tol, "):
         solve(problem, guess, progress=False, solver="fatrop", options={"mu_strategy": "monotone"})
@@ -205,7 +208,8 @@ def test_a_problem_files_fatrop_options_are_checked_naming_the_file(tmp_path):
     text = (problems_folder() / "downhill-walk.toml").read_text().replace(
         "multistart = true", 'name = "fatrop"\noptions = {tol = "small"}')
     (tmp_path / "walk.toml").write_text(text.replace('urdf = "models/', f'urdf = "{problems_folder().parent}/models/'))
-    with pytest.raises(st.ProblemError, match=r"walk.toml: line \d+: solver.options.tol: must be a number, got str 'small'"):
+    with pytest.raises(st.ProblemError,
+                       match=r"walk.toml: line \d+: solver.options.tol: must be a number, got str 'small'"):
         load_problem(tmp_path / "walk.toml")
 
 
@@ -225,5 +229,6 @@ def test_fatrop_refuses_a_multiphase_motion_in_one_line():
 
     problem, guess, _ = loaded("downhill-walk", 8, "trapezoidal")
     motion = MultiphaseProblem([Phase(problem, name="one")], name="motion")
-    with pytest.raises(st.SolverError, match="motion: fatrop solves single-phase problems .* solve this one with ipopt"):
+    with pytest.raises(st.SolverError,
+                       match="motion: fatrop solves single-phase problems .* solve this one with ipopt"):
         solve_multiphase(motion, [guess], progress=False, solver="fatrop")

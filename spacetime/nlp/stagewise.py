@@ -1,5 +1,5 @@
 """The stage-wise layout of an NLP: the same problem with its decisions and constraints ordered
-node by node, as structure-exploiting solvers (FATROP) need it.
+node by node, as structure-exploiting solvers (FATROP; HPIPM inside sqpmethod) need it.
 
 Such a solver sees, per stage k, a state x_k and a control u_k, the dynamics
 x_{k+1} - F(x_k, u_k) = 0 as the first rows of the stage, then path constraints of (x_k, u_k)
@@ -7,16 +7,22 @@ only, and an objective whose Hessian is block diagonal, one block per stage. spa
 have other couplings: the time step (or duration) is one decision used at every node, a
 periodicity joins the last node to the first, finite differences join three or four nodes.
 
-`stagewise(nlp, nodes_of)` makes the layout from any NLP built with casadi.SX symbols, by
+`stagewise(nlp, nodes_of, n)` makes the layout from any NLP built with casadi.SX symbols, by
 lifetimes: each original decision belongs to a node (its column's node) or is global (node 0),
-enters the stages as a control of its own node's stage, and is carried from there as a constant
-state (copy_{k+1} = copy_k, a gap-closing row) up to the last stage whose rows read it. Each
-constraint row (and each addend of the objective, which is split into a sum of terms first)
-belongs to the stage of the latest node it reads, and reads there the stage's own copies. So
-the duration is a state carried through every stage, the first node's states are carried to the
-last stage where the periodicity reads them, and a three-node difference carries two nodes back.
-A row that reads more than `MAX_NODES_PER_ROW` nodes (an integral or an average written as one
+enters the stages as a control of its node's stage (the last node's one stage early, so that the
+last stage has no controls) and is carried from there as a constant state (copy_{k+1} = copy_k,
+a gap-closing row) up to the last stage whose rows read it. Each constraint row, and each addend
+of the objective (split into a sum of terms first: an integral becomes one term per node),
+belongs to the stage of the latest node it reads, and reads there the stage's own copies. So the
+duration is a state carried through every stage, the first node's state is carried to the last
+stage where a periodicity reads it, and a three-node difference carries two nodes back. A row
+that reads more than `MAX_NODES_PER_ROW` nodes (an integral or an average written as one
 constraint) would carry whole trajectories: it is refused with the module that added it.
+
+Each stage's rows and terms become one SX function of its (x_k, u_k); stages whose functions
+have the same operations and constants (to SAME_CONSTANTS) share one, mapped over them, and the
+layout is a casadi.MX expression of those calls: derivatives are generated once per distinct
+stage, and compiled code does not grow with the node count.
 
 The layout is a permutation with copies: `to_stagewise` maps an original decision vector onto
 the stage-wise one (every copy takes its original's value), `to_original` reads the original
