@@ -102,13 +102,9 @@ def assert_same_optimum(a, b, angle_tolerance, objective_scale):
     assert a.dt == pytest.approx(b.dt, abs=1e-7)
 
 
-@pytest.mark.parametrize("transcription, amplitude, compiled, statuses, nodes, perturbation", [
-    ("finite_differences", None, None, ("Success", "StopAtTinyStep"), 25, 0.03),
-    ("trapezoidal", 1.0, False, ("Success",), 25, 0.03),
-    pytest.param("trapezoidal", 1.0, None, ("Success",), 200, 0.0, marks=pytest.mark.slow),
-    pytest.param("trapezoidal", 1.0, None, ("Success",), 800, 0.0, marks=pytest.mark.slow)])
-def test_fatrop_returns_to_the_passive_gait_ipopt_finds(transcription, amplitude, compiled, statuses, nodes,
-                                                        perturbation):
+@pytest.mark.parametrize("transcription, amplitude, compiled, statuses", [
+    ("finite_differences", None, None, ("Success", "StopAtTinyStep")), ("trapezoidal", 1.0, False, ("Success",))])
+def test_fatrop_returns_to_the_passive_gait_ipopt_finds(transcription, amplitude, compiled, statuses):
     """The compass walker's passive gait (objective 0, its lower bound: the global optimum) found
     by IPOPT (from the file's guess for the seed's finite differences, from the seed's +-1 deg
     guess for trapezoidal collocation: guesses from which IPOPT reaches it), then FATROP from it
@@ -117,19 +113,41 @@ def test_fatrop_returns_to_the_passive_gait_ipopt_finds(transcription, amplitude
     itself has an objective of about 1e-11 on the finite differences, whose torques of 3e-6 N m
     account for the difference). On the finite differences FATROP ends the passive gait with
     StopAtTinyStep (its steps vanish while the dual infeasibility, scaled by a zero objective,
-    stays above 1e-8), which is not reported as a success; the gait is what is checked. The slow
-    cases, 200 and 800 nodes, compiled (the default), start FATROP at IPOPT's gait itself (a warm
-    start: small barrier parameter): from 3% off it, at 200 nodes, FATROP ends in another local
-    minimum (benchmarks/fatrop.py), as a second IPOPT run might."""
+    stays above 1e-8), which is not reported as a success; the gait is what is checked."""
     overrides = {} if amplitude is None else {"guess_amplitude": amplitude * DEGREE,
                                               "guess_rate": 3 * amplitude * DEGREE}
-    problem, guess, ipopt = loaded("downhill-walk", nodes, transcription, **overrides)
+    problem, guess, ipopt = loaded("downhill-walk", 25, transcription, **overrides)
     reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
     assert reference.success and reference.objective < 1e-10, (reference.status, reference.objective)
-    by_fatrop = solve(problem, guess, progress=False, x0=perturbed(reference.x, perturbation), solver="fatrop",
-                      options=None if perturbation else WARM_FATROP, compiled=compiled, check_discretisation=False)
+    by_fatrop = solve(problem, guess, progress=False, x0=perturbed(reference.x, 0.03), solver="fatrop",
+                      compiled=compiled, check_discretisation=False)
     assert by_fatrop.status in statuses and by_fatrop.solver == "fatrop" and by_fatrop.iterations > 0
     assert by_fatrop.success == (by_fatrop.status == "Success")
+    assert by_fatrop.objective < 1e-12 and by_fatrop.max_constraint_violation < 1e-8
+    np.testing.assert_allclose(by_fatrop.q, reference.q, atol=1e-6)
+    assert by_fatrop.dt == pytest.approx(reference.dt, abs=1e-8)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("nodes", [200, 800])
+def test_fatrop_stays_at_ipopts_passive_gait_on_fine_grids(nodes):
+    """At 200 and 800 nodes (trapezoidal, compiled functions: the default): IPOPT finds the
+    passive gait from the 25-node gait interpolated onto the grid (from the seed's guesses it
+    ends in other minima at these sizes), and FATROP warm-started there (small barrier
+    parameter, WARM_FATROP) ends with Success at the same gait: objective below 1e-12, angles to
+    1e-6 rad, time step to 1e-8 s, as at 25 nodes."""
+    coarse_problem, coarse_guess, ipopt = loaded("downhill-walk", 25, "trapezoidal", guess_amplitude=1 * DEGREE,
+                                                 guess_rate=3 * DEGREE)
+    coarse = solve(coarse_problem, coarse_guess, ipopt, progress=False, check_discretisation=False)
+    problem, _, _ = loaded("downhill-walk", nodes, "trapezoidal")
+    fine = np.linspace(0.0, 1.0, nodes)
+    q = np.array([np.interp(fine, np.linspace(0.0, 1.0, 25), row) for row in coarse.q.T])
+    guess = st.transcriptions.Guess(q=q, dt=coarse.period / (nodes - 1))
+    reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
+    assert reference.success and reference.objective < 1e-10, (reference.status, reference.objective)
+    by_fatrop = solve(problem, guess, progress=False, x0=reference.x, solver="fatrop", options=WARM_FATROP,
+                      check_discretisation=False)
+    assert by_fatrop.success, by_fatrop.status
     assert by_fatrop.objective < 1e-12 and by_fatrop.max_constraint_violation < 1e-8
     np.testing.assert_allclose(by_fatrop.q, reference.q, atol=1e-6)
     assert by_fatrop.dt == pytest.approx(reference.dt, abs=1e-8)
