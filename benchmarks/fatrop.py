@@ -1,9 +1,11 @@
 """FATROP with compiled functions against IPOPT + MUMPS as spacetime runs it, and each part alone.
 
 The problem: the seed's downhill walk (problems/downhill-walk.toml, trapezoidal collocation) at
-100, 200, 400 and 800 nodes. IPOPT first solves it from the seed's +-1 deg guess (the passive
-gait); every timed solve then starts from that solution perturbed by 3% (one fixed perturbation),
-so that all methods solve the same problem from the same start near the same minimum:
+100, 200, 400 and 800 nodes. IPOPT first solves it from the seed's +-1 deg guess (a local
+minimum at these sizes, `reference_objective`); every timed solve then starts from that solution
+perturbed by 3% (one fixed perturbation), so that all methods solve the same problem from the
+same start (where each ends is reported: the walker has many minima, the passive gait, objective
+0, the lowest):
 
 - ipopt: IPOPT + MUMPS as `spacetime.solve` runs it today (casadi.MX, CasADi's virtual machine:
   a two-degree-of-freedom model is below the size that compiles by default);
@@ -64,8 +66,16 @@ def run(nodes=NODES, repeats: int = 2) -> dict:
         for entry in found.values():
             entry["time_ratio_to_ipopt"] = entry["solve_s"] / baseline
         rows.append({"nodes": n, "reference_objective": reference.objective, "methods": found})
-    return {"problem": "downhill-walk (trapezoidal), start: IPOPT's passive gait perturbed by 3%",
+    return {"problem": "downhill-walk (trapezoidal), start: IPOPT's optimum from +-1 deg perturbed by 3%",
             "repeats": repeats, "rows": rows}
+
+
+def flat(result: dict) -> list[dict]:
+    """One row per node count and method (what the documentation's table reads), with the time
+    per iteration."""
+    return [{"nodes": row["nodes"], "method": name, **entry,
+             "per_iteration_s": entry["solve_s"] / max(entry["iterations"], 1)}
+            for row in result["rows"] for name, entry in row["methods"].items()]
 
 
 def table(result: dict) -> str:
@@ -83,10 +93,12 @@ if __name__ == "__main__":
     import json
     import pathlib
 
+    from run import conditions  # benchmarks/run.py, beside this file
+
     output = pathlib.Path(__file__).resolve().parent / "measured-fatrop.json"
     measured = None
     for count in NODES:  # written after each node count: a long run leaves what it measured
         part = run(nodes=(count,))
         measured = part if measured is None else {**measured, "rows": measured["rows"] + part["rows"]}
-        output.write_text(json.dumps(measured, indent=1))
+        output.write_text(json.dumps({"conditions": conditions(), **measured, "table": flat(measured)}, indent=1))
         print(table(part), flush=True)
