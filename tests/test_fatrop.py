@@ -253,3 +253,22 @@ def test_fatrop_refuses_a_multiphase_motion_in_one_line():
     with pytest.raises(st.SolverError,
                        match="motion: fatrop solves single-phase problems .* solve this one with ipopt"):
         solve_multiphase(motion, [guess], progress=False, solver="fatrop")
+
+
+def test_the_command_line_solves_with_fatrop_and_records_it(tmp_path, capsys):
+    """`spacetime solve downhill-walk --solver fatrop`: the multistart's first start reaches the
+    objective's lower bound 0 (the passive gait, certified as with IPOPT), and result.json says
+    which solver and options produced it."""
+    import json
+
+    from spacetime.cli.commands import main
+
+    out = tmp_path / "walk"
+    code = main(["solve", "downhill-walk", "--solver", "fatrop", "--nodes", "25", "--quiet", "--no-report",
+                 "--out", str(out)])
+    stdout, stderr = capsys.readouterr()
+    assert code == 0 and stdout == f"{out}\n", stderr
+    metadata = json.loads((out / "result.json").read_text())
+    assert metadata["solver"] == "fatrop" and metadata["success"] and metadata["certified_global_optimum"]
+    assert metadata["problem_file"]["solver"]["name"] == "fatrop"
+    assert metadata["objective"] < 1e-9
