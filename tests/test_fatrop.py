@@ -272,3 +272,21 @@ def test_the_command_line_solves_with_fatrop_and_records_it(tmp_path, capsys):
     assert metadata["solver"] == "fatrop" and metadata["success"] and metadata["certified_global_optimum"]
     assert metadata["problem_file"]["solver"]["name"] == "fatrop"
     assert metadata["objective"] < 1e-9
+
+
+def test_casadis_structure_detection_finds_the_layouts_own_structure():
+    """structure = "auto" (CasADi's detection from the Jacobian's sparsity) finds the stages the
+    layout declares with "manual" (N, nx and nu equal), so FATROP makes the same run: the same
+    iterations and, the arithmetic being the same, the same objective to rounding."""
+    from spacetime.solvers.fatrop import fatrop_solver
+
+    problem, guess, _ = loaded("downhill-walk", 12, "finite_differences")
+    nlp, nodes = problem.build(guess, symbols=casadi.SX)
+    runs = []
+    for structure in ("manual", "auto"):
+        nlpsol, layout, _ = fatrop_solver("walk", nlp, stage_nodes(nlp, nodes), {"structure": structure}, False, False)
+        result = nlpsol(x0=layout.to_stagewise(nlp.x0), lbx=layout.lbx, ubx=layout.ubx, lbg=layout.lbg, ubg=layout.ubg)
+        stats = nlpsol.stats()
+        assert (stats["N"], stats["nx"], stats["nu"]) == (layout.stages - 1, list(layout.nx), list(layout.nu))
+        runs.append((stats["iter_count"], float(result["f"])))
+    assert runs[0][0] == runs[1][0] and runs[0][1] == pytest.approx(runs[1][1], rel=1e-12)
