@@ -13,10 +13,12 @@ same start (where each ends is reported: the walker has many minima, the passive
 - fatrop: FATROP on the stage-wise layout, functions not compiled: the structure alone;
 - fatrop compiled: both (the default of `--solver fatrop` when the C is small enough).
 
-Times are inside the solver (`Solution.solve_time_s`), the minimum over `repeats` rounds (each
-round runs every method once in turn, as the machine is shared); the build of each method's
-solver (layout, derivatives, and the first time, compiling) is reported apart, from its first
-round. The optimum (objective, and the largest angle difference from IPOPT's) says whether the
+Times are inside the solver (`Solution.solve_time_s`, wall clock) and the CPU time of this
+process over the whole `solve` call (`cpu_s`: the solve runs in this process, and CPU time is the
+steadier figure on a shared machine; from the second round on it excludes the layout and
+compiling, which are cached), each the minimum over `repeats` rounds (each round runs every
+method once in turn); the build of each method's solver (layout, derivatives, and the first time,
+compiling) is reported apart, from its first round. The optimum (objective, and the largest angle difference from IPOPT's) says whether the
 methods agree. No timing is asserted anywhere.
 """
 
@@ -51,20 +53,22 @@ def run(nodes=NODES, repeats: int = 2) -> dict:
         found = {name: {"solve_s": math.inf} for name in METHODS}
         for round_ in range(repeats):
             for name, (solver, compiled) in METHODS.items():
-                started = time.perf_counter()
+                started, cpu = time.perf_counter(), time.process_time()
                 solution = solve(problem, guess, ipopt if solver == "ipopt" else None, progress=False, x0=start,
                                  solver=solver, compiled=compiled, check_discretisation=False)
-                whole = time.perf_counter() - started
+                whole, cpu = time.perf_counter() - started, time.process_time() - cpu
                 entry = found[name]
                 if round_ == 0:
                     entry.update(first_build_s=solution.build_time_s, first_call_s=whole)
                 entry.update(status=solution.status, iterations=solution.iterations,
                              objective=solution.objective, solve_s=min(entry["solve_s"], solution.solve_time_s),
+                             cpu_s=min(entry.get("cpu_s", math.inf), cpu),
                              build_s=solution.build_time_s,
                              max_angle_difference_rad=float(np.abs(solution.q - reference.q).max()))
-        baseline = found["ipopt"]["solve_s"]
+        baseline, baseline_cpu = found["ipopt"]["solve_s"], found["ipopt"]["cpu_s"]
         for entry in found.values():
             entry["time_ratio_to_ipopt"] = entry["solve_s"] / baseline
+            entry["cpu_ratio_to_ipopt"] = entry["cpu_s"] / baseline_cpu
         rows.append({"nodes": n, "reference_objective": reference.objective, "methods": found})
     return {"problem": "downhill-walk (trapezoidal), start: IPOPT's optimum from +-1 deg perturbed by 3%",
             "repeats": repeats, "rows": rows}
@@ -74,17 +78,19 @@ def flat(result: dict) -> list[dict]:
     """One row per node count and method (what the documentation's table reads), with the time
     per iteration."""
     return [{"nodes": row["nodes"], "method": name, **entry,
-             "per_iteration_s": entry["solve_s"] / max(entry["iterations"], 1)}
+             "per_iteration_s": entry["solve_s"] / max(entry["iterations"], 1),
+             "cpu_per_iteration_s": entry["cpu_s"] / max(entry["iterations"], 1)}
             for row in result["rows"] for name, entry in row["methods"].items()]
 
 
 def table(result: dict) -> str:
     lines = [f"{'nodes':>5} {'method':<16} {'status':<20} {'iter':>5} {'objective':>10} {'solve s':>9} "
-             f"{'ratio':>6} {'build s':>8} {'1st build s':>11}"]
+             f"{'ratio':>6} {'cpu s':>8} {'ratio':>6} {'build s':>8} {'1st build s':>11}"]
     for row in result["rows"]:
         for name, entry in row["methods"].items():
             lines.append(f"{row['nodes']:>5} {name:<16} {entry['status']:<20} {entry['iterations']:>5} "
                          f"{entry['objective']:>10.2e} {entry['solve_s']:>9.3f} {entry['time_ratio_to_ipopt']:>6.2f} "
+                         f"{entry['cpu_s']:>8.3f} {entry['cpu_ratio_to_ipopt']:>6.2f} "
                          f"{entry['build_s']:>8.2f} {entry['first_build_s']:>11.2f}")
     return "\n".join(lines)
 
@@ -92,8 +98,10 @@ def table(result: dict) -> str:
 if __name__ == "__main__":
     import json
     import pathlib
+    import sys
 
-    from run import conditions  # benchmarks/run.py, beside this file
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))  # python -P adds no script folder
+    from run import conditions  # benchmarks/run.py
 
     output = pathlib.Path(__file__).resolve().parent / "measured-fatrop.json"
     measured = None
