@@ -30,7 +30,10 @@ def solve(problem: Problem, guess: Guess, ipopt: dict | None = None, progress: b
           resume_from: str | os.PathLike | Checkpoint | None = None,
           on_iteration: Callable[[dict], None] | None = None) -> Solution:
     """Solve `problem` from `guess` with `solver`: "ipopt" (default), "witkin-kass" (the two-step
-    iteration of spacetime.solvers.witkin_kass) or "sqpmethod" (CasADi's SQP).
+    iteration of spacetime.solvers.witkin_kass), "sqpmethod" (CasADi's SQP; with
+    options={"qpsol": "hpipm"} on the stage-wise layout) or "fatrop" (the structure-exploiting
+    interior-point method, on the stage-wise layout: spacetime.solvers.fatrop; `options` are
+    FATROP's over DEFAULT_FATROP, `compiled` None compiles its functions unless the C is large).
 
     `ipopt` holds IPOPT's options over `spacetime.solvers.ipopt.DEFAULT_IPOPT`; `options` those of
     the chosen solver (for IPOPT, laid over `ipopt`; for witkin-kass the fields of
