@@ -290,3 +290,23 @@ def test_casadis_structure_detection_finds_the_layouts_own_structure():
         assert (stats["N"], stats["nx"], stats["nu"]) == (layout.stages - 1, list(layout.nx), list(layout.nu))
         runs.append((stats["iter_count"], float(result["f"])))
     assert runs[0][0] == runs[1][0] and runs[0][1] == pytest.approx(runs[1][1], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_fatrop_stays_at_ipopts_optimum_of_solos_squat():
+    """Solo-12's squat (free-flyer, four contacts, 11 nodes as in its file): IPOPT's optimum, then
+    FATROP warm-started there (WARM_FATROP) stays at it: objective to 1e-6 relative, angles to
+    1e-6 rad, constraints within 1e-8 (its iterates keep IPOPT's point to about 1e-8). FATROP
+    does not certify it: it ends with LocalInfeasibility (why is not found yet; from the file's
+    guess it ends there too), which this test records as an expected failure rather than hiding
+    it: it passes once FATROP succeeds."""
+    problem, guess, ipopt = loaded("solo-squat", 11)
+    by_ipopt = solve(problem, guess, ipopt, progress=False, compiled=False, check_discretisation=False)
+    assert by_ipopt.success, by_ipopt.status
+    by_fatrop = solve(problem, guess, progress=False, x0=by_ipopt.x, solver="fatrop",
+                      options={**WARM_FATROP, "max_iter": 60}, compiled=False, check_discretisation=False)
+    assert by_fatrop.objective == pytest.approx(by_ipopt.objective, rel=1e-6)
+    np.testing.assert_allclose(by_fatrop.q, by_ipopt.q, atol=1e-6)
+    assert by_fatrop.max_constraint_violation < 1e-8
+    if not by_fatrop.success:
+        pytest.xfail(f"FATROP stays at IPOPT's optimum of Solo's squat but ends with {by_fatrop.status}")
