@@ -1,0 +1,374 @@
+"""Model functions evaluated numerically by Pinocchio, with Pinocchio's analytical first derivatives.
+
+The bridge's functions are Pinocchio's algorithms traced on casadi.SX: CasADi differentiates the
+trace, and at humanoid size that trace's Jacobian is millions of operations. The functions here
+are `casadi.Callback`s with the same inputs and outputs as the bridge's: their values come from
+Pinocchio's numeric algorithms (rnea, aba, forward kinematics, centerOfMass) and their Jacobians
+from its analytical derivatives (computeRNEADerivatives, computeABADerivatives,
+getFrameVelocityDerivatives, getFrameAccelerationDerivatives, frame and center-of-mass
+Jacobians), exact to rounding, with no finite differences and nothing traced.
+
+What they do not have:
+- second derivatives: a callback's Jacobian has no Jacobian of its own, so an NLP that holds one
+  is solved with a quasi-Newton Hessian (IPOPT's limited-memory; `spacetime.solvers.dispatch`);
+- C code: an NLP that holds one is never compiled;
+- CasADi's serialization: they pickle as their recipe (the model's archive, the function's name,
+  frame and reference) and are rebuilt on unpickling (`AnalyticalFunction.__reduce__`), and an
+  NLP's fingerprint reads its graph instead of serializing it (`spacetime.nlp.nlp.NLP.fingerprint`).
+- SX: a callback takes casadi.MX (or numbers) only, so a problem on this path must build with MX
+  (`spacetime.problem.problem.Problem.symbols`).
+
+Off the unit sphere (a free-flyer's or a spherical joint's quaternion that is not unit norm) the
+bridge's traced functions and these differ: the traced rotation matrix is Eigen's formula of the
+raw quaternion, while these read the quaternion as normalised. Their values agree on unit
+quaternions and their Jacobians agree along every direction that keeps the norm (the tangent
+space); along the quaternion itself these Jacobians are zero. The transcriptions that take a
+quaternion constrain it to unit norm at every node, so both paths have the same solutions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+from dataclasses import dataclass
+
+import casadi
+import numpy as np
+import pinocchio as pin
+
+from spacetime.errors import ModelError
+from spacetime.model.symbolic import CheckedFunction, build_function
+
+# The functions this module provides; the model's others stay on the bridge's traced path.
+ANALYTICAL_FUNCTIONS = ("inverse_dynamics", "forward_dynamics", "frame_placement", "frame_velocity",
+                        "frame_acceleration", "center_of_mass")
+
+_REFERENCES = {"world": pin.ReferenceFrame.WORLD, "local": pin.ReferenceFrame.LOCAL,
+               "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED}
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What an analytical function is a function of: a Pinocchio model (its text archive) and the
+    function's name, frame index (-1: none) and reference frame; enough to build it again."""
+
+    archive: str
+    name: str
+    frame_id: int = -1
+    reference: str = "local_world_aligned"
+    label: str = ""
+    source: str = ""
+
+    @property
+    def digest(self) -> str:
+        """A short hash of the recipe: part of the function's CasADi name, so that an NLP's
+        fingerprint (which reads names where it cannot serialize) tells two models apart."""
+        text = "\n".join((self.name, str(self.frame_id), self.reference, self.archive))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _signature(recipe: Recipe, nq: int, nv: int) -> tuple[list[tuple[str, int, int]], list[tuple[str, int, int]]]:
+    """(inputs, outputs) as (name, rows, columns): those of the bridge's function of that name."""
+    name = recipe.name
+    if name == "inverse_dynamics":
+        return [("q", nq, 1), ("v", nv, 1), ("a", nv, 1)], [("tau", nv, 1)]
+    if name == "forward_dynamics":
+        return [("q", nq, 1), ("v", nv, 1), ("tau", nv, 1)], [("a", nv, 1)]
+    if name == "frame_placement":
+        return [("q", nq, 1)], [("position", 3, 1), ("rotation", 3, 3)]
+    if name == "frame_velocity":
+        return [("q", nq, 1), ("v", nv, 1)], [("linear", 3, 1), ("angular", 3, 1)]
+    if name == "frame_acceleration":
+        return [("q", nq, 1), ("v", nv, 1), ("a", nv, 1)], [("linear", 3, 1), ("angular", 3, 1)]
+    if name == "center_of_mass":
+        return [("q", nq, 1), ("v", nv, 1)], [("position", 3, 1), ("velocity", 3, 1)]
+    raise ModelError(f"no analytical '{name}'; the analytical path has {', '.join(ANALYTICAL_FUNCTIONS)}")
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def _skew_columns(columns: np.ndarray) -> np.ndarray:
+    """skew(c) for each column c of a 3 x n array: (n, 3, 3)."""
+    n = columns.shape[1]
+    out = np.zeros((n, 3, 3))
+    out[:, 0, 1], out[:, 0, 2] = -columns[2], columns[1]
+    out[:, 1, 0], out[:, 1, 2] = columns[2], -columns[0]
+    out[:, 2, 0], out[:, 2, 1] = -columns[1], columns[0]
+    return out
+
+
+class _Evaluator:
+    """One model's numeric values and Jacobians (Jacobians with respect to q in q's own
+    coordinates: Pinocchio's tangent-space derivatives times the left inverse of the tangent map)."""
+
+    def __init__(self, recipe: Recipe):
+        model = pin.Model()
+        model.loadFromString(recipe.archive)
+        self.model, self.data = model, model.createData()
+        self.recipe = recipe
+        self.frame_id = recipe.frame_id
+        self.reference = _REFERENCES[recipe.reference]
+        self.nq, self.nv = model.nq, model.nv
+        # CasADi may call a function from several threads (a parallel map): one Data each would
+        # do, one lock is simpler and the maps here are serial.
+        self.lock = threading.Lock()
+        self.tangent = None
+        if model.nq != model.nv:
+            # d integrate(q, dv) / d dv at dv = 0, exact, from the traced integrate (cheap: no dynamics)
+            q, dv = casadi.SX.sym("q", model.nq), casadi.SX.sym("dv", model.nv)
+            integrate = _integrate_sx(model, q, dv)
+            self.tangent = casadi.Function("tangent", [q], [casadi.substitute(casadi.jacobian(integrate, dv), dv,
+                                                                              casadi.DM.zeros(model.nv))])
+
+    def _to_q_coordinates(self, q: np.ndarray, jacobian_tangent: np.ndarray) -> np.ndarray:
+        """d/dq of a function of q from its tangent-space Jacobian (rows, nv): J T^+ with T the
+        tangent map (nq x nv); T^+ T = I, and T^+ is zero along each quaternion itself."""
+        if self.tangent is None:
+            return jacobian_tangent
+        T = np.array(self.tangent(q))
+        return jacobian_tangent @ np.linalg.solve(T.T @ T, T.T)
+
+    def _normalised(self, q: np.ndarray) -> np.ndarray:
+        return q if self.tangent is None else pin.normalize(self.model, q)
+
+    def values(self, args: list[np.ndarray]) -> list[np.ndarray]:
+        model, data, name = self.model, self.data, self.recipe.name
+        q = self._normalised(args[0])
+        if name == "inverse_dynamics":
+            return [pin.rnea(model, data, q, args[1], args[2])]
+        if name == "forward_dynamics":
+            return [pin.aba(model, data, q, args[1], args[2])]
+        if name == "center_of_mass":
+            pin.centerOfMass(model, data, q, args[1])
+            return [data.com[0].copy(), data.vcom[0].copy()]
+        fid = self.frame_id
+        if name == "frame_placement":
+            pin.framesForwardKinematics(model, data, q)
+            placement = data.oMf[fid]
+            return [placement.translation.copy(), placement.rotation.copy()]
+        if name == "frame_velocity":
+            pin.forwardKinematics(model, data, q, args[1])
+            motion = pin.getFrameVelocity(model, data, fid, self.reference)
+            return [motion.linear.copy(), motion.angular.copy()]
+        pin.forwardKinematics(model, data, q, args[1], args[2])
+        motion = pin.getFrameClassicalAcceleration(model, data, fid, self.reference)
+        return [motion.linear.copy(), motion.angular.copy()]
+
+    def jacobians(self, args: list[np.ndarray]) -> list[list[np.ndarray]]:
+        """[output][input] Jacobian blocks, each (numel(output), numel(input)), column-major vec."""
+        model, data, name = self.model, self.data, self.recipe.name
+        q = self._normalised(args[0])
+        to_q = self._to_q_coordinates
+        if name == "inverse_dynamics":
+            dq, dv, da = pin.computeRNEADerivatives(model, data, q, args[1], args[2])
+            da = np.triu(da) + np.triu(da, 1).T  # Pinocchio fills M's upper triangle
+            return [[to_q(args[0], dq), np.array(dv), da]]
+        if name == "forward_dynamics":
+            dq, dv, dtau = pin.computeABADerivatives(model, data, q, args[1], args[2])
+            dtau = np.triu(dtau) + np.triu(dtau, 1).T
+            return [[to_q(args[0], dq), np.array(dv), dtau]]
+        if name == "center_of_mass":
+            v = args[1]
+            jcom = np.array(pin.jacobianCenterOfMass(model, data, q))
+            pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(self.nv))
+            pin.centerOfMass(model, data, q, v)
+            dvcom_dq = np.array(pin.getCenterOfMassVelocityDerivatives(model, data))
+            return [[to_q(args[0], jcom), np.zeros((3, self.nv))], [to_q(args[0], dvcom_dq), jcom]]
+        fid = self.frame_id
+        if name == "frame_placement":
+            pin.computeJointJacobians(model, data, q)
+            pin.updateFramePlacements(model, data)
+            jacobian = np.array(pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+            rotation = data.oMf[fid].rotation
+            # d R / d dv_k = skew(omega_k) R, omega_k the world-axes angular column k; vec column-major
+            d_rotation = (_skew_columns(jacobian[3:]) @ rotation).transpose(0, 2, 1).reshape(self.nv, 9).T
+            return [[to_q(args[0], jacobian[:3])], [to_q(args[0], d_rotation)]]
+        v = args[1]
+        a = args[2] if name == "frame_acceleration" else np.zeros(self.nv)
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, a)
+        aligned = self.reference == pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        # Pinocchio's derivatives in LOCAL_WORLD_ALIGNED leave out the turning of the axes; those
+        # in LOCAL, rotated by the product rule, are the derivatives of what the bridge traces
+        reference = pin.ReferenceFrame.LOCAL if aligned else self.reference
+        if name == "frame_velocity":
+            v_dq, v_dv = (np.array(m) for m in pin.getFrameVelocityDerivatives(model, data, fid, reference))
+            motion = pin.getFrameVelocity(model, data, fid, reference)
+            values = [motion.linear, motion.angular]
+            blocks = [[v_dq[:3], v_dv[:3]], [v_dq[3:], v_dv[3:]]]
+            jacobian = v_dv
+        else:
+            v_dq, a_dq, a_dv, a_da = (np.array(m) for m in pin.getFrameAccelerationDerivatives(model, data, fid, reference))
+            v_dv = a_da  # v = J v and a = J a + ..., so d v / d v = J = d a / d a
+            motion = pin.getFrameVelocity(model, data, fid, reference)
+            linear, angular = motion.linear, motion.angular
+            # classical: a_lin + omega x v_lin; its derivative adds omega x dv_lin - v_lin x domega
+            w, u = _skew(angular), _skew(linear)
+            lin_dq = a_dq[:3] + w @ v_dq[:3] - u @ v_dq[3:]
+            lin_dv = a_dv[:3] + w @ v_dv[:3] - u @ v_dv[3:]
+            classical = pin.getFrameClassicalAcceleration(model, data, fid, reference)
+            values = [classical.linear, classical.angular]
+            blocks = [[lin_dq, lin_dv, a_da[:3]], [a_dq[3:], a_dv[3:], a_da[3:]]]
+            jacobian = a_da
+        if aligned:
+            pin.updateFramePlacements(model, data)
+            rotation = data.oMf[fid].rotation
+            turning = rotation @ jacobian[3:]  # the world-axes angular velocity per unit dv
+            for value, row in zip(values, blocks):
+                rotated = rotation @ value
+                row[:] = [rotation @ block for block in row]
+                row[0] = row[0] - _skew(rotated) @ turning  # d(R x) = R dx + omega x (R x)
+        return [[to_q(args[0], row[0]), *row[1:]] for row in blocks]
+
+
+def _integrate_sx(model: pin.Model, q: casadi.SX, dv: casadi.SX) -> casadi.SX:
+    """integrate(q, dv) traced on SX through the bridge's own function (the model's archive)."""
+    function = build_function(model.saveToString(), "integrate", -1, "local_world_aligned", "integrate", model.name)
+    return function(q, dv)
+
+
+def _read(buffer, entry: tuple[str, int, int]) -> np.ndarray:
+    """An input of a callback as a numpy vector (None, CasADi's structural zero, as zeros)."""
+    if buffer is None:
+        return np.zeros(entry[1] * entry[2])
+    return np.frombuffer(buffer, dtype=float).copy()
+
+
+class _Jacobian(casadi.Callback):
+    """The Jacobian of an AnalyticalFunction, as CasADi asks for it: inputs are the function's
+    inputs then its outputs; outputs, for each output and then each input, the dense block
+    "jac_<output>_<input>"."""
+
+    def __init__(self, name: str, parent: AnalyticalFunction, options: dict):
+        casadi.Callback.__init__(self)
+        self.parent = parent
+        self.construct(name, options)
+
+    def get_n_in(self):
+        return len(self.parent.inputs) + len(self.parent.outputs)
+
+    def get_n_out(self):
+        return len(self.parent.inputs) * len(self.parent.outputs)
+
+    def get_name_in(self, i):
+        inputs = self.parent.inputs + [("out_" + n, r, c) for n, r, c in self.parent.outputs]
+        return inputs[i][0]
+
+    def get_name_out(self, k):
+        i, j = divmod(k, len(self.parent.inputs))
+        return f"jac_{self.parent.outputs[i][0]}_{self.parent.inputs[j][0]}"
+
+    def get_sparsity_in(self, i):
+        entries = self.parent.inputs + self.parent.outputs
+        return casadi.Sparsity.dense(entries[i][1], entries[i][2])
+
+    def get_sparsity_out(self, k):
+        i, j = divmod(k, len(self.parent.inputs))
+        out, inp = self.parent.outputs[i], self.parent.inputs[j]
+        return casadi.Sparsity.dense(out[1] * out[2], inp[1] * inp[2])
+
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        parent = self.parent
+        inputs = [_read(arg[i], parent.inputs[i]) for i in range(len(parent.inputs))]
+        with parent.evaluator.lock:
+            blocks = parent.evaluator.jacobians(inputs)
+        n_in = len(parent.inputs)
+        for i, row in enumerate(blocks):
+            for j, block in enumerate(row):
+                if res[i * n_in + j] is not None:  # None: a block CasADi did not ask for
+                    np.frombuffer(res[i * n_in + j], dtype=float)[:] = np.asarray(block, dtype=float).ravel(order="F")
+        return 0
+
+
+class AnalyticalFunction(casadi.Callback):
+    """A model function evaluated by Pinocchio, whose Jacobian is Pinocchio's analytical one.
+
+    Build it through `analytical_function` (which keeps it alive: CasADi holds a callback by a
+    plain pointer, so a callback freed while a graph still calls it would crash the process)."""
+
+    def __init__(self, recipe: Recipe):
+        casadi.Callback.__init__(self)
+        self.recipe = recipe
+        self.evaluator = _Evaluator(recipe)
+        self.inputs, self.outputs = _signature(recipe, self.evaluator.nq, self.evaluator.nv)
+        self.jacobian_callbacks: list[_Jacobian] = []
+        self.construct(f"{recipe.name}_analytical_{recipe.digest}", {})
+
+    def get_n_in(self):
+        return len(self.inputs)
+
+    def get_n_out(self):
+        return len(self.outputs)
+
+    def get_name_in(self, i):
+        return self.inputs[i][0]
+
+    def get_name_out(self, i):
+        return self.outputs[i][0]
+
+    def get_sparsity_in(self, i):
+        return casadi.Sparsity.dense(self.inputs[i][1], self.inputs[i][2])
+
+    def get_sparsity_out(self, i):
+        return casadi.Sparsity.dense(self.outputs[i][1], self.outputs[i][2])
+
+    def has_eval_buffer(self):
+        return True
+
+    def eval_buffer(self, arg, res):
+        inputs = [_read(arg[i], self.inputs[i]) for i in range(len(self.inputs))]
+        with self.evaluator.lock:
+            values = self.evaluator.values(inputs)
+        for i, value in enumerate(values):
+            if res[i] is not None:
+                np.frombuffer(res[i], dtype=float)[:] = np.asarray(value, dtype=float).ravel(order="F")
+        return 0
+
+    def has_jacobian(self):
+        return True
+
+    def get_jacobian(self, name, inames, onames, opts):
+        callback = _Jacobian(name, self, opts)
+        self.jacobian_callbacks.append(callback)  # kept alive with its parent
+        return callback
+
+
+class AnalyticalCheckedFunction(CheckedFunction):
+    """The CheckedFunction of an AnalyticalFunction: checked input sizes, and pickled as its recipe."""
+
+    def __init__(self, callback: AnalyticalFunction, label: str, source: str):
+        super().__init__(callback, label, source)
+        self.callback = callback
+
+    def __reduce__(self):
+        return analytical_function, (self.callback.recipe,)
+
+
+# Every callback built in this process, by recipe: never freed (see AnalyticalFunction).
+_CALLBACKS: dict[Recipe, AnalyticalFunction] = {}
+_CALLBACKS_LOCK = threading.Lock()
+
+
+def analytical_function(recipe: Recipe) -> AnalyticalCheckedFunction:
+    """The analytical function of `recipe`, built once per process."""
+    _signature(recipe, 0, 0)  # an unknown name is refused before a model is read
+    with _CALLBACKS_LOCK:
+        if recipe not in _CALLBACKS:
+            _CALLBACKS[recipe] = AnalyticalFunction(recipe)
+        callback = _CALLBACKS[recipe]
+    label = recipe.label or recipe.name
+    return AnalyticalCheckedFunction(callback, label, recipe.source)
+
+
+def holds_callbacks(function: casadi.Function) -> bool:
+    """Whether `function` (an NLP's, say) calls a Callback somewhere: it cannot be serialized,
+    compiled to C or differentiated twice."""
+    try:
+        function.serialize()
+    except RuntimeError:
+        return True
+    return False
