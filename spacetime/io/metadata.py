@@ -118,6 +118,9 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
                            for frame, f in getattr(solution, "forces", {}).items()},
         "problem_file": problem_file, "command": command, "versions": versions(),
         "model": model_record(model, system=system), "system": system_record(system),
+        # How the model's functions were differentiated (Model.derivatives): the choice and the path taken
+        "derivatives": None if model is None else {"choice": getattr(model, "derivatives", "auto"),
+                                                   "path": model.derivative_path},
     }
     fields = _system_fields(system, solution, periodic=periodic, stability=stability, model=model)
     units = {**units_of(metadata), **fields.pop("units", {})}

@@ -34,7 +34,8 @@ def model_record(model=None, walker=None, *, system=None) -> dict[str, Any] | No
         return None
     return {"urdf": model.urdf, "source": model.source, "root": root_name(model),
             "package_dirs": [str(folder) for folder in model.package_dirs],
-            "mimic": bool(model.mimic_joints)}  # whether its mimic joints follow (Model.from_urdf)
+            "mimic": bool(model.mimic_joints),  # whether its mimic joints follow (Model.from_urdf)
+            "derivatives": model.derivatives}  # symbolic, analytical or auto (Model.derivatives)
 
 
 def system_record(system) -> dict[str, Any] | None:
@@ -81,7 +82,7 @@ def from_records(model: dict[str, Any], system: dict[str, Any] | None, where: st
         if from_record is not None:
             return from_record(system, model)
     return Model.from_urdf(model["urdf"], root=model["root"], package_dirs=model["package_dirs"],
-                           mimic=bool(model.get("mimic", False)))
+                           mimic=bool(model.get("mimic", False)), derivatives=model.get("derivatives", "auto"))
 
 
 def results_model(results):

@@ -12,9 +12,10 @@ What they do not have:
 - second derivatives: a callback's Jacobian has no Jacobian of its own, so an NLP that holds one
   is solved with a quasi-Newton Hessian (IPOPT's limited-memory; `spacetime.solvers.dispatch`);
 - C code: an NLP that holds one is never compiled;
-- CasADi's serialization: they pickle as their recipe (the model's archive, the function's name,
-  frame and reference) and are rebuilt on unpickling (`AnalyticalFunction.__reduce__`), and an
-  NLP's fingerprint reads its graph instead of serializing it (`spacetime.nlp.nlp.NLP.fingerprint`).
+- CasADi's deserialization (a callback serializes as its name, which holds a hash of its recipe:
+  enough for an NLP's fingerprint, `spacetime.nlp.nlp.NLP.fingerprint`): they pickle as their
+  recipe (the model's archive, the function's name, frame and reference) and are rebuilt on
+  unpickling (`AnalyticalCheckedFunction.__reduce__`).
 - SX: a callback takes casadi.MX (or numbers) only, so a problem on this path must build with MX
   (`spacetime.problem.problem.Problem.symbols`).
 
@@ -337,8 +338,17 @@ class AnalyticalFunction(casadi.Callback):
         return callback
 
 
+def _symbolic(args) -> bool:
+    return any(isinstance(arg, casadi.SX) for arg in args)
+
+
 class AnalyticalCheckedFunction(CheckedFunction):
-    """The CheckedFunction of an AnalyticalFunction: checked input sizes, and pickled as its recipe."""
+    """The CheckedFunction of an AnalyticalFunction: checked input sizes, pickled as its recipe.
+
+    A callback takes numbers and casadi.MX only. Called on casadi.SX (a module that builds its own
+    SX function of a frame's position, a problem whose modules are not MX-ready), it gives the
+    bridge's traced function instead, which has the same values: so SX code keeps working and
+    only MX graphs hold callbacks."""
 
     def __init__(self, callback: AnalyticalFunction, label: str, source: str):
         super().__init__(callback, label, source)
@@ -346,6 +356,45 @@ class AnalyticalCheckedFunction(CheckedFunction):
 
     def __reduce__(self):
         return analytical_function, (self.callback.recipe,)
+
+    @property
+    def symbolic(self) -> CheckedFunction:
+        """The bridge's traced function of the same recipe (built on first use, then cached)."""
+        return _traced(self.callback.recipe)
+
+    def __call__(self, *args, **kwargs):
+        if _symbolic(args) or _symbolic(kwargs.values()):
+            return self.symbolic(*args, **kwargs)
+        return super().__call__(*args, **kwargs)
+
+    def map(self, *args, **kwargs):
+        return _MappedAnalytical(super().map(*args, **kwargs), self.symbolic, args, kwargs)
+
+
+class _MappedAnalytical(casadi.Function):
+    """A map of an analytical function that, called on casadi.SX, maps the traced one instead."""
+
+    def __init__(self, mapped: casadi.Function, symbolic: CheckedFunction, args: tuple, kwargs: dict):
+        super().__init__(mapped)
+        self._symbolic, self._map_args, self._map_kwargs = symbolic, args, kwargs
+
+    def __call__(self, *args, **kwargs):
+        if _symbolic(args) or _symbolic(kwargs.values()):
+            return self._symbolic.map(*self._map_args, **self._map_kwargs)(*args, **kwargs)
+        return super().__call__(*args, **kwargs)
+
+    def __reduce__(self):
+        raise TypeError("a mapped analytical function does not pickle; pickle the model function and map it again")
+
+
+_TRACED: dict[Recipe, CheckedFunction] = {}
+
+
+def _traced(recipe: Recipe) -> CheckedFunction:
+    if recipe not in _TRACED:
+        _TRACED[recipe] = build_function(recipe.archive, recipe.name, recipe.frame_id, recipe.reference,
+                                         recipe.label or recipe.name, recipe.source)
+    return _TRACED[recipe]
 
 
 # Every callback built in this process, by recipe: never freed (see AnalyticalFunction).
@@ -362,13 +411,3 @@ def analytical_function(recipe: Recipe) -> AnalyticalCheckedFunction:
         callback = _CALLBACKS[recipe]
     label = recipe.label or recipe.name
     return AnalyticalCheckedFunction(callback, label, recipe.source)
-
-
-def holds_callbacks(function: casadi.Function) -> bool:
-    """Whether `function` (an NLP's, say) calls a Callback somewhere: it cannot be serialized,
-    compiled to C or differentiated twice."""
-    try:
-        function.serialize()
-    except RuntimeError:
-        return True
-    return False

@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacetime.model import robots
+from spacetime.model.analytical import ANALYTICAL_FUNCTIONS, Recipe, analytical_function
 from spacetime.errors import ModelError
 from spacetime.limits import model_memory_check
 from spacetime.model.symbolic import CheckedFunction, build_function
@@ -25,6 +26,15 @@ _BUILT_SIZE = 256
 
 ROOTS = ("fixed", "revolute-x", "revolute-y", "revolute-z", "planar-xz", "free-flyer")
 REFERENCE_FRAMES = ("local_world_aligned", "world", "local")
+# How a model's functions are differentiated (`Model.derivatives`): "symbolic", CasADi's derivatives
+# of the bridge's traced functions (second derivatives too, C code); "analytical", Pinocchio's
+# numeric algorithms and analytical first derivatives (spacetime.model.analytical); "auto",
+# analytical from ANALYTICAL_FROM_DOF degrees of freedom on.
+DERIVATIVES = ("auto", "symbolic", "analytical")
+# Measured (benchmarks/scale.py, docs/performance.md): up to Solo-12's 18 the traced path with its
+# exact Hessian solves faster; at the human's 42 its Jacobians cost 60-120 times Pinocchio's. Every
+# shipped problem (nv <= 18) stays on the symbolic path.
+ANALYTICAL_FROM_DOF = 30
 
 
 def _root_joint(root: str, source: str):
@@ -92,7 +102,10 @@ class Model:
     """
 
     def __init__(self, pinocchio_model: pin.Model, *, source: str = "<pinocchio model>",
-                 urdf: str | None = None, package_dirs: Sequence[str] = ()):
+                 urdf: str | None = None, package_dirs: Sequence[str] = (), derivatives: str = "auto"):
+        if derivatives not in DERIVATIVES:
+            raise ModelError(f"{source}: unknown derivatives '{derivatives}'; choose one of {', '.join(DERIVATIVES)}")
+        self.derivatives = derivatives
         self.pinocchio = pinocchio_model
         self.source = source
         self.urdf = urdf  # the URDF text, when the model came from one (views draw its geometry)
@@ -109,7 +122,7 @@ class Model:
     # --- construction -------------------------------------------------------------------------
     @classmethod
     def from_urdf(cls, path_or_xml: str | pathlib.Path, root: str = "fixed",
-                  package_dirs: Sequence[str] = (), mimic: bool | None = None) -> Model:
+                  package_dirs: Sequence[str] = (), mimic: bool | None = None, derivatives: str = "auto") -> Model:
         """Load a URDF file (or URDF text); `root` chooses how its root link is attached to the world.
 
         `mimic` says what a joint with a <mimic> element becomes. True: it follows the joint it
@@ -141,31 +154,32 @@ class Model:
                              f"{str(exc).strip().splitlines()[0]}{hint}") from None
         if source != "<urdf string>":
             package_dirs = (*package_dirs, str(pathlib.Path(source).resolve().parent))
-        return cls(model, source=source, urdf=text, package_dirs=package_dirs)
+        return cls(model, source=source, urdf=text, package_dirs=package_dirs, derivatives=derivatives)
 
     @classmethod
-    def from_robot(cls, name: str, root: str = "free-flyer", mimic: bool | None = None) -> Model:
+    def from_robot(cls, name: str, root: str = "free-flyer", mimic: bool | None = None,
+                   derivatives: str = "auto") -> Model:
         """Load a robot shipped by example-robot-data, by its URDF's name (see `spacetime.model.robots`);
         `mimic` as in `from_urdf`."""
         path = robots.urdf_path(name)
-        return cls.from_urdf(path, root=root, package_dirs=robots.package_dirs(), mimic=mimic)
+        return cls.from_urdf(path, root=root, package_dirs=robots.package_dirs(), mimic=mimic, derivatives=derivatives)
 
     @classmethod
-    def from_osim(cls, path: str | pathlib.Path) -> Model:
+    def from_osim(cls, path: str | pathlib.Path, derivatives: str = "auto") -> Model:
         """Load an OpenSim 4 model file (.osim): bodies, joints, coordinates and gravity, without the
         opensim package (`spacetime.model.osim`: what is read, refused and skipped). Each coordinate
         is a one-degree-of-freedom joint of its name; its range is the position limit and its default
         value is `pinocchio.referenceConfigurations["default"]`."""
         from spacetime.model.osim import read_osim
 
-        return cls(read_osim(path).pinocchio, source=str(path))
+        return cls(read_osim(path).pinocchio, source=str(path), derivatives=derivatives)
 
     @classmethod
-    def from_pinocchio(cls, pinocchio_model: pin.Model) -> Model:
+    def from_pinocchio(cls, pinocchio_model: pin.Model, derivatives: str = "auto") -> Model:
         """Wrap an existing Pinocchio model (copied, so the caller's object stays independent)."""
         if not isinstance(pinocchio_model, pin.Model):
             raise ModelError(f"from_pinocchio needs a pinocchio.Model, got {type(pinocchio_model).__name__}")
-        return cls(pin.Model(pinocchio_model))
+        return cls(pin.Model(pinocchio_model), derivatives=derivatives)
 
     # --- names, sizes, limits -----------------------------------------------------------------
     @property
@@ -302,6 +316,19 @@ class Model:
         return q, scale * rng.uniform(-1, 1, self.nv)
 
     # --- symbolic functions -------------------------------------------------------------------
+    @property
+    def derivative_path(self) -> str:
+        """"symbolic" or "analytical": the path `derivatives` chooses for this model ("auto":
+        analytical from ANALYTICAL_FROM_DOF degrees of freedom on). On the analytical path the
+        functions of `spacetime.model.analytical.ANALYTICAL_FUNCTIONS` are Pinocchio-evaluated
+        callbacks with analytical Jacobians; the others stay traced."""
+        if self.derivatives == "auto":
+            return "analytical" if self.nv >= ANALYTICAL_FROM_DOF and not self.mimic_joints else "symbolic"
+        if self.derivatives == "analytical" and self.mimic_joints:
+            raise ModelError(f"{self.source}: no analytical derivatives for a model whose joints follow others "
+                             f"(mimic: {', '.join(self.mimic_joints)}); use derivatives='symbolic'")
+        return self.derivatives
+
     def _function(self, name: str, frame: str | None = None, reference: str = "local_world_aligned"):
         if reference not in REFERENCE_FRAMES:
             raise ModelError(f"unknown reference frame '{reference}'; choose one of {', '.join(REFERENCE_FRAMES)}")
@@ -310,8 +337,13 @@ class Model:
         # Keyed by the model's content: every Model of the same robot, in the same state, shares
         # one built function (a walker's two models, a problem rebuilt for another guess, ...).
         key = (name, frame_id, reference, hashlib.sha256(archive.encode()).hexdigest())
+        label = name if frame is None else f"{name}({frame})"
+        if name in ANALYTICAL_FUNCTIONS and self.derivative_path == "analytical":
+            key = ("analytical", *key)
+            if key not in self._cache:
+                self._cache[key] = analytical_function(Recipe(archive, name, frame_id, reference, label, self.source))
+            return self._cache[key]
         if key not in self._cache:
-            label = name if frame is None else f"{name}({frame})"
             if key not in _BUILT:
                 if len(_BUILT) >= _BUILT_SIZE:  # a long sweep over masses or gravity: forget the oldest
                     del _BUILT[next(iter(_BUILT))]
@@ -420,6 +452,10 @@ class Model:
 
     def __repr__(self) -> str:
         return f"Model({self.name!r}, nq={self.nq}, nv={self.nv}, source={self.source!r})"
+
+    def __setstate__(self, state):
+        state.setdefault("derivatives", "auto")  # a Model pickled before the option existed
+        self.__dict__.update(state)
 
 
 def numeric_forward_dynamics(pinocchio_model: pin.Model, data, q, v, tau) -> np.ndarray:

@@ -20,6 +20,11 @@ import numpy as np
 from spacetime.errors import ProblemError
 
 
+# CasADi serializes a function that calls a Callback (it cannot deserialize it) with the class
+# name of the call's target in its stream, each byte as two letters 'a'-'p', low half first.
+_CALLBACK_IN_SERIALIZED = "".join(chr(97 + (byte & 15)) + chr(97 + (byte >> 4)) for byte in b"CallbackInternal")
+
+
 @dataclass(frozen=True)
 class ConstraintBlock:
     """Rows of g added by one module: `expression` is (rows, len(nodes)), one column per node."""
@@ -137,9 +142,18 @@ class NLP:
         """x -> (f, g): what the solver sees; bounds and the guess are its call arguments."""
         return casadi.Function("nlp", [self.x], [self.f, self.g], ["x"], ["f", "g"])
 
+    def holds_callbacks(self) -> bool:
+        """Whether the NLP calls a casadi.Callback (the analytical derivatives of a large model,
+        `spacetime.model.analytical`): it then has first derivatives only, and no C code."""
+        if self.symbols is casadi.SX:  # SX graphs cannot call callbacks
+            return False
+        return _CALLBACK_IN_SERIALIZED in self.function().serialize()
+
     def fingerprint(self) -> str:
         """A hash of the problem's structure and constants (not its bounds or guess): two NLPs
         with the same fingerprint can share one solver and its compiled derivatives."""
+        # A callback serializes as its name, which for spacetime's analytical ones holds a hash of
+        # their model and recipe (spacetime.model.analytical.Recipe.digest)
         return hashlib.sha256(self.function().serialize().encode()).hexdigest()
 
     def violations(self, g: np.ndarray, x: np.ndarray, tolerance: float) -> list[dict]:

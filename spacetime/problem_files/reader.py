@@ -275,6 +275,10 @@ class Reader:
         constraints = self.modules("constraints", "constraint")
         objectives = self.modules("objectives", "objective")
         contacts = self.contacts()
+        derivatives = self.file.model.derivatives or "auto"
+        if self.file.walker is not None and derivatives == "analytical":
+            raise self.error("model.derivatives", "a walker's model is differentiated symbolically; "
+                                                  "leave derivatives out or give 'symbolic' or 'auto'")
         try:
             if self.file.walker is not None:
                 walker, walker_settings = self.walker(urdf, root, landing)
@@ -282,14 +286,15 @@ class Reader:
             else:
                 walker, walker_settings = None, None
                 package_dirs = robots.package_dirs() if "robot" in model_table else ()
-                model = Model.from_urdf(urdf, root=root, package_dirs=package_dirs)
+                model = Model.from_urdf(urdf, root=root, package_dirs=package_dirs, derivatives=derivatives)
             # generic-core adds Problem(system=...): walker= then warns; change this call with it.
             problem = Problem(constraints=constraints, objectives=objectives, transcription=transcription,
                               system=walker, model=model, actuated=actuated, name=name, contacts=contacts)
         except SpacetimeError as exc:
             raise self.located(exc) from None
         return problem, {
-            "model": {"urdf": str(urdf), "root": root, "actuated": list(problem.actuated)},
+            "model": {"urdf": str(urdf), "root": root, "actuated": list(problem.actuated),
+                      "derivatives": derivatives},
             "walker": walker_settings, "transcription": transcription_settings,
             "constraints": list(self.data.get("constraints", [])),
             "objectives": list(self.data.get("objectives", [])),

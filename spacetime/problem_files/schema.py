@@ -97,6 +97,10 @@ class ModelSection(Table):
     root: str | None = key("a string", None, "how the root link is attached: fixed, revolute_x/y/z, planar_xz, "
                                               "free_flyer (default: revolute_y with a [walker], else fixed)")
     actuated: list[str] | None = key("an array of joint names", None, "joints with a torque; default: every one-DoF joint")
+    derivatives: Literal["auto", "symbolic", "analytical"] | None = key(
+        "one of 'auto', 'symbolic', 'analytical'", None,
+        "how the model's functions are differentiated (Model.derivatives): symbolic (traced, exact Hessian), "
+        "analytical (Pinocchio's derivatives, quasi-Newton Hessian), auto (analytical from 30 degrees of freedom)")
 
 
 class WalkerSection(Table):

@@ -10,6 +10,7 @@ front ends build the NLP from a problem and turn the run into a Solution
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import sys
@@ -27,6 +28,8 @@ from spacetime.nlp.nlp import NLP
 from spacetime.solvers.ipopt import (DEFAULT_IPOPT, RESUME_IPOPT, ipopt_solver, iteration_recorder, refused_options,
                                      reported_iterations)
 from spacetime.solvers.sqp import DEFAULT_SQPMETHOD, sqpmethod_solver
+
+log = logging.getLogger(__name__)
 
 SOLVERS = ("ipopt", "witkin-kass", "sqpmethod")
 CHECKPOINT_SOLVERS = ("ipopt", "sqpmethod")  # those with CasADi's iteration_callback
@@ -96,6 +99,17 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
     `started`: the time.perf_counter() at which the caller started building `nlp`, from which the
     run's build time counts (default: now)."""
     started = time.perf_counter() if started is None else started
+    # Analytical derivatives (spacetime.model.analytical) are first derivatives only, in Python:
+    # a quasi-Newton Hessian and no C code
+    first_order = nlp.holds_callbacks()
+    if first_order:
+        if compiled is True:
+            raise SolverError(f"{name}: compiled functions need symbolic derivatives; this problem's model "
+                              "uses analytical ones (load it with derivatives='symbolic', or do not ask to compile)")
+        compiled, worth_compiling = False, False
+    if first_order and solver == "witkin-kass":
+        raise SolverError(f"{name}: witkin-kass needs second derivatives, which this problem's model, on analytical "
+                          "derivatives, does not have; use ipopt, or load the model with derivatives='symbolic'")
     if solver == "witkin-kass":
         from spacetime.solvers.witkin_kass import WitkinKassOptions, minimize
 
@@ -112,9 +126,15 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
         settings = {**DEFAULT_IPOPT, "print_level": 5 if progress else 0, **(ipopt or {}), **(options or {})}
         if warm is not None:
             settings.update(RESUME_IPOPT)
+        if first_order and settings.get("hessian_approximation") == "exact":
+            log.info("%s: analytical derivatives have no second derivatives: IPOPT's limited-memory Hessian", name)
+            settings["hessian_approximation"] = "limited-memory"
         nlpsol, _ = ipopt_solver(name, nlp, settings, compiled, worth_compiling=worth_compiling, record=recording)
     else:
-        nlpsol = sqpmethod_solver(name, nlp, {**DEFAULT_SQPMETHOD, **(options or {})}, progress, recorder)
+        settings = {**DEFAULT_SQPMETHOD, **(options or {})}
+        if first_order and settings.get("hessian_approximation") == "exact":
+            settings["hessian_approximation"] = "limited-memory"
+        nlpsol = sqpmethod_solver(name, nlp, settings, progress, recorder)
     multipliers = {} if warm is None else {"lam_x0": warm.lam_x, "lam_g0": warm.lam_g}
     build_time = time.perf_counter() - started
     record = None if writer is None else writer.record
