@@ -115,24 +115,63 @@ class _Evaluator:
         # CasADi may call a function from several threads (a parallel map): one Data each would
         # do, one lock is simpler and the maps here are serial.
         self.lock = threading.Lock()
-        self.tangent = None
-        if model.nq != model.nv:
-            # d integrate(q, dv) / d dv at dv = 0, exact, from the traced integrate (cheap: no dynamics)
-            q, dv = casadi.SX.sym("q", model.nq), casadi.SX.sym("dv", model.nv)
-            integrate = _integrate_sx(model, q, dv)
-            self.tangent = casadi.Function("tangent", [q], [casadi.substitute(casadi.jacobian(integrate, dv), dv,
-                                                                              casadi.DM.zeros(model.nv))])
+        # The joints whose q is not their velocity's integral (nq != nv): a quaternion (free-flyer,
+        # spherical joint) has its tangent map in closed form, any other such joint the traced one
+        self.quaternion_joints, self.tangent = [], None
+        for joint in model.joints[1:]:
+            if joint.nq == joint.nv:
+                continue
+            kind = joint.shortname()
+            if kind == "JointModelFreeFlyer":
+                self.quaternion_joints.append((joint.idx_q, joint.idx_v, True))
+            elif kind == "JointModelSpherical":
+                self.quaternion_joints.append((joint.idx_q, joint.idx_v, False))
+            else:
+                self.tangent = self._traced_tangent()
+                self.quaternion_joints = []
+                break
+        self.on_group = model.nq != model.nv
+
+    def _traced_tangent(self) -> casadi.Function:
+        """q -> d integrate(q, dv) / d dv at dv = 0 (nq x nv), exact, from the traced integrate."""
+        q, dv = casadi.SX.sym("q", self.nq), casadi.SX.sym("dv", self.nv)
+        integrate = _integrate_sx(self.model, q, dv)
+        return casadi.Function("tangent", [q], [casadi.substitute(casadi.jacobian(integrate, dv), dv,
+                                                                  casadi.DM.zeros(self.nv))])
 
     def _to_q_coordinates(self, q: np.ndarray, jacobian_tangent: np.ndarray) -> np.ndarray:
-        """d/dq of a function of q from its tangent-space Jacobian (rows, nv): J T^+ with T the
-        tangent map (nq x nv); T^+ T = I, and T^+ is zero along each quaternion itself."""
-        if self.tangent is None:
+        """d/dq of a function of the normalised q, from its tangent-space Jacobian (rows, nv).
+
+        With T the tangent map (nq x nv, q (+) dv = q + T dv + ...), the answer is J T^+: T^+ T = I,
+        and T^+ is zero along each quaternion itself. A quaternion u of norm r moves by
+        Q(u) w for a local rotation w, Q(u) = 1/2 [[u_w I + [u_xyz]x], [-u_xyz^T]], whose columns
+        are orthogonal with norm r/2: T^+ = 4 Q^T / r^2 there, R^T for a free-flyer's position."""
+        if not self.on_group:
             return jacobian_tangent
-        T = np.array(self.tangent(q))
-        return jacobian_tangent @ np.linalg.solve(T.T @ T, T.T)
+        if self.tangent is not None:
+            T = np.array(self.tangent(q))
+            return jacobian_tangent @ np.linalg.solve(T.T @ T, T.T)
+        rows = jacobian_tangent.shape[0]
+        out = np.zeros((rows, self.nq))
+        done_q, done_v = np.zeros(self.nq, dtype=bool), np.zeros(self.nv, dtype=bool)
+        for iq, iv, free_flyer in self.quaternion_joints:
+            if free_flyer:
+                quaternion = q[iq + 3: iq + 7]
+                unit = quaternion / np.linalg.norm(quaternion)
+                rotation = pin.Quaternion(unit[3], unit[0], unit[1], unit[2]).toRotationMatrix()
+                out[:, iq: iq + 3] = jacobian_tangent[:, iv: iv + 3] @ rotation.T
+                done_q[iq: iq + 3], done_v[iv: iv + 3] = True, True
+                iq, iv = iq + 3, iv + 3
+            quaternion = q[iq: iq + 4]
+            xyz, w = quaternion[:3], quaternion[3]
+            Q = 0.5 * np.vstack([w * np.eye(3) + _skew(xyz), -xyz[None, :]])
+            out[:, iq: iq + 4] = jacobian_tangent[:, iv: iv + 3] @ (4.0 * Q.T / float(quaternion @ quaternion))
+            done_q[iq: iq + 4], done_v[iv: iv + 3] = True, True
+        out[:, ~done_q] = jacobian_tangent[:, ~done_v]  # the other joints: q' = v, in the same order
+        return out
 
     def _normalised(self, q: np.ndarray) -> np.ndarray:
-        return q if self.tangent is None else pin.normalize(self.model, q)
+        return pin.normalize(self.model, q) if self.on_group else q
 
     def values(self, args: list[np.ndarray]) -> list[np.ndarray]:
         model, data, name = self.model, self.data, self.recipe.name
