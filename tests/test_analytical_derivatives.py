@@ -27,7 +27,7 @@ from spacetime.model.model import ANALYTICAL_FROM_DOF
 from conftest import subprocess_environment
 
 TOL = 1e-9
-FEET = {"human": "left_foot", "talos": "leg_left_6_link", "solo12": "FL_FOOT"}
+FEET = {"human": "left_foot", "talos_full_v2": "left_sole_link", "solo12": "FL_FOOT"}
 
 
 def _functions(model, frame):
@@ -97,7 +97,7 @@ def test_values_and_jacobians_equal_the_traced_ones(name):
 def test_values_and_jacobians_equal_the_traced_ones_on_talos():
     """The same on Talos (nv 50; its traced forward-dynamics Jacobian alone is over a million
     operations, hence slow)."""
-    _compare("talos", FEET["talos"])
+    _compare("talos_full_v2", FEET["talos_full_v2"])
 
 
 def test_quaternion_jacobian_is_zero_along_the_quaternion():

@@ -131,6 +131,17 @@ class _Evaluator:
                 self.quaternion_joints = []
                 break
         self.on_group = model.nq != model.nv
+        # the joints with q' = v, as runs (q start, v start, length) of consecutive entries
+        self.plain_runs: list[list[int]] = []
+        for joint in model.joints[1:]:
+            if joint.nq != joint.nv or joint.nv == 0:
+                continue
+            last = self.plain_runs[-1] if self.plain_runs else None
+            if last is not None and last[0] + last[2] == joint.idx_q and last[1] + last[2] == joint.idx_v:
+                last[2] += joint.nv
+            else:
+                self.plain_runs.append([joint.idx_q, joint.idx_v, joint.nv])
+        self.upper = np.triu(np.ones((model.nv, model.nv), dtype=bool))
 
     def _traced_tangent(self) -> casadi.Function:
         """q -> d integrate(q, dv) / d dv at dv = 0 (nq x nv), exact, from the traced integrate."""
@@ -151,24 +162,26 @@ class _Evaluator:
         if self.tangent is not None:
             T = np.array(self.tangent(q))
             return jacobian_tangent @ np.linalg.solve(T.T @ T, T.T)
-        rows = jacobian_tangent.shape[0]
-        out = np.zeros((rows, self.nq))
-        done_q, done_v = np.zeros(self.nq, dtype=bool), np.zeros(self.nv, dtype=bool)
+        out = np.empty((jacobian_tangent.shape[0], self.nq))
+        for iq, iv, length in self.plain_runs:  # the other joints: q' = v
+            out[:, iq: iq + length] = jacobian_tangent[:, iv: iv + length]
         for iq, iv, free_flyer in self.quaternion_joints:
             if free_flyer:
-                quaternion = q[iq + 3: iq + 7]
-                unit = quaternion / np.linalg.norm(quaternion)
-                rotation = pin.Quaternion(unit[3], unit[0], unit[1], unit[2]).toRotationMatrix()
+                x, y, z, w = q[iq + 3: iq + 7] / np.sqrt(q[iq + 3: iq + 7] @ q[iq + 3: iq + 7])
+                rotation = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
                 out[:, iq: iq + 3] = jacobian_tangent[:, iv: iv + 3] @ rotation.T
-                done_q[iq: iq + 3], done_v[iv: iv + 3] = True, True
                 iq, iv = iq + 3, iv + 3
-            quaternion = q[iq: iq + 4]
-            xyz, w = quaternion[:3], quaternion[3]
-            Q = 0.5 * np.vstack([w * np.eye(3) + _skew(xyz), -xyz[None, :]])
-            out[:, iq: iq + 4] = jacobian_tangent[:, iv: iv + 3] @ (4.0 * Q.T / float(quaternion @ quaternion))
-            done_q[iq: iq + 4], done_v[iv: iv + 3] = True, True
-        out[:, ~done_q] = jacobian_tangent[:, ~done_v]  # the other joints: q' = v, in the same order
+            x, y, z, w = q[iq: iq + 4]
+            # 4 Q^T / r^2, Q = 1/2 [[w I + [xyz]x], [-xyz^T]]
+            inverse = (2.0 / (x * x + y * y + z * z + w * w)) * np.array([[w, z, -y, -x], [-z, w, x, -y], [y, -x, w, -z]])
+            out[:, iq: iq + 4] = jacobian_tangent[:, iv: iv + 3] @ inverse
         return out
+
+    def _symmetric(self, upper: np.ndarray) -> np.ndarray:
+        """The symmetric matrix of which Pinocchio filled the upper triangle (M, M^-1)."""
+        return np.where(self.upper, upper, upper.T)
 
     def _normalised(self, q: np.ndarray) -> np.ndarray:
         return pin.normalize(self.model, q) if self.on_group else q
@@ -203,12 +216,10 @@ class _Evaluator:
         to_q = self._to_q_coordinates
         if name == "inverse_dynamics":
             dq, dv, da = pin.computeRNEADerivatives(model, data, q, args[1], args[2])
-            da = np.triu(da) + np.triu(da, 1).T  # Pinocchio fills M's upper triangle
-            return [[to_q(args[0], dq), np.array(dv), da]]
+            return [[to_q(args[0], dq), dv, self._symmetric(da)]]
         if name == "forward_dynamics":
             dq, dv, dtau = pin.computeABADerivatives(model, data, q, args[1], args[2])
-            dtau = np.triu(dtau) + np.triu(dtau, 1).T
-            return [[to_q(args[0], dq), np.array(dv), dtau]]
+            return [[to_q(args[0], dq), dv, self._symmetric(dtau)]]
         if name == "center_of_mass":
             v = args[1]
             jcom = np.array(pin.jacobianCenterOfMass(model, data, q))
@@ -275,6 +286,15 @@ def _read(buffer, entry: tuple[str, int, int]) -> np.ndarray:
     return np.frombuffer(buffer, dtype=float).copy()
 
 
+def _write(buffer, value) -> None:
+    """A matrix into a callback's output buffer (CasADi's dense column-major order)."""
+    value = np.asarray(value, dtype=float)
+    if value.ndim < 2:
+        np.frombuffer(buffer, dtype=float)[:] = value
+    else:
+        np.frombuffer(buffer, dtype=float).reshape(value.shape[1], value.shape[0]).T[:] = value
+
+
 class _Jacobian(casadi.Callback):
     """The Jacobian of an AnalyticalFunction, as CasADi asks for it: inputs are the function's
     inputs then its outputs; outputs, for each output and then each input, the dense block
@@ -320,7 +340,7 @@ class _Jacobian(casadi.Callback):
         for i, row in enumerate(blocks):
             for j, block in enumerate(row):
                 if res[i * n_in + j] is not None:  # None: a block CasADi did not ask for
-                    np.frombuffer(res[i * n_in + j], dtype=float)[:] = np.asarray(block, dtype=float).ravel(order="F")
+                    _write(res[i * n_in + j], block)
         return 0
 
 
@@ -365,7 +385,7 @@ class AnalyticalFunction(casadi.Callback):
             values = self.evaluator.values(inputs)
         for i, value in enumerate(values):
             if res[i] is not None:
-                np.frombuffer(res[i], dtype=float)[:] = np.asarray(value, dtype=float).ravel(order="F")
+                _write(res[i], value)
         return 0
 
     def has_jacobian(self):

@@ -1,0 +1,237 @@
+"""Scale: build and solve time and peak memory against degrees of freedom and nodes, for the
+symbolic and the analytical derivative paths (Model(derivatives=...)); and the evaluation time of
+the analytical Jacobians against Pinocchio's own derivative functions.
+
+    python -m benchmarks scale                      # from the project folder (see run.py)
+    python benchmarks/scale.py --models human --nodes 11 21 --paths analytical
+
+The task exists on every model: a motion of fixed duration (1 s) between two states at rest with
+the least integral of squared torques (Hermite-Simpson for a fixed base, trapezoidal, the scheme
+with a free-flyer's Lie group, for a floating one):
+- fixed base (the compass walker pinned at its stance foot, nv 2; the xArm7 arm, nv 7): a swing
+  from one posture to another;
+- free flyer (Solo-12, nv 18; the human of example-robot-data, nv 42; Talos, nv 50): a squat on
+  its feet held where they stand at the neutral posture (friction pyramid, mu 0.8), the centre of
+  mass 3 cm lower at mid-time and back at its neutral height at the end; its postures are free.
+
+Each solve runs in a child process of its own (so that its peak resident memory,
+resource.getrusage's maxrss, is its own), under a 6 GB address-space limit and a time limit; a
+child that exceeds either is reported as such. IPOPT's tolerance is 1e-8 (the problems' scale).
+
+The evaluation ratio: for the 50-degree-of-freedom Talos, one evaluation at `EVALUATION_NODES`
+random states of the mapped inverse-dynamics Jacobian d tau / d(q, v, a) (the per-node function
+a transcription maps over the nodes) through the analytical callbacks, against
+pinocchio.computeRNEADerivatives called from Python at the same states; and the traced path's
+uncompiled Jacobian, for reference.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import resource
+import subprocess
+import sys
+import time
+
+MODELS = ("compass_walker", "xarm7", "solo12", "human", "talos_full_v2")
+NODES = (11, 21, 31)
+PATHS = ("symbolic", "analytical")
+TIME_LIMIT_S = 900
+MEMORY_LIMIT_BYTES = 6 * 1024 ** 3
+EVALUATION_NODES = 30
+FEET = {"solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], "human": ["left_foot", "right_foot"],
+        "talos_full_v2": ["left_sole_link", "right_sole_link"]}
+# Solo's neutral posture has its legs straight down; it stands with hips and knees bent
+SOLO_STANDING = [0, 0.8, -1.6, 0, 0.8, -1.6, 0, -0.8, 1.6, 0, -0.8, 1.6]
+
+
+def _model(name: str, derivatives: str):
+    import spacetime as st
+
+    if name == "compass_walker":
+        walker = st.walking.Walker.compass()
+        return st.Model.from_urdf(walker.urdf, root="revolute-y", derivatives=derivatives)
+    if name == "xarm7":
+        return st.Model.from_robot(name, root="fixed", derivatives=derivatives)
+    return st.Model.from_robot(name, root="free-flyer", derivatives=derivatives)
+
+
+def problem(name: str, derivatives: str, nodes: int):
+    """The task's Problem and Guess for model `name` on the `derivatives` path."""
+    import numpy as np
+
+    import spacetime as st
+    from spacetime.problem.problem import linear_configuration_guess
+
+    model = _model(name, derivatives)
+    constraints = [st.constraints.Rest(node="initial"), st.constraints.Rest(node="final"),
+                   st.constraints.Duration(lower=1.0, upper=1.0)]
+    if name not in FEET:
+        start = np.zeros(model.nq)
+        end = np.linspace(0.4, 0.8, model.nq) * (-1) ** np.arange(model.nq)
+        constraints += [st.constraints.FixedState(node="initial", q=list(start)),
+                        st.constraints.FixedState(node="final", q=list(end))]
+        transcription = st.transcriptions.HermiteSimpson(nodes=nodes)
+        contacts = []
+    else:
+        import pinocchio as pin
+
+        q = model.neutral()
+        if name == "solo12":
+            q[7:] = SOLO_STANDING
+        data = model.pinocchio.createData()
+        pin.framesForwardKinematics(model.pinocchio, data, q)
+        feet = [data.oMf[model.frame_id(frame)].translation.copy() for frame in FEET[name]]
+        q[2] -= min(foot[2] for foot in feet)  # the lowest foot on the ground
+        pin.framesForwardKinematics(model.pinocchio, data, q)
+        feet = [data.oMf[model.frame_id(frame)].translation.copy() for frame in FEET[name]]
+        height = float(pin.centerOfMass(model.pinocchio, data, q)[2])
+        contacts = [st.Contact(frame=frame, mu=0.8, point=tuple(float(x) for x in foot))
+                    for frame, foot in zip(FEET[name], feet)]
+        constraints += [st.constraints.CenterOfMassPosition(at=0.5, z=height - 0.03),
+                        st.constraints.CenterOfMassPosition(at=1.0, z=height)]
+        transcription = st.transcriptions.Trapezoidal(nodes=nodes)
+        start = end = q
+    built = st.Problem(model=model, transcription=transcription, constraints=constraints,
+                       objectives=[st.objectives.TorqueSquared(integral=True)], contacts=contacts,
+                       name=f"scale-{name}-{derivatives}-{nodes}")
+    return built, linear_configuration_guess(built, start, end, 1.0)
+
+
+def solve_case(name: str, derivatives: str, nodes: int) -> dict:
+    """One solve (in this process): times, iterations, objective, status, peak memory."""
+    import spacetime as st
+
+    started = time.perf_counter()
+    built, guess = problem(name, derivatives, nodes)
+    solution = st.solve(built, guess, ipopt={"tol": 1e-8, "constr_viol_tol": 1e-8, "max_iter": 3000},
+                        progress=False, check_discretisation=False)
+    return {"model": name, "nv": built.model.nv, "nodes": nodes, "derivatives": derivatives,
+            "path": built.model.derivative_path, "success": bool(solution.success), "status": solution.status,
+            "iterations": int(solution.iterations), "objective": float(solution.objective),
+            "build_time_s": float(solution.build_time_s), "solve_time_s": float(solution.solve_time_s),
+            "wall_time_s": time.perf_counter() - started,
+            "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def _limit_memory():
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
+
+
+def run_child(name: str, derivatives: str, nodes: int, time_limit: float = TIME_LIMIT_S) -> dict:
+    """`solve_case` in a child process under the memory and time limits."""
+    command = [sys.executable, "-P", str(pathlib.Path(__file__).resolve()), "--child", name, derivatives, str(nodes)]
+    environment = {**os.environ, "PYTHONSAFEPATH": "1"}
+    case = {"model": name, "nodes": nodes, "derivatives": derivatives}
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=time_limit, env=environment,
+                              preexec_fn=_limit_memory)
+    except subprocess.TimeoutExpired:
+        return {**case, "status": f"time limit ({time_limit:.0f} s)", "success": False}
+    lines = [line for line in done.stdout.splitlines() if line.startswith("{")]
+    if done.returncode != 0 or not lines:
+        tail = (done.stderr.strip().splitlines() or ["no output"])[-1][:200]
+        memory = "memory" in done.stderr.lower() or "bad_alloc" in done.stderr
+        return {**case, "status": "memory limit (6 GB)" if memory else f"failed: {tail}", "success": False}
+    return json.loads(lines[-1])
+
+
+def evaluation_ratio(name: str = "talos_full_v2", nodes: int = EVALUATION_NODES, repeats: int = 5) -> dict:
+    """Seconds per evaluation of the mapped inverse-dynamics Jacobian: analytical callbacks,
+    Pinocchio's computeRNEADerivatives from Python, and the traced path uncompiled."""
+    import casadi
+    import numpy as np
+    import pinocchio as pin
+
+    import spacetime as st
+
+    model = _model(name, "analytical")
+    symbolic = _model(name, "symbolic")
+    rng = np.random.default_rng(0)
+    states = [model.random_state(rng) for _ in range(nodes)]
+    q = np.column_stack([s[0] for s in states])
+    v = np.column_stack([s[1] for s in states])
+    a = rng.uniform(-1, 1, (model.nv, nodes))
+    timings = {}
+    for label, which in (("analytical", model), ("symbolic", symbolic)):
+        Q, V, A = (casadi.MX.sym(s, model.nq if s == "q" else model.nv, nodes) for s in "qva")
+        tau = which.inverse_dynamics.map(nodes)(Q, V, A)
+        X = casadi.vertcat(casadi.vec(Q), casadi.vec(V), casadi.vec(A))
+        jacobian = casadi.Function("J", [Q, V, A], [casadi.jacobian(casadi.vec(tau), X)])
+        jacobian(q, v, a)
+        best = np.inf
+        for _ in range(repeats if label == "analytical" else 2):
+            start = time.perf_counter()
+            jacobian(q, v, a)
+            best = min(best, time.perf_counter() - start)
+        timings[label] = best
+    data = model.pinocchio.createData()
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for k in range(nodes):
+            pin.computeRNEADerivatives(model.pinocchio, data, q[:, k], v[:, k], a[:, k])
+        best = min(best, time.perf_counter() - start)
+    timings["pinocchio"] = best
+    return {"model": name, "nv": model.nv, "nodes": nodes, "seconds": timings,
+            "analytical_over_pinocchio": timings["analytical"] / timings["pinocchio"],
+            "symbolic_over_pinocchio": timings["symbolic"] / timings["pinocchio"]}
+
+
+def run(models=MODELS, nodes=NODES, paths=PATHS, time_limit: float = TIME_LIMIT_S) -> dict:
+    cases = []
+    for name in models:
+        for n in nodes:
+            for path in paths:
+                case = run_child(name, path, n, time_limit)
+                print(json.dumps(case), flush=True)
+                cases.append(case)
+    return {"cases": cases, "evaluation": evaluation_ratio()}
+
+
+def table(result: dict) -> str:
+    lines = ["model           nv  nodes  path        status                      iter   objective    build s  solve s  peak MB"]
+    for c in result["cases"]:
+        lines.append(f"{c['model']:<15} {c.get('nv', ''):>3} {c['nodes']:>6}  {c['derivatives']:<11} "
+                     f"{str(c['status'])[:27]:<27} {c.get('iterations', ''):>5} {c.get('objective', float('nan')):>12.6g} "
+                     f"{c.get('build_time_s', float('nan')):>8.2f} {c.get('solve_time_s', float('nan')):>8.2f} "
+                     f"{c.get('peak_memory_mb', float('nan')):>8.0f}")
+    e = result.get("evaluation")
+    if e:
+        s = e["seconds"]
+        lines.append(f"{e['model']} (nv {e['nv']}), inverse-dynamics Jacobian at {e['nodes']} nodes: analytical "
+                     f"{1e3 * s['analytical']:.2f} ms, Pinocchio {1e3 * s['pinocchio']:.2f} ms "
+                     f"({e['analytical_over_pinocchio']:.2f}x), traced uncompiled {1e3 * s['symbolic']:.1f} ms "
+                     f"({e['symbolic_over_pinocchio']:.0f}x)")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--child", nargs=3, metavar=("MODEL", "PATH", "NODES"), help=argparse.SUPPRESS)
+    parser.add_argument("--models", nargs="+", default=list(MODELS))
+    parser.add_argument("--nodes", nargs="+", type=int, default=list(NODES))
+    parser.add_argument("--paths", nargs="+", default=list(PATHS))
+    parser.add_argument("--time-limit", type=float, default=TIME_LIMIT_S)
+    parser.add_argument("--evaluation-only", action="store_true")
+    parser.add_argument("--json", help="write the result here")
+    arguments = parser.parse_args(argv)
+    if arguments.child:
+        name, path, n = arguments.child
+        print(json.dumps(solve_case(name, path, int(n))), flush=True)
+        return 0
+    if arguments.evaluation_only:
+        result = {"cases": [], "evaluation": evaluation_ratio()}
+    else:
+        result = run(arguments.models, arguments.nodes, arguments.paths, arguments.time_limit)
+    print(table(result))
+    if arguments.json:
+        pathlib.Path(arguments.json).write_text(json.dumps(result, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
