@@ -287,7 +287,8 @@ def _read(buffer, entry: tuple[str, int, int]) -> np.ndarray:
 
 
 def _write(buffer, value) -> None:
-    """A matrix into a callback's output buffer (CasADi's dense column-major order)."""
+    """A matrix into a callback's output buffer (CasADi's dense column-major order; a pattern of
+    whole columns stores its nonzeros in that order too)."""
     value = np.asarray(value, dtype=float)
     if value.ndim < 2:
         np.frombuffer(buffer, dtype=float)[:] = value
@@ -324,9 +325,19 @@ class _Jacobian(casadi.Callback):
         return casadi.Sparsity.dense(entries[i][1], entries[i][2])
 
     def get_sparsity_out(self, k):
-        i, j = divmod(k, len(self.parent.inputs))
-        out, inp = self.parent.outputs[i], self.parent.inputs[j]
-        return casadi.Sparsity.dense(out[1] * out[2], inp[1] * inp[2])
+        return self.pattern(self.parent, *divmod(k, len(self.parent.inputs)))
+
+    @staticmethod
+    def pattern(parent: AnalyticalFunction, i: int, j: int) -> casadi.Sparsity:
+        """The structure of d output i / d input j: whole columns, those `parent.columns` keeps."""
+        out, inp = parent.outputs[i], parent.inputs[j]
+        rows, columns = out[1] * out[2], inp[1] * inp[2]
+        kept = parent.columns(j)
+        if kept is None:
+            return casadi.Sparsity.dense(rows, columns)
+        pattern = np.zeros((rows, columns))
+        pattern[:, kept] = 1
+        return casadi.sparsify(casadi.DM(pattern)).sparsity()
 
     def has_eval_buffer(self):
         return True
@@ -340,7 +351,8 @@ class _Jacobian(casadi.Callback):
         for i, row in enumerate(blocks):
             for j, block in enumerate(row):
                 if res[i * n_in + j] is not None:  # None: a block CasADi did not ask for
-                    _write(res[i * n_in + j], block)
+                    kept = parent.columns(j)
+                    _write(res[i * n_in + j], block if kept is None else block[:, kept])
         return 0
 
 
@@ -356,7 +368,26 @@ class AnalyticalFunction(casadi.Callback):
         self.evaluator = _Evaluator(recipe)
         self.inputs, self.outputs = _signature(recipe, self.evaluator.nq, self.evaluator.nv)
         self.jacobian_callbacks: list[_Jacobian] = []
+        self.supported = self._supported_columns()
         self.construct(f"{recipe.name}_analytical_{recipe.digest}", {})
+
+    def _supported_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """A frame function's nonzero Jacobian columns: (entries of q, entries of v) of the joints
+        between the world and the frame; None (dense) for the whole-model functions."""
+        if self.recipe.frame_id < 0:
+            return None
+        model = self.evaluator.model
+        parent = model.frames[self.recipe.frame_id].parentJoint
+        joints = [model.joints[i] for i in model.supports[parent] if i > 0]
+        in_q = np.array(sorted(j.idx_q + k for j in joints for k in range(j.nq)), dtype=int)
+        in_v = np.array(sorted(j.idx_v + k for j in joints for k in range(j.nv)), dtype=int)
+        return in_q, in_v
+
+    def columns(self, j: int) -> np.ndarray | None:
+        """The nonzero columns of every output's Jacobian with respect to input j (None: all)."""
+        if self.supported is None:
+            return None
+        return self.supported[0] if self.inputs[j][0] == "q" else self.supported[1]
 
     def get_n_in(self):
         return len(self.inputs)
@@ -390,6 +421,12 @@ class AnalyticalFunction(casadi.Callback):
 
     def has_jacobian(self):
         return True
+
+    def has_jac_sparsity(self, output, input):
+        return self.supported is not None
+
+    def get_jac_sparsity(self, output, input, symmetric):
+        return _Jacobian.pattern(self, output, input)
 
     def get_jacobian(self, name, inames, onames, opts):
         callback = _Jacobian(name, self, opts)
