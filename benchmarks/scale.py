@@ -18,11 +18,12 @@ Each solve runs in a child process of its own (so that its peak resident memory,
 resource.getrusage's maxrss, is its own), under a 6 GB address-space limit and a time limit; a
 child that exceeds either is reported as such. IPOPT's tolerance is 1e-8 (the problems' scale).
 
-The evaluation ratio: for the 50-degree-of-freedom Talos, one evaluation at `EVALUATION_NODES`
-random states of the mapped inverse-dynamics Jacobian d tau / d(q, v, a) (the per-node function
-a transcription maps over the nodes) through the analytical callbacks, against
-pinocchio.computeRNEADerivatives called from Python at the same states; and the traced path's
-uncompiled Jacobian, for reference.
+The evaluation ratio, for the 50-degree-of-freedom Talos at `EVALUATION_NODES` random states:
+pinocchio.computeRNEADerivatives called from Python at each state, against (1) the analytical
+inverse dynamics' Jacobian function (the callback CasADi calls at each node) called as many
+times through casadi.Function.buffer, and (2) the whole mapped Jacobian d tau / d(q, v, a) that a
+transcription's NLP holds, assembled by CasADi from the callbacks; and the traced path's
+uncompiled mapped Jacobian, for reference.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def problem(name: str, derivatives: str, nodes: int):
                    st.constraints.Duration(lower=1.0, upper=1.0)]
     if name not in FEET:
         start = np.zeros(model.nq)
-        end = np.linspace(0.4, 0.8, model.nq) * (-1) ** np.arange(model.nq)
+        end = 0.3 * (-1.0) ** np.arange(model.nq)  # 0.3 rad on every joint, alternating in sign
         constraints += [st.constraints.FixedState(node="initial", q=list(start)),
                         st.constraints.FixedState(node="final", q=list(end))]
         transcription = st.transcriptions.HermiteSimpson(nodes=nodes)
@@ -169,15 +170,36 @@ def evaluation_ratio(name: str = "talos_full_v2", nodes: int = EVALUATION_NODES,
             best = min(best, time.perf_counter() - start)
         timings[label] = best
     data = model.pinocchio.createData()
+    columns = [(np.ascontiguousarray(q[:, k]), np.ascontiguousarray(v[:, k]), np.ascontiguousarray(a[:, k]))
+               for k in range(nodes)]
     best = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
-        for k in range(nodes):
-            pin.computeRNEADerivatives(model.pinocchio, data, q[:, k], v[:, k], a[:, k])
+        for qk, vk, ak in columns:
+            pin.computeRNEADerivatives(model.pinocchio, data, qk, vk, ak)
         best = min(best, time.perf_counter() - start)
     timings["pinocchio"] = best
+    # One node's Jacobian function (the callback CasADi calls), through casadi.Function.buffer
+    # on arrays bound once, as the NLP's virtual machine calls it
+    jacobian = model.inverse_dynamics.jacobian()
+    qk, vk, ak = columns[0]
+    tau = np.array(model.inverse_dynamics(qk, vk, ak)).ravel()
+    outputs = [np.zeros(jacobian.nnz_out(i)) for i in range(jacobian.n_out())]
+    buffer, evaluate = jacobian.buffer()
+    for i, value in enumerate((qk, vk, ak, tau)):
+        buffer.set_arg(i, memoryview(value))
+    for i, value in enumerate(outputs):
+        buffer.set_res(i, memoryview(value))
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(nodes):
+            evaluate()
+        best = min(best, time.perf_counter() - start)
+    timings["callback"] = best
     return {"model": name, "nv": model.nv, "nodes": nodes, "seconds": timings,
             "analytical_over_pinocchio": timings["analytical"] / timings["pinocchio"],
+            "callback_over_pinocchio": timings["callback"] / timings["pinocchio"],
             "symbolic_over_pinocchio": timings["symbolic"] / timings["pinocchio"]}
 
 
@@ -202,10 +224,11 @@ def table(result: dict) -> str:
     e = result.get("evaluation")
     if e:
         s = e["seconds"]
-        lines.append(f"{e['model']} (nv {e['nv']}), inverse-dynamics Jacobian at {e['nodes']} nodes: analytical "
-                     f"{1e3 * s['analytical']:.2f} ms, Pinocchio {1e3 * s['pinocchio']:.2f} ms "
-                     f"({e['analytical_over_pinocchio']:.2f}x), traced uncompiled {1e3 * s['symbolic']:.1f} ms "
-                     f"({e['symbolic_over_pinocchio']:.0f}x)")
+        lines.append(f"{e['model']} (nv {e['nv']}), inverse-dynamics Jacobian at {e['nodes']} nodes: Pinocchio "
+                     f"{1e3 * s['pinocchio']:.2f} ms; the callback per node {1e3 * s['callback']:.2f} ms "
+                     f"({e['callback_over_pinocchio']:.2f}x); the mapped Jacobian, assembled by CasADi "
+                     f"{1e3 * s['analytical']:.2f} ms ({e['analytical_over_pinocchio']:.1f}x); traced uncompiled "
+                     f"{1e3 * s['symbolic']:.1f} ms ({e['symbolic_over_pinocchio']:.0f}x)")
     return "\n".join(lines)
 
 

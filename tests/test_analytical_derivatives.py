@@ -84,6 +84,22 @@ def _compare(name, frame):
             J_traced[0], J_fast[0] = J_traced[0] @ T, J_fast[0] @ T  # along the configuration's tangent space
             for k, (e, x) in enumerate(zip(J_traced, J_fast)):
                 assert _relative(x, e) <= TOL, f"{name} {label}: Jacobian with respect to input {k} differs"
+            # CasADi reaches the derivatives three ways: the reverse sweeps above, the Jacobian
+            # function itself, and forward sweeps (Jacobian-vector products)
+            blocks = fast.jacobian()(*args, *actual)
+            blocks = blocks if isinstance(blocks, (list, tuple)) else [blocks]
+            stacked = [np.vstack([np.array(blocks[i * len(args) + j]) for i in range(len(actual))])
+                       for j in range(len(args))]
+            for j, block in enumerate(stacked):
+                assert _relative(block @ T if j == 0 else block, J_fast[j]) <= TOL, f"{name} {label}: jacobian()"
+            seeds = [rng.uniform(-1, 1, x.size) for x in args]
+            inputs = [casadi.MX.sym(fast.name_in(i), fast.size_in(i)) for i in range(fast.n_in())]
+            outputs = casadi.vertcat(*[casadi.vec(o) for o in fast.call(inputs)])
+            directional = casadi.jtimes(outputs, casadi.vertcat(*inputs), casadi.vertcat(*seeds), False)
+            forward = np.array(casadi.Function("jv", inputs, [directional])(*args)).ravel()
+            tangent_seed = np.linalg.lstsq(T, seeds[0], rcond=None)[0]  # the seed's part along the tangent space
+            expected = J_fast[0] @ tangent_seed + sum(J @ seed for J, seed in zip(J_fast[1:], seeds[1:]))
+            assert _relative(forward, expected) <= TOL, f"{name} {label}: forward sweep differs"
 
 
 @pytest.mark.parametrize("name", ["solo12", "human"])

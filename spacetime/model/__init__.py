@@ -1,12 +1,15 @@
 """The model layer: a Pinocchio model from a URDF (checked first), its symbolic functions through the
 compiled bridge, robots of example-robot-data, left/right mirror maps, and generators of the project's
-own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`).
+own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`);
+Pinocchio-evaluated functions with analytical Jacobians for large models (`analytical`,
+`Model(derivatives=...)`).
 """
 
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
-    "spacetime.model.model": ("ROOTS", "Model"),
+    "spacetime.model.model": ("ROOTS", "Model", "DERIVATIVES", "ANALYTICAL_FROM_DOF"),
+    "spacetime.model.analytical": ("ANALYTICAL_FUNCTIONS",),
     "spacetime.model.osim": ("read_osim", "unsupported_elements"),
     "spacetime._paths": ("models_folder",),
     "spacetime.model.mirror": ("MirrorMap", "mirror_map", "mirror_transition", "mirrored_names"),

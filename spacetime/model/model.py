@@ -99,6 +99,13 @@ class Model:
     The numeric parameters live in the Pinocchio model (`model.pinocchio`); the symbolic functions
     are built from its current state and cached, so changing a mass or the gravity on the Pinocchio
     side (or through `model.gravity`) changes every function asked for afterwards.
+
+    `derivatives` says how the functions are differentiated (DERIVATIVES): "symbolic", Pinocchio's
+    algorithms traced on casadi.SX and differentiated by CasADi (exact Hessians, compiled C);
+    "analytical", Pinocchio's numeric algorithms with its analytical first derivatives
+    (`spacetime.model.analytical`: cheap Jacobians at humanoid size, a quasi-Newton Hessian, no
+    C); "auto" (the default), analytical from ANALYTICAL_FROM_DOF degrees of freedom on
+    (`derivative_path` says which).
     """
 
     def __init__(self, pinocchio_model: pin.Model, *, source: str = "<pinocchio model>",
