@@ -12,7 +12,9 @@ Benchmarks are modules of this folder with `run(...) -> dict` and `table(dict) -
 downhill_walk.py (spacetime against the hand-written CasADi NLP), multistart.py (the main job as a
 whole process against the hand-written one, worker processes, the progress display), model_size.py (symbolic and
 compiled dynamics against Pinocchio's numeric algorithms), solvers.py when present (solver
-comparison) and import_time.py (start-up: `import spacetime`, `spacetime --help`, each dependency).
+comparison), import_time.py (start-up: `import spacetime`, `spacetime --help`, each dependency) and
+scale.py (solves against degrees of freedom and nodes on the symbolic and analytical derivative paths;
+long: minutes per case).
 Compiled code goes to the usual cache ($SPACETIME_CACHE or ~/.cache/spacetime): the first run
 compiles, later ones load.
 """
@@ -31,7 +33,7 @@ import sys
 import time
 
 FOLDER = pathlib.Path(__file__).resolve().parent
-BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time")
+BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "scale")
 
 
 def available() -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import warnings
@@ -21,6 +22,8 @@ from spacetime.problem.system import System, check_system
 from spacetime.nlp.nlp import NLP
 from spacetime.transcriptions.base import Guess, Nodes, Transcription, node_fractions
 from spacetime.transcriptions.finite_differences import FiniteDifferences
+
+log = logging.getLogger(__name__)
 
 # dt is positive; a step is not a fraction of a millisecond. Upper bounds come from modules.
 MIN_TIME_STEP = 1e-5
@@ -138,6 +141,13 @@ class Problem:
         """The NLP of this problem, with its node-wise quantities (casadi.SX or MX symbols,
         by default `self.symbols()`; the same NLP either way)."""
         nlp = NLP(symbols=self.symbols() if symbols is None else symbols)
+        if nlp.symbols is casadi.SX and getattr(self.model, "derivative_path", "symbolic") == "analytical":
+            # the analytical functions are callbacks, which take MX only: on SX they are the traced ones
+            not_ready = [m.name for m in self.constraints + self.objectives if not m.mx_ready]
+            if not self.transcription.mx_ready:
+                not_ready.insert(0, f"transcription {self.transcription.name}")
+            log.warning("%s: built on casadi.SX (not MX-ready: %s), so the model's analytical derivatives are not "
+                        "used: its functions are the traced ones here", self.name, ", ".join(not_ready) or "asked for")
         nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf))
         if self.contacts:
             nodes = add_contacts(self, nodes, nlp)
