@@ -12,6 +12,7 @@ that takes a quaternion makes that direction irrelevant to a solution.
 
 from __future__ import annotations
 
+import dataclasses
 import pickle
 import subprocess
 import sys
@@ -294,3 +295,33 @@ def test_the_analytical_functions_are_the_documented_ones():
                                          "frame_velocity", "frame_acceleration", "center_of_mass"}
     model = st.Model.from_robot("solo12", derivatives="analytical")
     assert not isinstance(model.mass_matrix, AnalyticalCheckedFunction)  # stays traced
+
+
+@dataclasses.dataclass(frozen=True)
+class _SXOnlyBound(st.Constraint):
+    """|first joint angle| <= 10 rad at every node (never active), declared SX-only."""
+
+    name = "sx_only_bound"
+    mx_ready = False
+
+    def add(self, problem, nodes, nlp):
+        nlp.constrain(self.name, nodes.q[0, :], -10.0, 10.0)
+
+
+def test_a_problem_with_a_module_that_is_not_mx_ready_falls_back_to_the_traced_functions(caplog):
+    """A module that works on SX only makes the problem build on SX, where the analytical
+    functions are the traced ones: the NLP holds no callback, a warning says so, and the solve
+    is the symbolic path's (same objective to 1e-9 relative: the same NLP and Hessian)."""
+    import logging
+
+    problem, guess = _pendulum_problem("analytical")
+    symbolic, _ = _pendulum_problem("symbolic")
+    for p in (problem, symbolic):
+        p.constraints.append(_SXOnlyBound())
+    assert problem.symbols() is casadi.SX
+    with caplog.at_level(logging.WARNING, logger="spacetime.problem.problem"):
+        nlp, _ = problem.build(guess)
+    assert not nlp.holds_callbacks()
+    assert "analytical derivatives are not used" in caplog.text and "sx_only_bound" in caplog.text
+    fallen_back, reference = st.solve(problem, guess, progress=False), st.solve(symbolic, guess, progress=False)
+    assert fallen_back.success and abs(fallen_back.objective - reference.objective) <= 1e-9 * reference.objective
