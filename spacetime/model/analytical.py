@@ -63,7 +63,7 @@ class Recipe:
     @property
     def digest(self) -> str:
         """A short hash of the recipe: part of the function's CasADi name, so that an NLP's
-        fingerprint (which reads names where it cannot serialize) tells two models apart."""
+        fingerprint (in whose serialization a callback is its name) tells two models apart."""
         text = "\n".join((self.name, str(self.frame_id), self.reference, self.archive))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -356,6 +356,17 @@ class _Jacobian(casadi.Callback):
         return 0
 
 
+def _accumulate(total: np.ndarray, jacobian: np.ndarray, seed: np.ndarray) -> None:
+    """total += jacobian @ seed. CasADi's seeds for a Jacobian by graph colouring are mostly
+    unit vectors, one nonzero per direction: then the product is a gather of columns (measured:
+    the dense product was most of an NLP Jacobian's time at 42 degrees of freedom)."""
+    rows, directions = np.nonzero(seed)
+    if rows.size and rows.size <= seed.shape[1] and np.unique(directions).size == rows.size:
+        total[:, directions] += jacobian[:, rows] * seed[rows, directions]
+    elif rows.size:
+        total += jacobian @ seed
+
+
 class _Sweep(casadi.Callback):
     """Directional derivatives of an AnalyticalFunction from its Jacobian, in NumPy: forward
     (J times `directions` seeds of the inputs) or reverse (J^T times seeds of the outputs).
@@ -425,7 +436,7 @@ class _Sweep(casadi.Callback):
             total = np.zeros((rows * columns, self.directions))
             for m, seed in enumerate(seeds):
                 if seed is not None:
-                    total += blocks[m][k].T @ seed if self.reverse else blocks[k][m] @ seed
+                    _accumulate(total, blocks[m][k].T if self.reverse else blocks[k][m], seed)
             np.frombuffer(r, dtype=float).reshape(self.directions, rows * columns).T[:] = total
         return 0
 
