@@ -14,6 +14,10 @@ with a free-flyer's Lie group, for a floating one):
   its feet held where they stand at the neutral posture (friction pyramid, mu 0.8), the centre of
   mass 3 cm lower at mid-time and back at its neutral height at the end; its postures are free.
 
+Where a solve does not finish in its time limit, `probe_case` measures what one iteration costs:
+the NLP's and its solver's build (the exact Hessian's generation) and one evaluation of the
+constraint Jacobian and of the Hessian of the Lagrangian.
+
 Each solve runs in a child process of its own (so that its peak resident memory,
 resource.getrusage's maxrss, is its own), under a 6 GB address-space limit and a time limit; a
 child that exceeds either is reported as such. IPOPT's tolerance is 1e-8 (the problems' scale).
@@ -118,13 +122,46 @@ def solve_case(name: str, derivatives: str, nodes: int) -> dict:
             "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def probe_case(name: str, derivatives: str, nodes: int) -> dict:
+    """The cost of one IPOPT iteration without solving (in this process): building the NLP and
+    its solver (the exact Hessian's generation on the symbolic path), and one evaluation of the
+    constraint Jacobian and of the Hessian of the Lagrangian (none on the analytical path: L-BFGS)."""
+    import numpy as np
+
+    from spacetime.solvers.ipopt import DEFAULT_IPOPT, ipopt_solver
+
+    started = time.perf_counter()
+    built, guess = problem(name, derivatives, nodes)
+    nlp, _ = built.build(guess)
+    built_at = time.perf_counter()
+    settings = {**DEFAULT_IPOPT, "print_level": 0}
+    if nlp.holds_callbacks():
+        settings["hessian_approximation"] = "limited-memory"
+    solver, _ = ipopt_solver(built.name, nlp, settings, compiled=False)
+    solver_at = time.perf_counter()
+    result = {"model": name, "nv": built.model.nv, "nodes": nodes, "derivatives": derivatives,
+              "variables": int(nlp.x.numel()), "constraints": int(nlp.g.numel()),
+              "build_nlp_s": built_at - started, "build_solver_s": solver_at - built_at}
+    for label, function, arguments in (("jac_g", "nlp_jac_g", (nlp.x0, [])),
+                                       ("hess_l", "nlp_hess_l", (nlp.x0, [], 1.0, np.ones(nlp.g.numel())))):
+        if solver.has_function(function) and not (label == "hess_l" and nlp.holds_callbacks()):
+            evaluate = solver.get_function(function)
+            evaluate(*arguments)
+            start = time.perf_counter()
+            evaluate(*arguments)
+            result[f"{label}_s"] = time.perf_counter() - start
+    result["peak_memory_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return result
+
+
 def _limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
 
 
-def run_child(name: str, derivatives: str, nodes: int, time_limit: float = TIME_LIMIT_S) -> dict:
-    """`solve_case` in a child process under the memory and time limits."""
-    command = [sys.executable, "-P", str(pathlib.Path(__file__).resolve()), "--child", name, derivatives, str(nodes)]
+def run_child(name: str, derivatives: str, nodes: int, time_limit: float = TIME_LIMIT_S, probe: bool = False) -> dict:
+    """`solve_case` (or `probe_case`) in a child process under the memory and time limits."""
+    command = [sys.executable, "-P", str(pathlib.Path(__file__).resolve()), "--probe-child" if probe else "--child",
+               name, derivatives, str(nodes)]
     environment = {**os.environ, "PYTHONSAFEPATH": "1"}
     case = {"model": name, "nodes": nodes, "derivatives": derivatives}
     try:
@@ -203,15 +240,25 @@ def evaluation_ratio(name: str = "talos_full_v2", nodes: int = EVALUATION_NODES,
             "symbolic_over_pinocchio": timings["symbolic"] / timings["pinocchio"]}
 
 
-def run(models=MODELS, nodes=NODES, paths=PATHS, time_limit: float = TIME_LIMIT_S) -> dict:
-    cases = []
+PROBED = ("solo12", "human", "talos_full_v2")
+
+
+def run(models=MODELS, nodes=NODES, paths=PATHS, time_limit: float = TIME_LIMIT_S, probed=PROBED,
+        evaluation: bool = True) -> dict:
+    cases, probes = [], []
     for name in models:
         for n in nodes:
             for path in paths:
                 case = run_child(name, path, n, time_limit)
                 print(json.dumps(case), flush=True)
                 cases.append(case)
-    return {"cases": cases, "evaluation": evaluation_ratio()}
+    for name in probed:
+        for n in nodes:
+            for path in paths:
+                probe = run_child(name, path, n, time_limit, probe=True)
+                print(json.dumps(probe), flush=True)
+                probes.append(probe)
+    return {"cases": cases, "probes": probes, "evaluation": evaluation_ratio() if evaluation else None}
 
 
 def table(result: dict) -> str:
@@ -221,6 +268,13 @@ def table(result: dict) -> str:
                      f"{str(c['status'])[:27]:<27} {c.get('iterations', ''):>5} {c.get('objective', float('nan')):>12.6g} "
                      f"{c.get('build_time_s', float('nan')):>8.2f} {c.get('solve_time_s', float('nan')):>8.2f} "
                      f"{c.get('peak_memory_mb', float('nan')):>8.0f}")
+    if result.get("probes"):
+        lines.append("model           nv  nodes  path        build NLP s  build solver s  jac_g s  hess_l s  peak MB")
+        for p in result["probes"]:
+            lines.append(f"{p['model']:<15} {p.get('nv', ''):>3} {p['nodes']:>6}  {p['derivatives']:<11} "
+                         f"{p.get('build_nlp_s', float('nan')):>11.2f} {p.get('build_solver_s', float('nan')):>15.2f} "
+                         f"{p.get('jac_g_s', float('nan')):>8.3f} {p.get('hess_l_s', float('nan')):>9.3f} "
+                         f"{p.get('peak_memory_mb', float('nan')):>8.0f}  {p.get('status', '')}")
     e = result.get("evaluation")
     if e:
         s = e["seconds"]
@@ -235,21 +289,29 @@ def table(result: dict) -> str:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--child", nargs=3, metavar=("MODEL", "PATH", "NODES"), help=argparse.SUPPRESS)
+    parser.add_argument("--probe-child", nargs=3, metavar=("MODEL", "PATH", "NODES"), help=argparse.SUPPRESS)
+    parser.add_argument("--probes", nargs="*", default=list(PROBED), help="models whose iteration cost is probed")
     parser.add_argument("--models", nargs="+", default=list(MODELS))
     parser.add_argument("--nodes", nargs="+", type=int, default=list(NODES))
     parser.add_argument("--paths", nargs="+", default=list(PATHS))
     parser.add_argument("--time-limit", type=float, default=TIME_LIMIT_S)
     parser.add_argument("--evaluation-only", action="store_true")
+    parser.add_argument("--no-evaluation", action="store_true", help="leave out the evaluation ratio")
     parser.add_argument("--json", help="write the result here")
     arguments = parser.parse_args(argv)
     if arguments.child:
         name, path, n = arguments.child
         print(json.dumps(solve_case(name, path, int(n))), flush=True)
         return 0
+    if arguments.probe_child:
+        name, path, n = arguments.probe_child
+        print(json.dumps(probe_case(name, path, int(n))), flush=True)
+        return 0
     if arguments.evaluation_only:
         result = {"cases": [], "evaluation": evaluation_ratio()}
     else:
-        result = run(arguments.models, arguments.nodes, arguments.paths, arguments.time_limit)
+        result = run(arguments.models, arguments.nodes, arguments.paths, arguments.time_limit, arguments.probes,
+                     not arguments.no_evaluation)
     print(table(result))
     if arguments.json:
         pathlib.Path(arguments.json).write_text(json.dumps(result, indent=1))
