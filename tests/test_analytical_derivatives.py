@@ -133,10 +133,14 @@ def test_quaternion_jacobian_is_zero_along_the_quaternion():
 
 
 def test_auto_chooses_analytical_from_the_measured_size():
-    """auto: symbolic below ANALYTICAL_FROM_DOF degrees of freedom, analytical from it."""
-    assert st.Model.from_robot("solo12").derivative_path == "symbolic"  # nv 18
-    assert st.Model.from_robot("human").derivative_path == "analytical"  # nv 42
-    assert 18 < ANALYTICAL_FROM_DOF <= 42
+    """auto: symbolic below ANALYTICAL_FROM_DOF degrees of freedom, analytical from it (a model's
+    own choice, symbolic or analytical, is kept whatever its size)."""
+    assert ANALYTICAL_FROM_DOF > 18
+    for name in ("solo12", "human", "talos_full_v2"):
+        model = st.Model.from_robot(name)
+        assert model.derivative_path == ("analytical" if model.nv >= ANALYTICAL_FROM_DOF else "symbolic"), name
+    assert st.Model.from_robot("solo12", derivatives="analytical").derivative_path == "analytical"
+    assert st.Model.from_robot("human", derivatives="symbolic").derivative_path == "symbolic"
 
 
 def test_shipped_problems_stay_symbolic():

@@ -100,7 +100,8 @@ class ModelSection(Table):
     derivatives: Literal["auto", "symbolic", "analytical"] | None = key(
         "one of 'auto', 'symbolic', 'analytical'", None,
         "how the model's functions are differentiated (Model.derivatives): symbolic (traced, exact Hessian), "
-        "analytical (Pinocchio's derivatives, quasi-Newton Hessian), auto (analytical from 30 degrees of freedom)")
+        "analytical (Pinocchio's derivatives, quasi-Newton Hessian), auto (analytical from "
+        "spacetime.model.model.ANALYTICAL_FROM_DOF degrees of freedom)")
 
 
 class WalkerSection(Table):

@@ -31,6 +31,10 @@ from spacetime.solvers.sqp import DEFAULT_SQPMETHOD, sqpmethod_solver
 
 log = logging.getLogger(__name__)
 
+# IPOPT's L-BFGS memory when a problem's derivatives are first-order only: its default of 6 pairs
+# took 159 iterations on the compass walker's swing (benchmarks/scale.py), 50 pairs 49
+LBFGS_HISTORY = 50
+
 SOLVERS = ("ipopt", "witkin-kass", "sqpmethod")
 CHECKPOINT_SOLVERS = ("ipopt", "sqpmethod")  # those with CasADi's iteration_callback
 
@@ -129,6 +133,8 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
         if first_order and settings.get("hessian_approximation") == "exact":
             log.info("%s: analytical derivatives have no second derivatives: IPOPT's limited-memory Hessian", name)
             settings["hessian_approximation"] = "limited-memory"
+        if first_order:
+            settings.setdefault("limited_memory_max_history", LBFGS_HISTORY)
         nlpsol, _ = ipopt_solver(name, nlp, settings, compiled, worth_compiling=worth_compiling, record=recording)
     else:
         settings = {**DEFAULT_SQPMETHOD, **(options or {})}
