@@ -31,10 +31,13 @@ REFERENCE_FRAMES = ("local_world_aligned", "world", "local")
 # numeric algorithms and analytical first derivatives (spacetime.model.analytical); "auto",
 # analytical from ANALYTICAL_FROM_DOF degrees of freedom on.
 DERIVATIVES = ("auto", "symbolic", "analytical")
-# Measured (benchmarks/scale.py, docs/performance.md): up to Solo-12's 18 the traced path with its
-# exact Hessian solves faster; at the human's 42 its Jacobians cost 60-120 times Pinocchio's. Every
-# shipped problem (nv <= 18) stays on the symbolic path.
-ANALYTICAL_FROM_DOF = 30
+# Measured (benchmarks/scale.py, docs/performance.md "Derivatives that scale"): on no model up to
+# Talos's 50 degrees of freedom did the analytical path (L-BFGS) reach the optimum sooner than the
+# symbolic one (exact Hessian); its iterations are cheaper, its iteration counts ten and more
+# times larger. auto switches only beyond the models measured, where the symbolic Hessian's build
+# time and memory (which the benchmark's probes show growing with nv) run out: an extrapolation.
+# Every shipped problem (nv <= 18) stays on the symbolic path.
+ANALYTICAL_FROM_DOF = 60
 
 
 def _root_joint(root: str, source: str):
