@@ -110,10 +110,9 @@ def test_values_and_jacobians_equal_the_traced_ones(name):
     _compare(name, FEET[name])
 
 
-@pytest.mark.slow
 def test_values_and_jacobians_equal_the_traced_ones_on_talos():
-    """The same on Talos (nv 50; its traced forward-dynamics Jacobian alone is over a million
-    operations, hence slow)."""
+    """The same on Talos (nv 50, mimic joints made independent: its traced forward-dynamics
+    Jacobian is over a million operations, evaluated here uncompiled)."""
     _compare("talos_full_v2", FEET["talos_full_v2"])
 
 
