@@ -124,7 +124,7 @@ def test_an_osim_problem_solves_and_its_results_folder_rebuilds_the_model(tmp_pa
     assert main(["solve", str(write(tmp_path, problem_text(f'osim = "{OSIM}"'))), "--no-report", "--quiet",
                  "--out", str(out)]) == 0
     record = json.loads((out / "result.json").read_text())["model"]
-    assert set(record) == {"osim", "source"} and record["osim"].lstrip().startswith("<?xml")
+    assert set(record) == {"osim", "source", "derivatives"} and record["osim"].lstrip().startswith("<?xml")
     rebuilt = results_model(st.load_results(out))
     direct = st.Model.from_osim(st.model.models_folder() / "opensim" / "2D_gait.osim")
     assert rebuilt.joint_names == direct.joint_names and rebuilt.osim == direct.osim

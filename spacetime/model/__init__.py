@@ -2,13 +2,15 @@
 compiled bridge, robots of example-robot-data, left/right mirror maps, and generators of the project's
 own models (`spacetime.model.generators`); OpenSim 4 models' skeletons (`osim`, `Model.from_osim`), their
 smooth sphere-floor contacts (`smooth_contact`) and their DeGroote-Fregly 2016 muscles
-(`spacetime.model.muscles`, `MuscleSet`, `model.muscles`).
+(`spacetime.model.muscles`, `MuscleSet`, `model.muscles`); Pinocchio-evaluated functions with
+analytical Jacobians for large models (`analytical`, `Model(derivatives=...)`).
 """
 
 from spacetime._lazy import lazy_exports
 
 _PUBLIC = {
-    "spacetime.model.model": ("ROOTS", "Model"),
+    "spacetime.model.model": ("ROOTS", "Model", "DERIVATIVES", "ANALYTICAL_FROM_DOF"),
+    "spacetime.model.analytical": ("ANALYTICAL_FUNCTIONS",),
     "spacetime.model.osim": ("read_osim", "unsupported_elements"),
     "spacetime.model.smooth_contact": (
         "ContactHalfSpace", "ContactSphere", "SmoothContact", "SmoothContactParameters", "SmoothContactSet",
