@@ -678,3 +678,32 @@ def test_an_opensim_model_stands_upright_in_the_scene():
     assert drawn["torso"][2] > max(drawn["calcn_r"][2], drawn["calcn_l"][2]) + 0.5
     assert all(abs(point[1]) < 0.2 for point in drawn.values())  # out of the sagittal plane only by the hips' width
     np.testing.assert_array_equal(scene._upright(2), np.eye(4))
+
+
+BARE_PENDULUM = """<robot name="pend">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+    <limit lower="-4" upper="4" effort="100" velocity="20"/></joint>
+</robot>"""
+
+
+def test_a_urdf_without_visuals_is_drawn_as_a_stick_figure_and_reported(tmp_path):
+    """A URDF with no <visual> at all (a bare pendulum) would draw nothing, and its report used to
+    end in a ValueError traceback: it is drawn as a stick figure (a ball at the hinge, a rod to
+    twice the centre of mass, 1 m), and the report is written."""
+    from spacetime.io.metadata import solution_results
+
+    model = st.Model.from_urdf(BARE_PENDULUM)
+    elements = visuals.visuals(model)
+    assert [e.shape for e in elements] == ["sphere", "cylinder"]
+    assert elements[1].size[1] == pytest.approx(1.0, abs=1e-12)
+    problem = st.Problem(model=model, transcription=st.transcriptions.Trapezoidal(7), objectives=[st.objectives.TorqueSquared()],
+                         constraints=[st.constraints.FixedState(node="initial", q=[0.0], v=[0.0]),
+                                      st.constraints.FixedState(node="final", q=[1.0], v=[0.0]),
+                                      st.constraints.Duration(1.0, 1.0)])
+    solution = st.solve(problem, st.problem.linear_configuration_guess(problem, [0.0], [1.0], 1.0), progress=False)
+    metadata, trajectory = solution_results(solution, model=model)
+    folder = st.write_results(tmp_path / "out", metadata, trajectory)
+    assert st.write_report(st.load_results(folder)).is_file()

@@ -54,10 +54,11 @@ class Visual:
 
 
 def visuals(model) -> list[Visual]:
-    """The visual elements of a `Model`: its URDF's, or a stick figure for a model without one."""
+    """The visual elements of a `Model`: its URDF's, or a stick figure for a model without one or
+    whose URDF has no <visual> (a bare pendulum: nothing else would be drawn)."""
     if model.urdf is None:
         return stick_figure(model.pinocchio)
-    return urdf_visuals(model.pinocchio, model.urdf, model.package_dirs, model.source)
+    return urdf_visuals(model.pinocchio, model.urdf, model.package_dirs, model.source) or stick_figure(model.pinocchio)
 
 
 def placements(pin_model, elements: list[Visual], configurations: np.ndarray) -> np.ndarray:
