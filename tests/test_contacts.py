@@ -382,6 +382,11 @@ def test_an_opensim_model_stands_on_its_feet_with_y_up():
     np.testing.assert_allclose(total[:, 1], weight, rtol=1e-6)
     np.testing.assert_allclose(total[:, 0], 0.0, atol=1e-6 * weight)
     assert min(force[:, 1].min() for force in solution.forces.values()) >= -1e-6 * weight
+    # result.json names the columns' axes, which views draw the arrows along: x and y here, not x and z
+    from spacetime.io.metadata import solution_results
+
+    records = solution_results(solution, model=model)[0]["contact_forces"]
+    assert {record["axes"] for record in records.values()} == {"xy"}
 
 
 def test_the_up_axis_is_the_model_s_choice(five_link):

@@ -13,6 +13,7 @@ import numpy as np
 from spacetime.errors import ResultsError
 from spacetime.io.models import model_record, system_record
 from spacetime.io.results import FORMAT, FORMAT_VERSION, Trajectory, units_of
+from spacetime.problem.contacts import contact_axes
 
 VIOLATIONS_KEPT = 20
 # A phase's record in a multiphase folder: these of its solve's keys
@@ -113,8 +114,9 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
         # index (into order and starts) of the start that reached it: a certified global optimum
         "multistart": dict(getattr(solution, "multistart", {}) or {}) or None,
         "certified_global_optimum": (getattr(solution, "multistart", {}) or {}).get("certified_start") is not None,
-        # Contact forces (N) at each held frame's origin, world axes x, z (sagittal) or x, y, z
-        "contact_forces": {frame: {"axes": "xz" if f.shape[1] == 2 else "xyz", "N": f}
+        # Contact forces (N) at each held frame's origin, world axes x, z (sagittal), x, y (an OpenSim
+        # model's sagittal plane) or x, y, z
+        "contact_forces": {frame: {"axes": force_axes(model, frame, f.shape[1]), "N": f}
                            for frame, f in getattr(solution, "forces", {}).items()},
         "problem_file": problem_file, "command": command, "versions": versions(),
         "model": model_record(model, system=system), "system": system_record(system),
@@ -187,7 +189,8 @@ def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None =
         "violations": solution.violations[:VIOLATIONS_KEPT], "duration_s": solution.period,
         "dt_s": None, "dynamics_nodes": None, "discretisation_error": None, "starts": [],
         "periodic": solution.periodic, "phases": records, "system": system_record(first_system),
-        "contact_forces": phase_contact_forces(phases), **stride})
+        "contact_forces": phase_contact_forces(phases, model if model is not None else
+                                               getattr(first_system, "model", None)), **stride})
     if solution.periodic:
         metadata["period_s"] = solution.period
     if first_system is not None and model is None:
@@ -213,14 +216,24 @@ def phase_element_columns(phases) -> dict[str, Any]:
             "state_names": columns[0]["state_names"], "control_names": columns[0]["control_names"]}
 
 
-def phase_contact_forces(phases) -> dict[str, dict[str, Any]]:
+def force_axes(model, frame: str, width: int) -> str:
+    """The world axes of a contact force's columns ("xz", "xy", "xyz"): the contact's own
+    (`spacetime.problem.contacts.contact_axes`) when the model is known, else from the width."""
+    if model is not None and frame in model.frame_names:
+        axes = "".join("xyz"[i] for i in contact_axes(model, frame))
+        if len(axes) == width:
+            return axes
+    return "xz" if width == 2 else "xyz"
+
+
+def phase_contact_forces(phases, model=None) -> dict[str, dict[str, Any]]:
     """result.json's contact_forces over the phases one after the other: every frame in contact in
     any phase, its force NaN in the phases where it is not (flight, say)."""
     frames: dict[str, int] = {}
     for phase in phases:
         for frame, force in getattr(phase, "forces", {}).items():
             frames.setdefault(frame, force.shape[1])
-    return {frame: {"axes": "xz" if width == 2 else "xyz",
+    return {frame: {"axes": force_axes(model, frame, width),
                     "N": np.concatenate([getattr(p, "forces", {}).get(frame, np.full((p.nodes, width), np.nan))
                                          for p in phases])}
             for frame, width in frames.items()}
