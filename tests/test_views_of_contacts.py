@@ -161,8 +161,10 @@ def test_a_multiphase_folder_records_the_forces_of_the_held_phases_only(take_off
         assert force.shape == (stance.nodes + flight.nodes, 2)
         np.testing.assert_allclose(force[:stance.nodes], stance.forces[frame], atol=1e-12)
         assert np.isnan(force[stance.nodes:]).all()
-    # planar-xz base and contacts, no walker: every plot but the Floquet multipliers (no limit cycle)
-    assert plots.plots_for(results) == [name for name in plots.PLOTS if name != "floquet_multipliers"]
+    # planar-xz base and contacts, no walker, no force elements: every plot but the Floquet
+    # multipliers (no limit cycle) and the element states (none)
+    assert plots.plots_for(results) == [name for name in plots.PLOTS
+                                        if name not in ("floquet_multipliers", "element_states")]
     figure = plots.contact_forces(results)
     boundaries = [line.get_xdata()[0] for line in figure.axes[0].get_lines() if line.get_linestyle() == ":"]
     assert boundaries == [pytest.approx(stance.period)]
