@@ -41,6 +41,7 @@ import numpy as np
 
 from spacetime.errors import ModelError
 from spacetime.model.model import Model
+from spacetime.model.osim import SMOOTH_CONTACT_DEFAULTS as OPENSIM_DEFAULTS  # the reader's defaults, one list
 
 WORLD = "universe"  # Pinocchio's world frame; OpenSim's ground
 _UNLOADED = 1e-9  # N: below this normal force a foot's centre of pressure is not defined
@@ -67,15 +68,15 @@ class SmoothContactParameters:
     hertz_smoothing (1/m) and hunt_crossley_smoothing (s/m): the tanh steepnesses.
     """
 
-    stiffness: float = 1.0
-    dissipation: float = 0.0
-    static_friction: float = 0.0
-    dynamic_friction: float = 0.0
-    viscous_friction: float = 0.0
-    transition_velocity: float = 0.01
-    constant_contact_force: float = 1e-5
-    hertz_smoothing: float = 300.0
-    hunt_crossley_smoothing: float = 50.0
+    stiffness: float = OPENSIM_DEFAULTS["stiffness"]
+    dissipation: float = OPENSIM_DEFAULTS["dissipation"]
+    static_friction: float = OPENSIM_DEFAULTS["static_friction"]
+    dynamic_friction: float = OPENSIM_DEFAULTS["dynamic_friction"]
+    viscous_friction: float = OPENSIM_DEFAULTS["viscous_friction"]
+    transition_velocity: float = OPENSIM_DEFAULTS["transition_velocity"]
+    constant_contact_force: float = OPENSIM_DEFAULTS["constant_contact_force"]
+    hertz_smoothing: float = OPENSIM_DEFAULTS["hertz_smoothing"]
+    hunt_crossley_smoothing: float = OPENSIM_DEFAULTS["hunt_crossley_smoothing"]
 
     # what each parameter must be: (positive, not negative)
     _RULES = {"stiffness": "positive", "dissipation": "non-negative", "static_friction": "non-negative",
