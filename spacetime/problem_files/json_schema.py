@@ -124,6 +124,29 @@ def module_schemas(kind: str) -> list[dict]:
     return tables
 
 
+def force_schemas() -> list[dict]:
+    """One table schema per registered force element type ([[forces]]), and one for
+    "package.module:Class" types: `type`, an optional `name`, the element's parameters (SI, no unit
+    suffixes: a spring's stiffness per degree would be another number)."""
+    from spacetime.problem.forces.registry import FORCE_ELEMENTS, NO_DEFAULT, table_parameters
+
+    tables = []
+    for name, cls in sorted(FORCE_ELEMENTS.items()):
+        parameters = table_parameters(cls)
+        properties = {"type": {"enum": names([name])},
+                      "name": {"type": "string", "description": "unique in the problem; default: the type"},
+                      **{key: _hint_schema(hint) for key, (hint, _) in parameters.items()}}
+        required = [{"required": ["type"]}] + [{"required": [key]} for key, (_, default) in parameters.items()
+                                               if default is NO_DEFAULT]
+        doc = (cls.__doc__ or "").strip().splitlines()
+        tables.append(_table(properties, required, {}, doc[0] if doc else name))
+    tables.append({"type": "object", "description": "a force element of your own, 'package.module:Class'",
+                   "properties": {"type": {"type": "string",
+                                           "pattern": "^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$"}},
+                   "required": ["type"]})
+    return tables
+
+
 def transcription_schemas() -> list[dict]:
     from spacetime.transcriptions.registry import TRANSCRIPTIONS
 
@@ -173,9 +196,11 @@ def problem_file_schema() -> dict:
                                                          "description": "how the root link is attached"}
     definitions["SolverSection"]["properties"]["name"] = {"enum": names(SOLVERS), "default": "ipopt"}
     definitions["PhaseTable"]["properties"]["transition"] = {"enum": names(TRANSITIONS)}
+    definitions["Force"] = {"anyOf": force_schemas()}
     definitions.pop("ModuleTable", None)
+    definitions.pop("ForceTable", None)
     for schema in (single, multiple, definitions["PhaseTable"]):
-        for key, ref in (("constraints", "Constraint"), ("objectives", "Objective")):
+        for key, ref in (("constraints", "Constraint"), ("objectives", "Objective"), ("forces", "Force")):
             schema["properties"][key]["items"] = {"$ref": f"#/$defs/{ref}"}
     single["properties"]["objectives"]["minItems"] = 1
     return {

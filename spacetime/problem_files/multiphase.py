@@ -67,7 +67,7 @@ from spacetime.solvers.solution import MultiphaseSolution
 from spacetime.transcriptions.base import Guess
 
 PHASE_TABLES = ("model", "walker", "transcription", "guess")  # a phase's own replaces the shared one
-PHASE_ARRAYS = ("constraints", "objectives", "contacts")  # a phase's own are added to the shared ones
+PHASE_ARRAYS = ("constraints", "objectives", "contacts", "forces")  # a phase's own are added to the shared ones
 
 
 class LoadedMultiphase(NamedTuple):

@@ -277,6 +277,7 @@ class Reader:
         constraints = self.modules("constraints", "constraint")
         objectives = self.modules("objectives", "objective")
         contacts = self.contacts()
+        forces = self.forces(urdf if "osim" in model_table else None)
         derivatives = self.file.model.derivatives or "auto"
         if self.file.walker is not None and derivatives == "analytical":
             raise self.error("model.derivatives", "a walker's model is differentiated symbolically; "
@@ -294,7 +295,8 @@ class Reader:
                 model = Model.from_urdf(urdf, root=root, package_dirs=package_dirs, derivatives=derivatives)
             # generic-core adds Problem(system=...): walker= then warns; change this call with it.
             problem = Problem(constraints=constraints, objectives=objectives, transcription=transcription,
-                              system=walker, model=model, actuated=actuated, name=name, contacts=contacts)
+                              system=walker, model=model, actuated=actuated, name=name, contacts=contacts,
+                              forces=forces)
         except SpacetimeError as exc:
             raise self.located(exc) from None
         model_settings = ({"osim": str(urdf)} if "osim" in model_table else {"urdf": str(urdf), "root": root})
@@ -304,6 +306,7 @@ class Reader:
             "constraints": list(self.data.get("constraints", [])),
             "objectives": list(self.data.get("objectives", [])),
             "contacts": list(self.data.get("contacts", [])),
+            "forces": [dict(table) for table in self.data.get("forces", [])],
         }
 
     def osim(self, table: dict) -> pathlib.Path:
@@ -391,8 +394,11 @@ class Reader:
         for index, spec in enumerate(entries):
             where = f"{self.phase + ': ' if self.phase else ''}{labels[index]}"
             spec = self.overridden(spec, f"{key}[{index}].")
-            if isinstance(spec.get("file"), str) and (self.path.parent / spec["file"]).is_file():
-                spec = {**spec, "file": str(self.path.parent / spec["file"])}  # a reference beside this file
+            if isinstance(spec.get("file"), str) and not pathlib.Path(spec["file"]).expanduser().is_absolute():
+                for folder in (self.path.parent, data_folder()):  # a reference beside this file, else shipped data
+                    if (folder / spec["file"]).is_file():
+                        spec = {**spec, "file": str(folder / spec["file"])}
+                        break
             try:
                 created.append(modules.create(spec, kind_, where=where, allow_modules=self.allow_modules))
             except ProblemError as exc:
@@ -413,6 +419,60 @@ class Reader:
                 created.append(Contact(**{k: tuple(v) if k == "point" else v for k, v in spec.items()}))
             except ProblemError as exc:
                 raise self.error(f"contacts[{index}]", str(exc)) from None
+        return created
+
+    def forces(self, model_file: pathlib.Path | None) -> list:
+        """[[forces]]: each table's element, by its registered type (`spacetime.problem.forces.registry`),
+        its parameters checked against the element's declared types; `model_file` is the [model]'s
+        .osim file (None for a URDF), where smooth contacts are read by default."""
+        from spacetime.problem.forces.registry import FORCES, NO_DEFAULT, build, table_parameters
+
+        entries = self.data.get("forces", [])
+        labels = self.labels.get("forces") or [f"forces[{index}]" for index in range(len(entries))]
+        created, names = [], {}
+        for index, spec in enumerate(entries):
+            spec = self.overridden(spec, f"forces[{index}].")
+
+            def error(key: str | None, message: str, index=index) -> ProblemError:
+                path = ("forces", index) if key is None else ("forces", index, key)
+                label = labels[index] + ("" if key is None else f".{key}")
+                return ProblemError(f"{self.path}{self.line(path)}: {self.phase + ': ' if self.phase else ''}"
+                                    f"{label}: {message}")
+
+            given = spec["type"]
+            try:
+                cls = FORCES.resolve(given, self.allow_modules)
+            except ProblemError as exc:
+                raise error("type", str(exc)) from None
+            kind_ = given.rpartition(":")[2] if ":" in given else spelling(given)
+            name = spec.get("name") or kind_
+            if name in names:
+                raise error("name" if "name" in spec else None,
+                            f"'{name}' is also the name of {labels[names[name]]}; force element names are unique "
+                            "in a problem (give name = ...)")
+            names[name] = index
+            accepted = table_parameters(cls)
+            arguments = {}
+            for key, value in spec.items():
+                if key in ("type", "name"):
+                    continue
+                if key not in accepted:
+                    raise error(key, f"'{kind_}' has no parameter '{key}'; parameters: "
+                                     f"{', '.join(accepted) or 'none'}")
+                where = f"{self.path}{self.line(('forces', index, key))}: " \
+                        f"{self.phase + ': ' if self.phase else ''}{labels[index]}.{key}"
+                value = modules.check_value(accepted[key][0], value, where, f"{kind_}.{key}")
+                if key == "file" and isinstance(value, str):  # a file beside the problem file, else the data folder
+                    value = str(self.model_file(value, f"forces[{index}].file", "file"))
+                arguments[key] = value
+            missing = [key for key, (_, default) in accepted.items() if default is NO_DEFAULT and key not in arguments]
+            if missing:
+                raise error(missing[0], f"missing; '{kind_}' needs {', '.join(missing)} "
+                                        f"(parameters: {', '.join(accepted)})")
+            try:
+                created.append(build(cls, name, arguments, model_file))
+            except (SpacetimeError, TypeError) as exc:
+                raise error(None, str(exc)) from None
         return created
 
     def overridden(self, spec: dict, prefix: str) -> dict:

@@ -191,6 +191,14 @@ class ModuleTable(OpenTable):
     module: str = key("a string", description="a registered module's name, or 'package.module:Class'")
 
 
+class ForceTable(OpenTable):
+    """[[forces]]: a force element by its registered type; its other keys are its parameters."""
+
+    type: str = key("a string", description="a registered force element type (muscles, smooth_contacts, "
+                                            "first_order_torque, joint_spring) or 'package.module:Class'")
+    name: str | None = key("a string", None, "the element's name, unique in the problem; default: its type")
+
+
 class ContactTable(Table):
     """[[contacts]]: a frame held on the ground (spacetime.Contact)."""
 
@@ -218,6 +226,7 @@ IPOPT = Field(default_factory=dict, description="IPOPT options over spacetime.so
                                  "boolean": " (IPOPT takes \"yes\" or \"no\")"})
 CONSTRAINTS = key("an array of tables ([[constraints]])", [], "constraint modules")
 CONTACTS = key("an array of tables ([[contacts]])", [], "frames held on the ground")
+FORCES = key("an array of tables ([[forces]])", [], "force elements: muscles, smooth contacts, motors, springs")
 
 
 class ProblemFile(Table):
@@ -234,6 +243,7 @@ class ProblemFile(Table):
     solver: SolverSection = key("a table ([solver])", SolverSection())
     ipopt: dict[str, Value] = IPOPT
     contacts: list[ContactTable] = CONTACTS
+    forces: list[ForceTable] = FORCES
 
 
 class PhaseTable(Table):
@@ -248,6 +258,7 @@ class PhaseTable(Table):
     constraints: list[ModuleTable] = CONSTRAINTS
     objectives: list[ModuleTable] = key("an array of tables ([[objectives]])", [], "objective modules")
     contacts: list[ContactTable] = CONTACTS
+    forces: list[ForceTable] = FORCES
 
 
 class MultiphaseFile(Table):
@@ -264,6 +275,7 @@ class MultiphaseFile(Table):
     solver: SolverSection = key("a table ([solver])", SolverSection())
     ipopt: dict[str, Value] = IPOPT
     contacts: list[ContactTable] = CONTACTS
+    forces: list[ForceTable] = FORCES
     periodic: bool = key("true or false", False, "the last phase's transition carries its end onto the first's start")
     phases: list[PhaseTable] = key("a non-empty array of tables ([[phases]])", min_length=1)
 

@@ -12,5 +12,6 @@ _PUBLIC = {
     "spacetime.problem.forces.joint_spring": ("JointSpring",),
     "spacetime.problem.forces.smooth_contact": ("SmoothContacts",),
     "spacetime.problem.forces.muscles": ("Muscles",),
+    "spacetime.problem.forces.registry": ("FORCES", "register_force"),
 }
 __getattr__, __dir__, __all__ = lazy_exports(__name__, _PUBLIC)
