@@ -182,7 +182,7 @@ def _solve(args: argparse.Namespace) -> int:
         ipopt = None  # result.json records the other solvers' options under problem_file.solver
     metadata, trajectory = solution_results(solution, problem.system, problem_file=loaded.metadata,
                                             ipopt=ipopt, command=args.command_line, model=problem.model,
-                                            periodic=problem.periodic)
+                                            periodic=problem.periodic, problem=problem)
     interrupts.check()  # a Ctrl-C that compiled code swallowed on the way: no results folder
     folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
     if checkpoint is not None:  # the results are whole: nothing left to resume
@@ -253,7 +253,7 @@ def _solve_multiphase(args: argparse.Namespace, loaded) -> int:
     ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}
     ipopt.pop("print_level", None)
     metadata, trajectory = multiphase_results(solution, walkers, ipopt=ipopt, command=args.command_line,
-                                              problem_file=loaded.metadata, stability=stability)
+                                              problem_file=loaded.metadata, stability=stability, problem=problem)
     interrupts.check()  # a Ctrl-C that compiled code swallowed on the way: no results folder
     folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
     first = problem.phases[0].problem

@@ -20,7 +20,9 @@ roots `_rx`, `_ry`, `_rz` (body-fixed X-Y-Z Euler angles, as OpenSim's FreeJoint
 `_ty`, `_tz`; spherical joints `_rx`, `_ry`, `_rz`. To play the motion on an OpenSim model, its
 coordinates must carry these names (rename the columns otherwise). A trajectory with force
 elements (`Problem.forces`) has, after the coordinates, one column per element state and then
-per control, named as in spacetime ("soleus_r/activation", "soleus_r/excitation"), unconverted.
+per control, unconverted: a muscle's activation and excitation of an OpenSim model under OpenSim's
+names, "/forceset/soleus_r/activation" and "/forceset/soleus_r" (Moco's states and controls
+columns), any other element's as spacetime names them ("motor/activation").
 """
 
 from __future__ import annotations
@@ -90,10 +92,9 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
             values = reader(block)
             labels.append(label)
             columns.append(np.degrees(values) if kind == "rotation" else values)
-    for elements in (getattr(trajectory, "states", None) or {}, getattr(trajectory, "controls", None) or {}):
-        for label, values in elements.items():
-            labels.append(label)
-            columns.append(np.asarray(values, dtype=float))
+    for label, values in element_columns(trajectory, model):
+        labels.append(label)
+        columns.append(values)
     table = np.column_stack(columns) if len(trajectory.t) else np.zeros((0, len(labels)))
     if not np.all(np.isfinite(table)):
         raise ResultsError("OpenSim export: the trajectory has non-finite values")
@@ -101,6 +102,29 @@ def opensim_motion(trajectory, model, name: str = "trajectory") -> str:
               "endheader", "\t".join(labels)]
     rows = ["\t".join(f"{x:.12g}" for x in row) for row in table]
     return "\n".join(header + rows) + "\n"
+
+
+def opensim_label(name: str, muscles=(), control: bool = False) -> str:
+    """A force element's state or control as OpenSim names it: a muscle's activation
+    "/forceset/<muscle>/activation", its excitation (its control) "/forceset/<muscle>", as Moco's
+    states and controls tables do; any other element's name unchanged."""
+    owner, _, quantity = name.rpartition("/")
+    if owner in muscles and quantity == ("excitation" if control else "activation"):
+        return f"/forceset/{owner}" + ("" if control else "/activation")
+    return name
+
+
+def element_columns(trajectory, model, controls: bool = True) -> list[tuple[str, np.ndarray]]:
+    """(label, values) of the force elements' states, then (with `controls`) their controls, in
+    OpenSim's names (`opensim_label`)."""
+    muscles = getattr(model, "muscles", None)
+    names = set(muscles.names) if muscles is not None else set()
+    out = []
+    for control, elements in ((False, getattr(trajectory, "states", None) or {}),
+                              (True, (getattr(trajectory, "controls", None) or {}) if controls else {})):
+        for label, values in elements.items():
+            out.append((opensim_label(label, names, control), np.asarray(values, dtype=float)))
+    return out
 
 
 def write_opensim_motion(path: str | pathlib.Path, trajectory, model, name: str = "trajectory") -> pathlib.Path:
@@ -115,7 +139,9 @@ def opensim_states(trajectory, model, name: str = "states") -> Table:
     For a model read from an .osim file the labels are its state paths,
     `/jointset/<joint>/<coordinate>/value` and `.../speed`, with the joints named as in the file;
     for other models the coordinate names and `<name>_u` (OpenSim 3's state names, which Moco's
-    TabOpUseAbsoluteStateNames turns into paths). Every joint must have one coordinate."""
+    TabOpUseAbsoluteStateNames turns into paths). Every joint must have one coordinate. Force
+    elements' states and controls follow (`element_columns`): a muscle's as
+    `/forceset/<muscle>/activation` and `/forceset/<muscle>` (its excitation), as in Moco's tables."""
     pin_model = model.pinocchio
     q, v = np.asarray(trajectory.q, dtype=float), np.asarray(trajectory.v, dtype=float)
     if q.ndim != 2 or q.shape[1] != pin_model.nq or v.shape != (q.shape[0], pin_model.nv):
@@ -126,11 +152,12 @@ def opensim_states(trajectory, model, name: str = "states") -> Table:
         raise ResultsError(f"OpenSim states: joints {', '.join(several)} of {model.source} have more than one "
                            "coordinate; a states table needs one per joint (export a .mot motion instead)")
     joints = {}
-    if str(model.source).lower().endswith(".osim"):
+    osim = getattr(model, "osim", None)  # the file's text: a model rebuilt from a results folder has no file
+    if osim is not None or str(model.source).lower().endswith(".osim"):
         from spacetime.model.osim import read_osim
 
         try:
-            joints = {c.name: c.joint for c in read_osim(model.source).coordinates}
+            joints = {c.name: c.joint for c in read_osim(osim if osim is not None else model.source).coordinates}
         except (ModelError, OSError):
             joints = {}
     labels, columns = [], []
@@ -142,6 +169,9 @@ def opensim_states(trajectory, model, name: str = "states") -> Table:
             else:
                 labels.append(coordinate if kind == "value" else f"{coordinate}_u")
             columns.append(values[:, index])
+    for label, values in element_columns(trajectory, model, controls=False):  # muscles' activations
+        labels.append(label)
+        columns.append(values)
     t = np.asarray(trajectory.t, dtype=float)
     return Table(t, labels, np.column_stack(columns) if t.size else np.zeros((0, len(labels))),
                  {"name": name, "inDegrees": "no"}, source=f"{name} of {model.source}")

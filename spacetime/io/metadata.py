@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from spacetime.errors import ResultsError
+from spacetime.io.forces import contacts_record, forces_record
 from spacetime.io.models import model_record, system_record
 from spacetime.io.results import FORMAT, FORMAT_VERSION, Trajectory, units_of
 from spacetime.problem.contacts import contact_axes
@@ -79,8 +80,8 @@ def _system_fields(system, solution, **options) -> dict[str, Any]:
 
 def solution_results(solution, system=None, *, problem_file: dict[str, Any] | None = None,
                      ipopt: dict[str, Any] | None = None, command: list[str] | None = None,
-                     stability: bool = True, model=None,
-                     periodic: bool | None = None) -> tuple[dict[str, Any], Trajectory]:
+                     stability: bool = True, model=None, periodic: bool | None = None,
+                     problem=None) -> tuple[dict[str, Any], Trajectory]:
     """result.json's metadata and the trajectory of a `Solution`, ready for `write_results`.
 
     `system` is the problem's (`Problem.system`; 0.1 passed the walker here): it is recorded
@@ -91,7 +92,9 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
     `model` (or the system's) is recorded for views, see `model_record`. `periodic` (the
     problem's, `Problem.periodic`; None: periodic when there is a system, as 0.1 took a walker's
     step) says whether the duration is a period. `problem_file` is `load_problem`'s metadata;
-    `ipopt` the options in effect.
+    `ipopt` the options in effect. `problem` (the solved Problem) records its force elements
+    (`forces`) and its contacts' friction (`contacts`), so that views rebuild the elements'
+    quantities and draw friction cones (`spacetime.io.forces`).
     """
     periodic = system is not None if periodic is None else bool(periodic)
     model = model if model is not None else getattr(system, "model", None)
@@ -118,6 +121,8 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
         # model's sagittal plane) or x, y, z
         "contact_forces": {frame: {"axes": force_axes(model, frame, f.shape[1]), "N": f}
                            for frame, f in getattr(solution, "forces", {}).items()},
+        # The problem's force elements ({type, name, parameters}) and held frames ({frame, mu, friction, point})
+        "forces": forces_record(problem), "contacts": contacts_record(problem),
         "problem_file": problem_file, "command": command, "versions": versions(),
         "model": model_record(model, system=system), "system": system_record(system),
         # How the model's functions were differentiated (Model.derivatives): the choice and the path taken
@@ -148,7 +153,7 @@ def element_columns(solution) -> dict[str, Any]:
 
 def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None = None,
                        command: list[str] | None = None, problem_file: dict[str, Any] | None = None,
-                       stability=True, model=None) -> tuple[dict[str, Any], Trajectory]:
+                       stability=True, model=None, problem=None) -> tuple[dict[str, Any], Trajectory]:
     """result.json's metadata and the phase-concatenated trajectory of a `MultiphaseSolution`,
     ready for `write_results`. `systems`: one per phase (or None; 0.1's walkers), recorded per
     phase, each adding its per-phase fields (`result_fields(..., phase=True)`: a walker's step
@@ -156,8 +161,11 @@ def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None =
     whole motion's (a walker's: the stride's Floquet multipliers; `stability` True computes them,
     False skips them, or it is their StrideStability already computed). `problem_file`: the
     multiphase file's metadata (`load_problem`). `model`: the phases' Model, recorded for views
-    when there are no systems (`model_record`)."""
+    when there are no systems (`model_record`). `problem`: the MultiphaseProblem, whose phases'
+    force elements and contacts are recorded per phase (and the first phase's elements, with
+    every phase's contacts, for the whole motion)."""
     phases = solution.phases
+    phase_problems = [p.problem for p in problem.phases] if problem is not None else [None] * len(phases)
     systems = list(systems) if systems is not None else [None] * len(phases)
     if len(systems) != len(phases):
         raise ResultsError(f"{solution.problem}: {len(systems)} systems for {len(phases)} phases")
@@ -166,13 +174,15 @@ def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None =
             raise ResultsError(f"{solution.problem}: phase '{phase.problem}' has other joints or actuated joints than "
                                f"'{phases[0].problem}'; one results folder needs the same columns in every phase")
     records, first, start, units = [], 0, 0.0, {}
-    for phase, system in zip(phases, systems):
-        metadata, _ = solution_results(phase, system, ipopt=ipopt, stability=False, periodic=False)
+    for phase, system, phase_problem in zip(phases, systems, phase_problems):
+        metadata, _ = solution_results(phase, system, ipopt=ipopt, stability=False, periodic=False,
+                                       problem=phase_problem)
         fields = _system_fields(system, phase, periodic=False, stability=False, model=system and system.model,
                                 phase=True)
         units.update(fields.pop("units", {}))
         records.append({"name": phase.problem, "rows": [first, first + phase.nodes], "start_s": start,
-                        **{key: metadata[key] for key in PHASE_KEYS}, **fields})
+                        **{key: metadata[key] for key in PHASE_KEYS}, "forces": metadata["forces"],
+                        "contacts": metadata["contacts"], **fields})
         first, start = first + phase.nodes, start + phase.period
     provider = next((s for s in systems if callable(getattr(s, "stride_fields", None))), None)
     stride = {} if provider is None else dict(provider.stride_fields(solution, systems, stability))
@@ -190,7 +200,10 @@ def multiphase_results(solution, systems=None, *, ipopt: dict[str, Any] | None =
         "dt_s": None, "dynamics_nodes": None, "discretisation_error": None, "starts": [],
         "periodic": solution.periodic, "phases": records, "system": system_record(first_system),
         "contact_forces": phase_contact_forces(phases, model if model is not None else
-                                               getattr(first_system, "model", None)), **stride})
+                                               getattr(first_system, "model", None)),
+        "forces": records[0]["forces"],
+        "contacts": list({c["frame"]: c for record in reversed(records) for c in record["contacts"]}.values()),
+        **stride})
     if solution.periodic:
         metadata["period_s"] = solution.period
     if first_system is not None and model is None:

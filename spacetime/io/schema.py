@@ -90,8 +90,12 @@ METADATA_TYPES: dict[str, _Type] = {
     "heel_strikes": _optional(_list(_record("an object", period_s=_NUMBER, step_length_m=_NUMBER, q=_NUMBERS,
                                             v=_NUMBERS), "a list of objects")),
     "contact_forces": _optional(_Type("an object of frames", lambda v: isinstance(v, dict), _record(
-        "an object {axes, N}", axes=_Type("'xz' or 'xyz'", lambda v: v in ("xz", "xyz")),
+        "an object {axes, N}", axes=_Type("'xz', 'xy' or 'xyz'", lambda v: v in ("xz", "xy", "xyz")),
         N=_list(_NUMBERS, "a list of rows of numbers")))),
+    "forces": _optional(_list(_record("an object {type, name, parameters}", ("type", "name"), type=_STR, name=_STR,
+                                      parameters=_optional(_DICT)), "a list of force elements")),
+    "contacts": _optional(_list(_record("an object {frame, mu, friction}", ("frame",), frame=_STR, mu=_NUMBER,
+                                        friction=_optional(_STR)), "a list of contacts")),
     "phases": _optional(_list(_record(
         "an object", ("name", "rows"), name=_STR, rows=_Type("[first, end] row indices", lambda v: isinstance(v, list) and len(v) == 2
                                            and all(isinstance(i, int) and not isinstance(i, bool) for i in v)),
