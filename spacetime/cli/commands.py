@@ -339,7 +339,7 @@ def _report(args: argparse.Namespace) -> int:
     from spacetime.io.results import load_results
     from spacetime.views.live import open_in_browser
 
-    path = write_report(load_results(args.results), steps=args.steps)
+    path = write_report(load_results(args.results), steps=args.steps, grf=args.grf)
     print(path)
     if args.open and not open_in_browser(path.resolve().as_uri()):
         print(f"spacetime: no web browser found; open {path} in one", file=sys.stderr)
@@ -691,6 +691,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "trajectory.mot")
     reporting.add_argument("results", help="a results folder (written by solve or simulate)")
     reporting.add_argument("--steps", type=int, help="walker steps to animate (default 4)")
+    reporting.add_argument("--grf", help="a reference ground-reaction-force file (OpenSim ExternalLoads .xml, or "
+                                         ".mot/.sto) drawn against the smooth contacts' foot forces (default: "
+                                         "the one the problem's contact-force tracking read)")
     reporting.add_argument("--open", action="store_true", help="open the report in the web browser")
     reporting.set_defaults(run=_report)
 

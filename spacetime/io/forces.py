@@ -1,7 +1,7 @@
 """A problem's force elements and contacts in result.json, and the elements rebuilt from it.
 
 result.json's `forces` lists the problem's force elements (`Problem.forces`), each as
-{type, name, parameters}: `type` its [[forces]] type (`spacetime.problem.forces.registry`:
+{type, name, parameters, states, controls} (the last two: the names of its columns of x and u): `type` its [[forces]] type (`spacetime.problem.forces.registry`:
 "muscles", "smooth_contacts", ...; "module:Class" for another class), `parameters` its dataclass
 fields (SI), a smooth-contact element's spheres, half-spaces and force-law parameters in full (so
 no .osim file is needed to rebuild it). `contacts` lists the problem's held frames, each {frame,
@@ -42,18 +42,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def force_record(element) -> dict[str, Any]:
-    """result.json's record of one force element: {type, name, parameters}."""
+def force_record(element, model=None) -> dict[str, Any]:
+    """result.json's record of one force element: {type, name, parameters}, and with the model
+    the names of its `states` and `controls` (the columns of x and u that are its)."""
     from spacetime.problem.forces.registry import type_name
 
     parameters = {f.name: _plain(getattr(element, f.name)) for f in dataclasses.fields(element)
                   if f.init and f.name != "name"}
-    return {"type": type_name(element), "name": element.name, "parameters": parameters}
+    record = {"type": type_name(element), "name": element.name, "parameters": parameters}
+    if model is not None:
+        record.update(states=list(element.states(model)), controls=list(element.controls(model)))
+    return record
 
 
 def forces_record(problem) -> list[dict[str, Any]]:
     """result.json's `forces` of a problem (empty without force elements)."""
-    return [force_record(element) for element in getattr(problem, "forces", None) or ()]
+    model = getattr(problem, "model", None)
+    return [force_record(element, model) for element in getattr(problem, "forces", None) or ()]
 
 
 def contacts_record(problem) -> list[dict[str, Any]]:

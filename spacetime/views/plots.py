@@ -1,6 +1,9 @@
 """Figures of a results folder (matplotlib, no display needed): curves against time, the phase
 portrait, the Floquet multipliers and, where the motion has them, the floating base's motion,
-the contact forces and the force elements' states and controls. Angles in degrees here, at the edge; SI inside.
+the contact forces and the force elements' states and controls; for a problem with muscles their
+activations, excitations and forces (left and right overlaid), and for smooth foot contacts each
+foot's ground reaction force against a reference (`reference_grf`). Angles in degrees here, at the
+edge; SI inside.
 
 Each function returns a `matplotlib.figure.Figure` built without pyplot (no global state, no GUI
 backend); `write_plots` saves them as PNG files (`PLOTS`: name -> what it shows; `plots_for`: the
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import math
 import pathlib
+import weakref
 
 import numpy as np
 
@@ -23,7 +27,15 @@ PLOTS = {
     "base_motion": "the floating base's position and orientation against time",
     "contact_forces": "contact forces at each contact frame against time (world axes)",
     "element_states": "force elements' states (solid) and controls (dashed) against time: activations, excitations",
+    "muscle_activations": "muscle activations (solid) and excitations (dashed) against time, left and right "
+                          "overlaid",
+    "muscle_forces": "muscle forces (the tendon's, N) against time, left and right overlaid",
+    "ground_reaction_forces": "ground reaction force on each foot from its smooth contacts (N, world axes), "
+                              "against the reference (dashed) where there is one",
 }
+# A note the muscle pages carry for a model with a known flaw: its name in the .osim file -> the note.
+MODEL_NOTES = {"2D_gait": "2D_gait (Moco's example2DWalking model): its gastrocnemius path does not cross the "
+                          "knee, so gastroc forces act at the ankle only (models/opensim/README.md)."}
 MIN_SPAN = {"angle (deg)": 1.0, "angular velocity (deg/s)": 1.0, "position (m)": 0.01, "force (N)": 0.1}
 BASE = "root_joint"  # the floating base's joint; its several entries are columns root_joint[i]
 DPI = 150
@@ -205,18 +217,261 @@ def contact_forces(results):
     return figure
 
 
+def _muscle_columns(results) -> set[str]:
+    """The states and controls of the results' Muscles elements (result.json's `forces`): shown on the
+    muscle pages, left out of `element_states`."""
+    names = set()
+    for record in results.metadata.get("forces") or []:
+        if isinstance(record, dict) and record.get("type") == "muscles":
+            names.update(record.get("states") or [], record.get("controls") or [])
+    return names
+
+
 def element_states(results):
-    """The force elements' states (solid) and controls (dashed), each in its element's units."""
+    """The force elements' states (solid) and controls (dashed), each in its element's units (but
+    muscles', which have pages of their own)."""
     figure, axes = _figure()
-    for color, (name, values) in enumerate(results.trajectory.states.items()):
+    skip = _muscle_columns(results)
+    states = {k: v for k, v in results.trajectory.states.items() if k not in skip}
+    controls = {k: v for k, v in results.trajectory.controls.items() if k not in skip}
+    for color, (name, values) in enumerate(states.items()):
         axes.plot(results.t, values, "-", color=f"C{color % 10}", label=name)
-    for color, (name, values) in enumerate(results.trajectory.controls.items()):
+    for color, (name, values) in enumerate(controls.items()):
         axes.plot(results.t, values, "--", color=f"C{color % 10}", label=name)
     axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="x-small")
     _phase_lines(results, axes)
     axes.set(xlabel="time (s)", ylabel="value", title="Force elements (solid: states; dashed: controls)")
     axes.grid(True, alpha=0.3)
     return figure
+
+
+# --- muscles and foot forces: quantities of the rebuilt force elements (spacetime.io.forces) ---------------
+_ELEMENTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _element_data(results) -> dict:
+    """The rebuilt model and force elements of a results folder and the quantities the plots show:
+    muscles' tendon forces, bodies' ground reaction forces (computed once per Results)."""
+    if results in _ELEMENTS:
+        return _ELEMENTS[results]
+    from spacetime.io.forces import element_quantities, results_forces
+    from spacetime.io.models import results_model
+
+    elements = results_forces(results)
+    model = None
+    muscles, bodies, quantities = [], [], {}
+    if elements:
+        model = results_model(results)
+        model = getattr(model, "model", model)
+        wanted = []
+        for element in elements:
+            kind = type(element).__name__
+            if kind == "Muscles":
+                muscles += [name.rpartition("/")[0] for name in element.controls(model)]
+                wanted += [f"{name.rpartition('/')[0]}/tendon_force" for name in element.controls(model)]
+            elif kind == "SmoothContacts":
+                found = element.contact_set(model).bodies
+                bodies += found
+                wanted += [f"{body}/ground_reaction_force" for body in found]
+        quantities = element_quantities(results, model, wanted, elements)
+    data = {"model": model, "elements": elements, "muscles": muscles, "bodies": bodies, "quantities": quantities}
+    _ELEMENTS[results] = data
+    return data
+
+
+def _side(name: str) -> tuple[str, str]:
+    """(the muscle without its side, "r" / "l" / ""): soleus_r -> (soleus, r)."""
+    for side in ("r", "l"):
+        if name.endswith(f"_{side}"):
+            return name[:-2], side
+    return name, ""
+
+
+SIDE_STYLE = {"r": ("C3", "right"), "l": ("C0", "left"), "": ("C2", "")}
+
+
+def _muscle_grid(results, names: list[str], title: str, ylabel: str):
+    """A figure with one panel per muscle (left and right of a pair in one panel) and the panels' axes."""
+    from matplotlib.figure import Figure
+
+    groups: dict[str, list[tuple[str, str]]] = {}
+    for name in names:
+        base, side = _side(name)
+        groups.setdefault(base, []).append((name, side))
+    columns = min(3, max(1, len(groups)))
+    rows = max(1, math.ceil(len(groups) / columns))
+    figure = Figure(figsize=(SIZE[0] * 1.5, 0.3 + 1.9 * rows), dpi=DPI, layout="constrained")
+    axes = np.atleast_1d(figure.subplots(rows, columns, sharex=True, squeeze=False)).ravel()
+    for panel in axes[len(groups):]:
+        panel.set_visible(False)
+    note = model_note(results)
+    figure.suptitle(title + (f"\n{note}" if note else ""), fontsize="small")
+    for panel, (base, members) in zip(axes, groups.items()):
+        panel.set_title(base, fontsize="small")
+        panel.grid(True, alpha=0.3)
+        panel.tick_params(labelsize="x-small")
+        _phase_lines(results, panel)
+    for panel in axes[(rows - 1) * columns:]:
+        panel.set_xlabel("time (s)", fontsize="x-small")
+    for panel in axes[::columns]:
+        panel.set_ylabel(ylabel, fontsize="x-small")
+    return figure, dict(zip(groups, axes)), groups
+
+
+def model_note(results) -> str:
+    """MODEL_NOTES of the results' OpenSim model, by the name its .osim text gives it."""
+    import re
+
+    text = (results.metadata.get("model") or {}).get("osim") or ""
+    found = re.search(r"<Model\s+name\s*=\s*\"([^\"]*)\"", text[:4000])
+    return MODEL_NOTES.get(found.group(1), "") if found else ""
+
+
+def muscle_activations(results):
+    """Each muscle's activation (solid, a state) and excitation (dashed, its control), both unitless in
+    [0, 1]; a muscle's right (red) and left (blue) sides in one panel."""
+    states, controls = results.trajectory.states, results.trajectory.controls
+    names = [name.rpartition("/")[0] for record in results.metadata.get("forces") or []
+             if isinstance(record, dict) and record.get("type") == "muscles" for name in record.get("controls") or []]
+    names = names or _element_data(results)["muscles"]  # a record without the names: rebuild the element
+    figure, panels, groups = _muscle_grid(results, names, "Muscle activations (solid) and excitations (dashed)",
+                                          "activation (1)")
+    for base, members in groups.items():
+        panel = panels[base]
+        for name, side in members:
+            color, label = SIDE_STYLE[side]
+            if f"{name}/activation" in states:
+                panel.plot(results.t, states[f"{name}/activation"], "-", color=color, label=label or name)
+            if f"{name}/excitation" in controls:
+                panel.plot(results.t, controls[f"{name}/excitation"], "--", color=color, linewidth=0.9)
+        panel.set_ylim(-0.02, 1.02)
+        if len(members) > 1:
+            panel.legend(fontsize="xx-small", loc="upper right")
+    return figure
+
+
+def muscle_forces(results):
+    """Each muscle's force along its tendon (N, the force it pulls its path with), from the rebuilt
+    Muscles element at the nodes' q, v and activations; right (red) and left (blue) in one panel."""
+    data = _element_data(results)
+    figure, panels, groups = _muscle_grid(results, data["muscles"], "Muscle forces (tendon force)", "force (N)")
+    for base, members in groups.items():
+        panel = panels[base]
+        for name, side in members:
+            color, label = SIDE_STYLE[side]
+            panel.plot(results.t, data["quantities"][f"{name}/tendon_force"][:, 0], color=color, label=label or name)
+        if len(members) > 1:
+            panel.legend(fontsize="xx-small", loc="upper right")
+    return figure
+
+
+def reference_grf(path, bodies: list[str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """body -> (times (s), force (m, 3) N, world axes) of a ground-reaction-force file: an OpenSim
+    ExternalLoads .xml (its forces by the bodies they are applied to, `read_external_loads`), or a
+    .mot/.sto table whose `<prefix>x, y, z` force columns (`ground_force_r_vx`, ...) are matched to the
+    contact bodies by side (`_r`, `_l` in both names). Forces on one body are summed."""
+    import pathlib
+
+    from spacetime.errors import ResultsError
+    from spacetime.external_loads import loads_by_body, read_external_loads
+    from spacetime.tables import read_table
+
+    path = pathlib.Path(path)
+    if not path.is_file() or path.suffix.lower() not in (".xml", ".mot", ".sto"):
+        raise ResultsError(f"{path}: {'no such file' if not path.is_file() else 'not a ground-reaction-force file'}; "
+                           "a reference GRF is an OpenSim ExternalLoads .xml or a .mot/.sto table")
+    if path.suffix.lower() == ".xml":
+        out = {}
+        for body, loads in loads_by_body(read_external_loads(path)).items():
+            times = loads[0].times
+            out[body] = (times, sum(np.asarray(load.force, dtype=float) for load in loads))
+        return out
+    table = read_table(path)
+    labels = list(table.labels)
+    prefixes = [label[:-1] for label in labels if label.endswith("vx") and label[:-1] + "y" in labels
+                and label[:-1] + "z" in labels]
+    out = {}
+    for body in bodies:
+        _, side = _side(body)
+        matching = [p for p in prefixes if side and (f"_{side}_" in p or p.endswith(f"_{side}"))]
+        if len(matching) == 1:
+            columns = [labels.index(matching[0] + axis) for axis in "xyz"]
+            out[body] = (np.asarray(table.times, dtype=float), np.asarray(table.values, dtype=float)[:, columns])
+    if not out:
+        raise ResultsError(f"{path}: no force columns (<prefix>vx, vy, vz) matched to the feet {', '.join(bodies)} "
+                           "by side (_r, _l); give the ExternalLoads .xml that maps them")
+    return out
+
+
+def grf_reference_file(results):
+    """The ground-reaction-force file a results folder's problem tracked: the `file` of its
+    contact_force_tracking objective (result.json's `modules`, else its problem file's tables,
+    relative to the problem file), or None."""
+    import pathlib
+
+    from spacetime._paths import data_folder
+
+    metadata = results.metadata
+    problem_file = metadata.get("problem_file") or {}
+    tables = list(((metadata.get("modules") or {}).get("objectives")) or []) + list(problem_file.get("objectives") or [])
+    for table in tables:
+        if not isinstance(table, dict) or str(table.get("module", "")).replace("-", "_") != "contact_force_tracking":
+            continue
+        parameters = table.get("parameters", table)
+        given = next((parameters.get(key) for key in ("file", "external_loads", "grf", "reference")
+                      if isinstance(parameters.get(key), str)), None)
+        if given is None:
+            continue
+        path = pathlib.Path(given).expanduser()
+        beside = pathlib.Path(problem_file.get("path") or ".").parent
+        for candidate in ([path] if path.is_absolute() else [beside / path, data_folder() / path, path]):
+            if candidate.is_file():
+                return candidate
+    return None
+
+
+def ground_reaction_forces(results, grf=None):
+    """Per foot (a body carrying smooth contact spheres), its ground reaction force's world components
+    (N) against time, from the rebuilt SmoothContacts element; dashed, the reference: `grf` (a file,
+    see `reference_grf`) or the file the problem's contact-force tracking read (`grf_reference_file`)."""
+    from matplotlib.figure import Figure
+
+    data = _element_data(results)
+    bodies = data["bodies"]
+    path = grf if grf is not None else grf_reference_file(results)
+    reference = reference_grf(path, bodies) if path is not None else {}
+    up = getattr(data["model"], "up_axis", 2)
+    shown = [0, up]  # fore-aft and vertical; the lateral component too where it is not zero
+    lateral = [i for i in range(3) if i not in shown]
+    figure = Figure(figsize=(SIZE[0], 0.4 + 2.2 * len(bodies)), dpi=DPI, layout="constrained")
+    axes = np.atleast_1d(figure.subplots(len(bodies), 1, sharex=True, squeeze=False)).ravel()
+    for panel, body in zip(axes, bodies):
+        force = data["quantities"][f"{body}/ground_reaction_force"]
+        components = shown + [i for i in lateral if np.abs(force[:, i]).max() > 1e-6 or
+                              (body in reference and np.abs(reference[body][1][:, i]).max() > 1e-6)]
+        for k, i in enumerate(components):
+            name = "xyz"[i] + (" (vertical)" if i == up else "")
+            panel.plot(results.t, force[:, i], "-", color=f"C{k}", label=f"{name}")
+            if body in reference:
+                times, values = reference[body]
+                inside = (times >= results.t[0] - 1e-9) & (times <= results.t[-1] + 1e-9)
+                panel.plot(times[inside], values[inside, i], "--", color=f"C{k}", linewidth=1.0,
+                           label=f"{'xyz'[i]} reference")
+        panel.set_title(body, fontsize="small")
+        panel.set_ylabel("force (N)")
+        panel.grid(True, alpha=0.3)
+        panel.legend(fontsize="x-small", loc="upper right", ncol=2)
+        _phase_lines(results, panel)
+    axes[-1].set_xlabel("time (s)")
+    source = f"; dashed: {pathlib_name(path)}" if path is not None else ""
+    figure.suptitle(f"Ground reaction forces from the smooth contacts{source}", fontsize="small")
+    return figure
+
+
+def pathlib_name(path) -> str:
+    import pathlib
+
+    return pathlib.Path(path).name
 
 
 def _wrap(text: str, width: int) -> str:
@@ -237,14 +492,22 @@ def plots_for(results) -> list[str]:
         skip.add("base_motion")
     if not results.metadata.get("contact_forces"):
         skip.add("contact_forces")
-    if not (results.trajectory.states or results.trajectory.controls):
+    muscles = _muscle_columns(results)
+    if not (set(results.trajectory.states) | set(results.trajectory.controls)) - muscles:
         skip.add("element_states")
+    kinds = {record.get("type") for record in results.metadata.get("forces") or [] if isinstance(record, dict)}
+    if "muscles" not in kinds:
+        skip.update(("muscle_activations", "muscle_forces"))
+    if "smooth_contacts" not in kinds:
+        skip.add("ground_reaction_forces")
     return [name for name in PLOTS if name not in skip]
 
 
-def figures(results) -> dict:
-    """The figures of `plots_for(results)`, by name."""
-    return {name: globals()[name](results) for name in plots_for(results)}
+def figures(results, grf=None) -> dict:
+    """The figures of `plots_for(results)`, by name; `grf`: a reference ground-reaction-force file
+    for `ground_reaction_forces` (default the one the problem tracked, if any)."""
+    return {name: (ground_reaction_forces(results, grf) if name == "ground_reaction_forces" else globals()[name](results))
+            for name in plots_for(results)}
 
 
 def png_bytes(figure) -> bytes:
@@ -255,13 +518,13 @@ def png_bytes(figure) -> bytes:
     return buffer.getvalue()
 
 
-def write_plots(results, folder: str | pathlib.Path | None = None) -> dict[str, pathlib.Path]:
+def write_plots(results, folder: str | pathlib.Path | None = None, grf=None) -> dict[str, pathlib.Path]:
     """Save every figure as FOLDER/NAME.png (default: the results folder's plots/), each atomically."""
     from spacetime._files import write_file
 
     folder = pathlib.Path(folder) if folder is not None else results.folder / "plots"
     folder.mkdir(parents=True, exist_ok=True)
     written = {}
-    for name, figure in figures(results).items():
+    for name, figure in figures(results, grf).items():
         written[name] = write_file(folder / f"{name}.png", png_bytes(figure))
     return written

@@ -124,8 +124,10 @@ def _multiplier_rows(results) -> str:
     return f"{which}<table><tr><th>multiplier</th><th>magnitude</th></tr>{lines}</table>"
 
 
-def report_html(results, model=None, *, steps: int | None = None, plots: dict[str, bytes] | None = None) -> str:
-    """The report page (standalone: the animation, the plots and the data are all inside)."""
+def report_html(results, model=None, *, steps: int | None = None, plots: dict[str, bytes] | None = None,
+                grf=None) -> str:
+    """The report page (standalone: the animation, the plots and the data are all inside); `grf`: a
+    reference ground-reaction-force file for the feet's forces (`spacetime.views.plots.reference_grf`)."""
     from spacetime.views import plots as plotting
     from spacetime.io.models import results_model
     from spacetime.views.motion import check_steps
@@ -159,7 +161,9 @@ def report_html(results, model=None, *, steps: int | None = None, plots: dict[st
     except SpacetimeError as exc:
         animation = f"<p class=note>No 3-D animation: {html.escape(str(exc))}</p>"
     if plots is None:
-        plots = {name: plotting.png_bytes(figure) for name, figure in plotting.figures(results).items()}
+        plots = {name: plotting.png_bytes(figure) for name, figure in plotting.figures(results, grf).items()}
+    note = plotting.model_note(results) if any(name.startswith("muscle_") for name in plots) else ""
+    model_note = f"<p class=note id=model-note>{html.escape(note)}</p>" if note else ""
     figures = "".join(
         f'<figure><img id="plot-{name}" alt="{html.escape(what)}" src="data:image/png;base64,'
         f'{base64.b64encode(plots[name]).decode()}"><figcaption>{html.escape(what)}</figcaption></figure>'
@@ -183,7 +187,7 @@ figcaption, .caption {{font-size: 0.9em; color: #555;}}
 <h1>{html.escape(title)}</h1>
 <h2>Summary</h2><table id="summary">{rows}</table>
 <h2>Motion</h2>{animation}
-<h2>Plots</h2><div id="plots">{figures}</div>
+<h2>Plots</h2>{model_note}<div id="plots">{figures}</div>
 {_stability_section(results)}
 <h2>Files</h2><ul>{files}</ul>
 <p class=caption>Written by spacetime {html.escape(str(m.get('versions', {}).get('spacetime', '')))}.</p>
@@ -199,11 +203,13 @@ def _folder_files(results) -> list[str]:
     return [*FILES, MOTION_FILE, *(f"plots/{name}.png" for name in plots_for(results))]
 
 
-def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Path:
+def write_report(results, model=None, *, steps: int | None = None, grf=None) -> pathlib.Path:
     """Write trajectory.mot, plots/*.png and report.html into the results folder; returns the report's path.
 
     Without a model (none given, and none the results record), the report has no 3-D animation
-    and no motion file is written; it says why.
+    and no motion file is written; it says why. `grf`: a reference ground-reaction-force file
+    (.xml ExternalLoads, or .mot/.sto) drawn against the smooth contacts' foot forces (default:
+    the file the problem's contact-force tracking read, if any).
     """
     from spacetime.views import plots as plotting
     from spacetime.io.export import MOTION_FILE, write_opensim_motion
@@ -222,7 +228,7 @@ def write_report(results, model=None, *, steps: int | None = None) -> pathlib.Pa
     folder = results.folder / "plots"
     folder.mkdir(exist_ok=True)
     plots = {}
-    for name, figure in plotting.figures(results).items():
+    for name, figure in plotting.figures(results, grf).items():
         plots[name] = plotting.png_bytes(figure)
         write_file(folder / f"{name}.png", plots[name])
-    return write_file(results.folder / REPORT, report_html(results, model, steps=steps, plots=plots))
+    return write_file(results.folder / REPORT, report_html(results, model, steps=steps, plots=plots, grf=grf))

@@ -248,11 +248,12 @@ def mesh_geometry(mesh):
 
 
 def contact_friction(results) -> dict[str, tuple[float, str]]:
-    """{frame: (mu, "pyramid" | "cone")} of the contacts in the problem file the results record
-    (its [[contacts]] and each phase's): what the solve held its forces to. Empty when the results
-    record no problem file (a solve from Python); `draw(friction=...)` gives them then."""
+    """{frame: (mu, "pyramid" | "cone")} of the contacts the results record: result.json's
+    `contacts` (the solved problem's, `spacetime.io.forces`), else those of the problem file it
+    records (its [[contacts]] and each phase's): what the solve held its forces to. Empty for
+    folders that record neither; `draw(friction=...)` gives them then."""
     record = results.metadata.get("problem_file") or {}
-    tables = list(record.get("contacts") or [])
+    tables = list(results.metadata.get("contacts") or []) + list(record.get("contacts") or [])
     for phase in record.get("phases") or []:
         if isinstance(phase, dict):
             tables += list(phase.get("contacts") or [])
