@@ -42,6 +42,8 @@ class Motion:
     visuals: tuple = ()
     force_scale: float | None = None
     friction: dict | None = None
+    muscles: tuple = ()  # the muscles drawn as polylines (spacetime.views.muscles)
+    contact_spheres: tuple = ()  # the smooth contacts whose spheres are drawn
 
 
 def resample(pin_model, t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:

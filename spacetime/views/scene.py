@@ -10,7 +10,9 @@ as a plank under a walk; the ground; contact forces as green arrows (`force_scal
 largest force ARROW_LENGTH of the motion's height; a legend arrow of a round force, labelled)
 and, where the friction coefficient is known, the friction cone at each contact frame (the
 pyramid for a linearised one, a wedge in the x-z plane for a sagittal contact), its apex at the
-contact point, so that an arrow that leaves its cone through the side violates friction.
+contact point, so that an arrow that leaves its cone through the side violates friction; an
+OpenSim model's muscles as polylines through their active path points, coloured by activation
+(grey-blue at 0 to red at 1, `spacetime.views.muscles`), and its smooth contacts' spheres.
 Coordinates: the motion's frame turned by its slope angle about y so that world z is up (a model
 whose up axis is y, OpenSim's, turned about x first, its sagittal (x, y) plane to meshcat's x-z); the
 camera looks at the sagittal (x, z) plane from -y (a free-flying body: from the front left and
@@ -26,7 +28,7 @@ import pathlib
 
 import numpy as np
 
-from spacetime.errors import ModelError, ProblemError
+from spacetime.errors import ModelError, ProblemError, SpacetimeError
 from spacetime.views.motion import FPS, Motion, motion
 
 DISC_RADIUS = 0.15  # m, the torque disc at the largest torque
@@ -44,6 +46,8 @@ CONE_HEIGHT = 0.4  # of the largest force's arrow: the cone shows the angle with
 OBLIQUE_CAMERA = (0.55, -0.75, 0.4)  # where a free-flying body is seen from (world axes, times a distance)
 DEFAULT_MU = 0.7  # a problem file's contact without mu: spacetime.Contact's default
 FRICTION = ("pyramid", "cone")  # friction models, as spacetime.Contact takes them
+MUSCLE_RADIUS = 0.006  # m, a muscle's segments
+SPHERE_COLOR = 0x8c564b  # a smooth contact's sphere
 
 
 def visual_model(model):
@@ -185,6 +189,10 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
         played = dataclasses.replace(played, force_scale=scale, friction={
             frames[j]: {"mu": mu, "model": kind if axes == 3 else "wedge"} for j, (mu, kind, axes) in cones.items()})
     played = dataclasses.replace(played, visuals=tuple(elements))
+    overlay = element_overlay(results, drawing, played)
+    _draw_overlay(root, overlay)
+    played = dataclasses.replace(played, muscles=tuple(overlay["muscles"]),
+                                 contact_spheres=tuple(name for name, _, _ in overlay["spheres"]))
     torque_scale = max(float(np.abs(played.tau).max(initial=0.0)), DISC_TORQUE)
     disc_radius = DISC_RADIUS * min(1.0, height / DISC_HEIGHT)  # a small robot's discs do not hide it
     actuated = list(results.trajectory.actuated)
@@ -212,9 +220,106 @@ def draw(vis, results, model=None, *, steps: int | None = None, fps: float = FPS
             if played.contact_points is not None:
                 set_force_arrows(frame, played, i, height)
                 set_cones(frame, played, cones, i)
+            set_overlay(frame, overlay, i)
     vis.set_animation(animation, play=play, repetitions=math.inf)
     _aim_camera(vis, high - low, oblique=_floating_in_space(played.model))
     return played
+
+
+def element_overlay(results, model, played: Motion) -> dict:
+    """What the scene draws of the force elements at each frame: each muscle's polyline
+    (`spacetime.views.muscles`) with its activation (its state, else its excitation, else 0), and
+    each smooth contact's sphere (the results' SmoothContacts elements, `spacetime.io.forces`)."""
+    from spacetime.io.forces import results_forces
+    from spacetime.views.motion import resample_linear
+    from spacetime.views.muscles import max_points, muscle_frames, sphere_frames
+
+    overlay = {"muscles": {}, "activation": {}, "segments": {}, "spheres": []}
+    if not hasattr(model, "frame_id") or played.configurations.shape[1] != model.nq:
+        return overlay  # a walker's floating drawing model: no muscles, no smooth contacts
+    times = played.times + results.t[0]
+    if getattr(model, "muscles", None) is not None and len(model.muscles):
+        overlay["muscles"] = muscle_frames(model, played.configurations)
+        overlay["segments"] = {name: count - 1 for name, count in max_points(model).items()}
+        states, controls = results.trajectory.states, results.trajectory.controls
+        for name in overlay["muscles"]:
+            values = states.get(f"{name}/activation", controls.get(f"{name}/excitation"))
+            overlay["activation"][name] = (np.zeros(len(times)) if values is None else
+                                           resample_linear(results.t, np.asarray(values)[:, None], times)[:, 0])
+    try:
+        elements = results_forces(results)
+    except SpacetimeError:
+        elements = []
+    for element in elements:
+        if type(element).__name__ == "SmoothContacts":
+            try:
+                overlay["spheres"] += sphere_frames(model, element.contacts, played.configurations)
+            except (ModelError, ProblemError, KeyError):
+                continue
+    return overlay
+
+
+def _draw_overlay(root, overlay: dict) -> None:
+    """The muscles' segments (a cylinder per segment and colour level, shown one at a time) and the
+    contact spheres (see-through), at their first frame."""
+    import meshcat.geometry as mg
+
+    from spacetime.views.muscles import LEVELS, level_colors
+
+    materials = [mg.MeshLambertMaterial(color=color) for color in level_colors()]
+    for name, segments in overlay["segments"].items():
+        for j in range(segments):
+            for k in range(LEVELS):
+                root["muscles"][name][f"{j:02d}"][str(k)]["segment"].set_object(
+                    mg.Cylinder(1.0, MUSCLE_RADIUS), materials[k])
+    sphere = mg.MeshLambertMaterial(color=SPHERE_COLOR, opacity=0.5, transparent=True)
+    for name, radius, centres in overlay["spheres"]:
+        root["spheres"][name].set_object(mg.Sphere(radius), sphere)
+        root["spheres"][name].set_transform(_translation(centres[0]))
+    set_overlay(root, overlay, 0, relative=True)
+
+
+def set_overlay(frame, overlay: dict, i: int, relative: bool = False) -> None:
+    """Frame i of the muscles and spheres: each segment between consecutive active points, in the
+    colour of the muscle's activation, the others hidden (scaled to 1e-6); each sphere at its centre.
+    `relative`: `frame` is the scene's root node (drawing the first frame), not an animation frame."""
+    from spacetime.views.muscles import LEVELS, level
+
+    def node(path: str):
+        return frame[path] if not relative else _child(frame, path)
+
+    def scale(target, value) -> None:  # a live node takes (property, value), an animation frame's a type too
+        if relative:
+            target.set_property("scale", value)
+        else:
+            target.set_property("scale", "vector3", value)
+
+    for name, frames in overlay["muscles"].items():
+        points = frames[i]
+        shown = level(overlay["activation"][name][i])
+        for j in range(overlay["segments"][name]):
+            for k in range(LEVELS):
+                path = f"muscles/{name}/{j:02d}/{k}"
+                target = node(path if relative else f"{ROOT}/{path}")
+                if j < len(points) - 1 and k == shown:
+                    start, end = points[j], points[j + 1]
+                    length = max(float(np.linalg.norm(end - start)), 1e-9)
+                    matrix = _translation((start + end) / 2)
+                    matrix[:3, :3] = _disc_rotation((end - start) / length)
+                    target.set_transform(matrix)
+                    scale(target["segment"], [1.0, length, 1.0])
+                else:
+                    scale(target["segment"], [1e-6, 1e-6, 1e-6])
+    for name, _, centres in overlay["spheres"]:
+        path = f"spheres/{name}"
+        node(path if relative else f"{ROOT}/{path}").set_transform(_translation(centres[i]))
+
+
+def _child(root, path: str):
+    node = root
+    for part in path.split("/"):
+        node = node[part]
+    return node
 
 
 def visual_shapes(element) -> list[tuple[object, np.ndarray]]:
