@@ -217,6 +217,11 @@ def write_report(results, model=None, *, steps: int | None = None, grf=None) -> 
     from spacetime.io.models import results_model
     from spacetime.model.model import Model
 
+    if grf is not None and "ground_reaction_forces" not in plotting.plots_for(results):
+        from spacetime.errors import ResultsError
+
+        raise ResultsError(f"{results.folder}: --grf {grf}: these results have no smooth contacts (a "
+                           "smooth_contacts force element) whose foot forces a reference could be drawn against")
     if model is None:
         try:
             model = results_model(results)
