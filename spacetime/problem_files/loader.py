@@ -10,7 +10,8 @@ naming the file, the line where the key is written, the key path and what would 
 modules come from the registry or from installed packages' `spacetime.problem.modules` entry points; a
 module named "package.module:Class" is imported only when its module is allowed explicitly
 (`load_problem(..., allow_modules=["package.module"])`, `spacetime solve FILE --allow-module
-package.module`). Module, transcription and contact parameters are checked against their declared
+package.module`), a [[forces]] type likewise (`spacetime.forces` entry points). Module,
+transcription, contact and force-element parameters are checked against their declared
 types (`spacetime.problem.modules.check_value`); TOML integers are 64-bit, and tables and arrays nest at
 most MAX_DEPTH levels.
 
@@ -73,6 +74,16 @@ is accepted as an alias. Problem names are file names and stay kebab-case (`down
     friction = "pyramid"                      # optional: "pyramid" (linearised) or "cone" (exact)
     # point = [0.2, 0.1, 0.0]                 # optional: where (m); default its first-node position
 
+    [[forces]]                                # optional: force elements (spacetime.problem.forces), by
+    type = "muscles"                          # type (spacetime.problem.forces.registry.FORCES):
+    name = "muscles"                          #   optional, unique; default: the type
+    ignore_tendon_compliance = true           #   and the element's parameters, typed (SI)
+    # type = "smooth_contacts"                # the [model] osim file's SmoothSphereHalfSpaceForces
+    # file = "models/opensim/2D_gait.osim"    #   (or those of another .osim file)
+    # type = "first_order_torque"             # a motor with activation dynamics: joint, peak (N m),
+    # joint = "knee_angle_r"                  #   time_constant (s), lower, upper
+    # type = "joint_spring"                   # a spring-damper: joint, stiffness, rest, damping
+
     [solver]                                  # optional
     name = "ipopt"                            # or "witkin_kass", "sqpmethod", "fatrop" (spacetime.solvers.dispatch.SOLVERS)
     multistart = true                         # spacetime.solvers.solve_multistart; default false
@@ -93,7 +104,8 @@ appears once in the file, `module[joint].key` when its entries differ by joint, 
 `module[i].key` (i counting that module's entries from 0), and `ipopt.OPTION`. A name ending in
 `_deg` (or `_deg_per_s`) takes degrees for the angle of the same name without the suffix.
 
-A file with `[[phases]]` tables is a multiphase motion: see `spacetime.problem_files.multiphase`.
+A file with `[[phases]]` tables is a multiphase motion: see `spacetime.problem_files.multiphase`;
+its shared [[forces]] go to every phase, a phase's own [[phases.forces]] to that phase.
 
 The data folder holds `problems/` and `models/`: the project folder in a source checkout, the
 installed package after `pip install` (the same files, copied into the wheel).

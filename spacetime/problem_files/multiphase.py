@@ -35,7 +35,7 @@ table with its own name, transition and, optionally, its own sections:
     model = { urdf = "models/leg_length_discrepancy_right_stance.urdf" }
 
 Rules. A section a phase gives (model, walker, transcription, guess) replaces the shared one for
-that phase, whole; constraints, objectives and contacts are added to the shared ones. Each phase
+that phase, whole; constraints, objectives, contacts and [[forces]] are added to the shared ones. Each phase
 needs a model, a transcription, a guess and an objective, its own or shared. A phase's transition
 maps its end onto the next phase's start (the next [[phases]] table; from the last one onto the
 first when `periodic`): "heel_strike" lands on the next phase's model, so a walker with unequal
