@@ -21,7 +21,8 @@ PLOTS_FOLDER = "plots"
 # spacetime.views.plots.PLOTS, named here since io does not import views (tests/test_results.py
 # keeps the two equal)
 PLOT_NAMES = ("joint_angles", "angular_velocities", "torques", "phase_portrait", "floquet_multipliers",
-              "base_motion", "contact_forces", "element_states")
+              "base_motion", "contact_forces", "element_states", "muscle_activations", "muscle_forces",
+              "ground_reaction_forces")
 
 
 def foreign_files(folder: str | pathlib.Path) -> list[str]:
