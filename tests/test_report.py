@@ -26,7 +26,9 @@ def passive(tmp_path_factory):
 def test_simulate_writes_the_report_its_plots_and_the_motion_file(passive):
     folder = passive.folder
     names = plots_for(passive)  # a walker on its stance foot: no floating base, contact forces or force elements
-    assert names == [name for name in PLOTS if name not in ("base_motion", "contact_forces", "element_states")]
+    assert names == [name for name in PLOTS if name not in ("base_motion", "contact_forces", "element_states",
+                                                            "muscle_activations", "muscle_forces",
+                                                            "ground_reaction_forces")]
     assert not (folder / "plots" / "contact_forces.png").exists()
     for name in names:
         with Image.open(folder / "plots" / f"{name}.png") as image:

@@ -291,7 +291,10 @@ def test_cone_meshes_open_at_mu():
 
 def test_the_friction_coefficients_come_from_the_problem_file_or_the_caller(squat):
     assert scene.contact_friction(squat) == {f: (0.8, "pyramid") for f in ("FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT")}
-    without = Results(squat.folder, {**squat.metadata, "problem_file": None}, squat.trajectory)
+    # result.json's own record of the problem's contacts (written since it recorded them) says the same
+    assert scene.contact_friction(Results(squat.folder, {**squat.metadata, "problem_file": None},
+                                          squat.trajectory)) == scene.contact_friction(squat)
+    without = Results(squat.folder, {**squat.metadata, "problem_file": None, "contacts": None}, squat.trajectory)
     assert scene.contact_friction(without) == {}
     played = view.animation_page(without, friction={"FL_FOOT": (0.5, "cone")})[1]
     assert played.friction == {"FL_FOOT": {"mu": 0.5, "model": "cone"}}

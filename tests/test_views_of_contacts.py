@@ -27,6 +27,7 @@ from spacetime.cli import main
 from conftest import import_example
 from spacetime.views.report import summary_rows
 
+MUSCLE_PLOTS = ("muscle_activations", "muscle_forces", "ground_reaction_forces")  # force elements' pages
 JUMPER = pathlib.Path(__file__).resolve().parent.parent / "models" / "jumper.urdf"
 
 
@@ -162,9 +163,9 @@ def test_a_multiphase_folder_records_the_forces_of_the_held_phases_only(take_off
         np.testing.assert_allclose(force[:stance.nodes], stance.forces[frame], atol=1e-12)
         assert np.isnan(force[stance.nodes:]).all()
     # planar-xz base and contacts, no walker, no force elements: every plot but the Floquet
-    # multipliers (no limit cycle) and the element states (none)
+    # multipliers (no limit cycle) and the element states, muscles and smooth-contact forces (none)
     assert plots.plots_for(results) == [name for name in plots.PLOTS
-                                        if name not in ("floquet_multipliers", "element_states")]
+                                        if name not in ("floquet_multipliers", "element_states", *MUSCLE_PLOTS)]
     figure = plots.contact_forces(results)
     boundaries = [line.get_xdata()[0] for line in figure.axes[0].get_lines() if line.get_linestyle() == ":"]
     assert boundaries == [pytest.approx(stance.period)]
