@@ -157,6 +157,13 @@ def test_the_tracked_grf_file_is_found_from_the_goal(gait, tmp_path):
                                     results.trajectory)
     assert plots.grf_reference_file(tracked) == st.model.models_folder() / "opensim" / "referenceGRF.xml"
     assert plots.grf_reference_file(results) is None
+    # a problem solved from Python: result.json's own `modules` record, each goal with its parameters
+    assert [m["module"] for m in results.metadata["modules"]["objectives"]] == ["control_squared"]
+    goal = {"module": "contact_force_tracking", "parameters": {"file": str(OPENSIM / "referenceGRF.xml"),
+                                                              "groups": {"Right_GRF": ["contactHeel_r"]}}}
+    recorded = st.io.results.Results(results.folder, {**results.metadata, "modules": {
+        "constraints": [], "objectives": [goal]}}, results.trajectory)
+    assert plots.grf_reference_file(recorded) == OPENSIM / "referenceGRF.xml"
 
 
 def test_the_report_plots_muscles_and_foot_forces(gait):

@@ -5,7 +5,8 @@ result.json's `forces` lists the problem's force elements (`Problem.forces`), ea
 "muscles", "smooth_contacts", ...; "module:Class" for another class), `parameters` its dataclass
 fields (SI), a smooth-contact element's spheres, half-spaces and force-law parameters in full (so
 no .osim file is needed to rebuild it). `contacts` lists the problem's held frames, each {frame,
-mu, friction, point}: what the views draw friction cones from.
+mu, friction, point}: what the views draw friction cones from. `modules` lists the constraints and
+objectives, {module, parameters} each (`modules_record`).
 
 `results_forces(results)` rebuilds the elements (a class outside spacetime only when its module is
 already imported: a results folder never makes Python import a module it names), and
@@ -59,6 +60,37 @@ def forces_record(problem) -> list[dict[str, Any]]:
     """result.json's `forces` of a problem (empty without force elements)."""
     model = getattr(problem, "model", None)
     return [force_record(element, model) for element in getattr(problem, "forces", None) or ()]
+
+
+def _json_value(value: Any) -> Any:
+    """`_plain(value)`, with anything JSON cannot hold (a callable, an array of objects) as its repr."""
+    value = _plain(value)
+    if isinstance(value, list):
+        return [_json_value(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _json_value(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _json_value(value.tolist())
+    if value is None or isinstance(value, (str, bool, int, float)):
+        return value
+    return repr(value)
+
+
+def modules_record(problem) -> dict[str, list[dict[str, Any]]] | None:
+    """result.json's `modules`: the problem's constraints and objectives, each {module (its
+    registered name), parameters (its dataclass fields)}; what reports read of a problem solved
+    from Python (a contact_force_tracking goal's reference file, say). None without a problem."""
+    if problem is None:
+        return None
+    out = {}
+    for kind in ("constraints", "objectives"):
+        records = []
+        for module in getattr(problem, kind, None) or ():
+            parameters = ({f.name: _json_value(getattr(module, f.name)) for f in dataclasses.fields(module) if f.init}
+                          if dataclasses.is_dataclass(module) else {})
+            records.append({"module": getattr(module, "name", type(module).__name__), "parameters": parameters})
+        out[kind] = records
+    return out
 
 
 def contacts_record(problem) -> list[dict[str, Any]]:

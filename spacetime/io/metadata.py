@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from spacetime.errors import ResultsError
-from spacetime.io.forces import contacts_record, forces_record
+from spacetime.io.forces import contacts_record, forces_record, modules_record
 from spacetime.io.models import model_record, system_record
 from spacetime.io.results import FORMAT, FORMAT_VERSION, Trajectory, units_of
 from spacetime.problem.contacts import contact_axes
@@ -122,7 +122,7 @@ def solution_results(solution, system=None, *, problem_file: dict[str, Any] | No
         "contact_forces": {frame: {"axes": force_axes(model, frame, f.shape[1]), "N": f}
                            for frame, f in getattr(solution, "forces", {}).items()},
         # The problem's force elements ({type, name, parameters}) and held frames ({frame, mu, friction, point})
-        "forces": forces_record(problem), "contacts": contacts_record(problem),
+        "forces": forces_record(problem), "contacts": contacts_record(problem), "modules": modules_record(problem),
         "problem_file": problem_file, "command": command, "versions": versions(),
         "model": model_record(model, system=system), "system": system_record(system),
         # How the model's functions were differentiated (Model.derivatives): the choice and the path taken

@@ -96,6 +96,9 @@ METADATA_TYPES: dict[str, _Type] = {
                                       parameters=_optional(_DICT)), "a list of force elements")),
     "contacts": _optional(_list(_record("an object {frame, mu, friction}", ("frame",), frame=_STR, mu=_NUMBER,
                                         friction=_optional(_STR)), "a list of contacts")),
+    "modules": _optional(_record("an object {constraints, objectives}",
+                                 constraints=_list(_DICT, "a list of objects"),
+                                 objectives=_list(_DICT, "a list of objects"))),
     "phases": _optional(_list(_record(
         "an object", ("name", "rows"), name=_STR, rows=_Type("[first, end] row indices", lambda v: isinstance(v, list) and len(v) == 2
                                            and all(isinstance(i, int) and not isinstance(i, bool) for i in v)),
