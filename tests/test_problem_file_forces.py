@@ -242,3 +242,21 @@ def test_the_muscle_arm_solves_from_the_command_line(tmp_path):
     assert record == [{"type": "muscles", "name": "muscles", "parameters": {"ignore_tendon_compliance": True},
                        "states": ["flexor/activation", "extensor/activation"],
                        "controls": ["flexor/excitation", "extensor/excitation"]}]
+
+
+def test_force_parameters_are_parameters_of_sweeps(tmp_path):
+    """A force element's numbers are problem parameters named `<name>.<key>` (its name, default its
+    type), defaults included; `parameters=` replaces them in the element (SI, a _deg form in
+    degrees converted once: 10 deg = 0.17453292519943295 rad)."""
+    from spacetime.problem_files.loader import problem_parameters
+
+    path = write(tmp_path, arm_text('[[forces]]\ntype = "muscles"\n\n[[forces]]\ntype = "joint_spring"\n'
+                                    'joint = "elbow_flexion"\nstiffness = 2.0\n'))
+    found = problem_parameters(path)
+    assert {key: found[key] for key in found if key.startswith("joint_spring.")} == {
+        "joint_spring.stiffness": 2.0, "joint_spring.rest": 0.0, "joint_spring.damping": 0.0}
+    loaded = st.load_problem(path, parameters={"joint_spring.stiffness": 5.0, "joint_spring.rest_deg": 10.0})
+    assert loaded.problem.forces[1] == JointSpring("joint_spring", joint="elbow_flexion", stiffness=5.0,
+                                                   rest=np.radians(10.0))
+    with pytest.raises(ProblemError, match="no parameter 'joint_spring.strength'"):
+        st.load_problem(path, parameters={"joint_spring.strength": 1.0})

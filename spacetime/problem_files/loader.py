@@ -101,7 +101,9 @@ parameters={...})` (and `spacetime sweep --param NAME=...`) may replace, by dott
 `walker.slope` (alias `slope`), `transcription.nodes` (alias `nodes`), the guess's numbers
 (`guess.amplitude`, ...), any numeric parameter of a module, named `module.key` when the module
 appears once in the file, `module[joint].key` when its entries differ by joint, else
-`module[i].key` (i counting that module's entries from 0), and `ipopt.OPTION`. A name ending in
+`module[i].key` (i counting that module's entries from 0), a force element's numbers as
+`name.key` (its [[forces]] name, default its type: `motor.peak`, `joint_spring.stiffness`), and
+`ipopt.OPTION`. A name ending in
 `_deg` (or `_deg_per_s`) takes degrees for the angle of the same name without the suffix.
 
 A file with `[[phases]]` tables is a multiphase motion: see `spacetime.problem_files.multiphase`;
@@ -236,6 +238,25 @@ def _parameter_table(path: pathlib.Path, data: dict, allow_modules: Collection[s
     guess = data.get("guess")
     if isinstance(guess, dict):
         section_entries("guess", {k: v for k, v in guess.items() if k != "name"})
+    forces = data.get("forces", [])
+    if isinstance(forces, list):  # force elements' numbers: "<name>.<key>" (the element's name, default its type)
+        from spacetime.problem.forces.registry import FORCES, NO_DEFAULT, table_parameters
+
+        for index, spec in enumerate(forces):
+            if not isinstance(spec, dict) or not isinstance(spec.get("type"), str):
+                continue
+            given = spec["type"]
+            label = spec.get("name") if isinstance(spec.get("name"), str) else (
+                given.rpartition(":")[2] if ":" in given else given.replace("-", "_"))
+            try:
+                accepted = table_parameters(FORCES.resolve(given, allow_modules))
+            except ProblemError:
+                accepted = {}
+            values = {k: d for k, (_, d) in accepted.items() if d is not NO_DEFAULT}
+            values.update({k: v for k, v in spec.items() if k not in ("type", "name")})
+            for entry, value in values.items():
+                if _numeric(value):
+                    table[f"{label}.{entry}"] = (f"forces[{index}].{entry}", value)
     for key in ("constraints", "objectives"):
         entries = data.get(key, [])
         if not isinstance(entries, list):
