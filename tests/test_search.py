@@ -208,6 +208,9 @@ def test_command_writes_the_tables_and_the_best_folder(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "[1/2] start 0" in printed and "[2/2] start 1" in printed and "distinct optima" in printed
     assert (out / "best" / "result.json").is_file() and len(rows(out / "starts.csv")) == 2
+    # the best folder records the problem's modules, as `spacetime solve` does (the report reads them)
+    modules = json.loads((out / "best" / "result.json").read_text())["modules"]
+    assert "torque_squared" in json.dumps(modules)
     record = json.loads((out / "search.json").read_text())
     assert record["seed"] == 3 and record["starts"] == 2 and record["parameters"] == {"nodes": NODES}
 

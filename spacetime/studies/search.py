@@ -429,7 +429,7 @@ def search_optima(problem: str | pathlib.Path, starts: int, out: str | pathlib.P
         ipopt = {**DEFAULT_IPOPT, **loaded.ipopt}
         ipopt.pop("print_level", None)
         metadata, trajectory = solution_results(solution, walker, problem_file=loaded.metadata, ipopt=ipopt,
-                                                command=command, stability=stability)
+                                                command=command, stability=stability, problem=loaded.problem)
         metadata["search"] = {"optimum": 0, "count": optima[0]["count"], "starts": optima[0]["starts"],
                               "certified": optima[0]["certified"]}
         check_output_folder(out / "best", False)

@@ -210,7 +210,7 @@ def run_item(item: dict[str, Any], previous: dict[str, Any] | None, settings: di
         ipopt.pop("print_level", None)
         metadata, trajectory = solution_results(solution, loaded.problem.walker, problem_file=loaded.metadata,
                                                 ipopt=ipopt, command=settings.get("command"),
-                                                stability=settings["stability"])
+                                                stability=settings["stability"], problem=loaded.problem)
     except SpacetimeError as exc:
         row = {"index": index, "chain": item["chain"], **parameters, "start": start, "status": "error",
                "success": False, "certified": False, "error": str(exc)}
