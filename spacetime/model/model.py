@@ -486,9 +486,17 @@ class Model:
         self.__dict__.update(state)
 
 
-def numeric_forward_dynamics(pinocchio_model: pin.Model, data, q, v, tau) -> np.ndarray:
-    """Pinocchio's numeric ABA, or M^-1 (tau - h) for a model with mimic joints (which ABA refuses)."""
-    if not any("Mimic" in joint.shortname() for joint in pinocchio_model.joints[1:]):
+def has_mimic_joints(pinocchio_model: pin.Model) -> bool:
+    """Whether the model has mimic joints, which Pinocchio's ABA refuses."""
+    return any("Mimic" in joint.shortname() for joint in pinocchio_model.joints[1:])
+
+
+def numeric_forward_dynamics(pinocchio_model: pin.Model, data, q, v, tau, *, mimic: bool | None = None) -> np.ndarray:
+    """Pinocchio's numeric ABA, or M^-1 (tau - h) for a model with mimic joints (which ABA refuses).
+
+    `mimic`: `has_mimic_joints(pinocchio_model)` when the caller knows it (an integrator calls this
+    thousands of times: the joints are then not scanned at every call); None: found here."""
+    if not (has_mimic_joints(pinocchio_model) if mimic is None else mimic):
         return pin.aba(pinocchio_model, data, q, v, tau)
     M = pin.crba(pinocchio_model, data, q)
     M = np.triu(M) + np.triu(M, 1).T

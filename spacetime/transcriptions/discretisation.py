@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from spacetime.errors import ProblemError
-from spacetime.model.model import numeric_forward_dynamics
+from spacetime.model.model import has_mimic_joints, numeric_forward_dynamics
 
 logger = logging.getLogger(__name__)
 
@@ -63,11 +63,15 @@ class DiscretisationError:
 
 def _lagrange(times: np.ndarray, values: np.ndarray):
     """t -> the polynomial through (times[j], values[j]) (values: (len(times), size))."""
+    # Each basis polynomial's other nodes and denominators, found once for the integrator's many calls
+    others = [np.delete(times, j) for j in range(len(times))]
+    denominators = [tj - rest for tj, rest in zip(times, others)]
+    basis = list(zip(values, others, denominators))
+
     def at(t: float) -> np.ndarray:
         total = np.zeros(values.shape[1])
-        for j, tj in enumerate(times):
-            others = np.delete(times, j)
-            total += values[j] * np.prod((t - others) / (tj - others))
+        for value, rest, denominator in basis:
+            total += value * np.prod((t - rest) / denominator)
         return total
     return at
 
@@ -86,6 +90,7 @@ def _interval_runs(problem, solution, rtol: float, atol: float, accumulate: bool
         raise ProblemError(f"{problem.name}: the discretisation error does not yet include contact forces")
     pinocchio_model = model.pinocchio
     data = pinocchio_model.createData()
+    mimic = has_mimic_joints(pinocchio_model)  # once, not at each of the integrator's calls
     n, nv = len(solution.t), model.nv
     tau = np.zeros((n, nv))
     tau[:, [model.velocity_index(joint) for joint in solution.actuated]] = solution.tau
@@ -102,9 +107,9 @@ def _interval_runs(problem, solution, rtol: float, atol: float, accumulate: bool
         def rate(t, y, torque=torque, control=control):
             q, v, x = y[:nv], y[nv:2 * nv], y[2 * nv:]
             if forces is None:
-                return np.concatenate([v, numeric_forward_dynamics(pinocchio_model, data, q, v, torque(t))])
+                return np.concatenate([v, numeric_forward_dynamics(pinocchio_model, data, q, v, torque(t), mimic=mimic)])
             xdot, element_tau = (np.array(value).ravel() for value in forces.dynamics(q, v, x, control(t)))
-            acceleration = numeric_forward_dynamics(pinocchio_model, data, q, v, torque(t) + element_tau)
+            acceleration = numeric_forward_dynamics(pinocchio_model, data, q, v, torque(t) + element_tau, mimic=mimic)
             return np.concatenate([v, acceleration, xdot])
 
         y0 = y if accumulate else np.concatenate([solution.q[nodes[0]], solution.v[nodes[0]], states[nodes[0]]])

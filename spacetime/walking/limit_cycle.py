@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike
 
 from spacetime.errors import ProblemError, SolverError, SpacetimeError
 from spacetime.walking.simulate import (ATOL, MAX_STEP_TIME, RTOL, SAMPLES_PER_STEP, Step, TorqueLaw, check_settings,
-                       check_state, StanceDynamics, step_from)
+                       check_state, StanceDynamics, state_after_step, step_from)
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only: Walker's result hooks import this module, so no import back
@@ -99,8 +99,9 @@ class _StepToStepMap:
     def step(self, x: np.ndarray) -> Step:
         return step_from(self.dynamics, x[: self.n], x[self.n:], *self.settings)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.step(x).state_after_strike
+    def __call__(self, x: np.ndarray) -> np.ndarray:  # the step's end only: Newton and the Jacobian need no samples
+        max_step_time, _, _, rtol, atol = self.settings
+        return state_after_step(self.dynamics, x[: self.n], x[self.n:], max_step_time, rtol, atol)
 
     def jacobian(self, x: np.ndarray, h: float) -> np.ndarray:
         return _central_differences(self, x, h)
@@ -124,7 +125,9 @@ class _StrideMap:
         return taken
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.steps(x)[-1].state_after_strike
+        for step_map in self.maps:
+            x = step_map(x)
+        return x
 
     def jacobian(self, x: np.ndarray, h: float) -> np.ndarray:
         return _central_differences(self, x, h)

@@ -35,7 +35,7 @@ from spacetime._seed import (SEED_STANCE_DEG, SEED_STANCE_RATE_DEG_PER_S, SEED_S
                     SEED_SWING_RATE_DEG_PER_S)
 from spacetime.errors import ModelError, ProblemError, SolverError
 from spacetime.limits import MAX_ANGLE, MAX_RATE, MAX_SIMULATION_STEPS, check_bound, check_memory
-from spacetime.model.model import numeric_forward_dynamics
+from spacetime.model.model import has_mimic_joints, numeric_forward_dynamics
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only: Walker's result hooks import this module, so no import back
@@ -147,6 +147,7 @@ class StanceDynamics:
         self.swing_foot_id = walker.model.frame_id(walker.swing_foot)
         self.torque = torque
         self.zero_torque = np.zeros(self.n)
+        self.mimic = has_mimic_joints(self.model)  # once, not at each of the integrator's calls
 
     def tau(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self.torque is None:
@@ -159,7 +160,7 @@ class StanceDynamics:
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         q, v = y[: self.n], y[self.n:]
-        a = numeric_forward_dynamics(self.model, self.data, q, v, self.tau(t, q, v))
+        a = numeric_forward_dynamics(self.model, self.data, q, v, self.tau(t, q, v), mimic=self.mimic)
         return np.concatenate([v, a])
 
     def swing_foot(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -237,8 +238,12 @@ def _degrees(values: np.ndarray) -> str:
 
 
 def _integrate_step(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float,
-                    rtol: float, atol: float):
-    """Integrate from (q, v) to the next heel strike; returns (segments, strike time, pre-impact y)."""
+                    rtol: float, atol: float, dense: bool = True):
+    """Integrate from (q, v) to the next heel strike; returns (segments, strike time, pre-impact y).
+
+    Without `dense` the segments carry no dense output (None): the same integration, steps and
+    located events (the integrator interpolates the step where an event fires either way),
+    without an interpolant kept for every step, for a caller that needs the strike only."""
     from scipy.integrate import solve_ivp  # SciPy imported where used: `import spacetime` stays fast
 
     n = dynamics.n
@@ -264,7 +269,7 @@ def _integrate_step(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_
         else:
             events += [_event(dynamics.swing_foot_x, +1, t, y, f)]  # the legs split
         solution = solve_ivp(dynamics.rhs, (t, max_step_time), y, method="DOP853", rtol=rtol, atol=atol,
-                             events=events, dense_output=True)
+                             events=events, dense_output=dense)
         if solution.status == -1:
             raise _StepFailed(Status.INTEGRATION_FAILED, f"the integrator failed at t = "
                               f"{solution.t[-1]:.6g} s into the step: {solution.message}")
@@ -305,11 +310,10 @@ def simulate_step(walker: Walker, q: ArrayLike, v: ArrayLike, torque: TorqueLaw 
     return step_from(StanceDynamics(walker, torque), q, v, max_step_time, int(samples), start_time, rtol, atol)
 
 
-def step_from(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float, samples: int,
-              start_time: float, rtol: float, atol: float) -> Step:
-    """One step of checked (q, v) under prepared dynamics (`simulate_step` checks and prepares them)."""
+def _strike(dynamics: StanceDynamics, y_strike: np.ndarray, period: float) -> tuple[np.ndarray, ...]:
+    """(q, v before, q, v after) the heel strike at the pre-impact state `y_strike`; _StepFailed
+    when the trailing foot does not lift off."""
     n = dynamics.n
-    segments, period, y_strike = _integrate_step(dynamics, q, v, max_step_time, rtol, atol)
     q_before, v_before = y_strike[:n].copy(), y_strike[n:].copy()
     walker = dynamics.walker
     lift_off = float(np.array(walker.trailing_foot_velocity(q_before, v_before)).ravel()[1])
@@ -319,6 +323,24 @@ def step_from(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_t
                           f"slope, not away from it, so the walker would enter double support "
                           f"(q = {_degrees(q_before)} deg)")
     q_after, v_after = (np.array(value).ravel() for value in walker.heel_strike(q_before, v_before))
+    return q_before, v_before, q_after, v_after
+
+
+def state_after_step(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float,
+                     rtol: float, atol: float) -> np.ndarray:
+    """The state (q, v) just after the next heel strike from checked (q, v): `step_from`'s
+    `state_after_strike`, to the last bit, without sampling the step (the step-to-step map)."""
+    _, period, y_strike = _integrate_step(dynamics, q, v, max_step_time, rtol, atol, dense=False)
+    _, _, q_after, v_after = _strike(dynamics, y_strike, period)
+    return np.concatenate([q_after, v_after])
+
+
+def step_from(dynamics: StanceDynamics, q: np.ndarray, v: np.ndarray, max_step_time: float, samples: int,
+              start_time: float, rtol: float, atol: float) -> Step:
+    """One step of checked (q, v) under prepared dynamics (`simulate_step` checks and prepares them)."""
+    n = dynamics.n
+    segments, period, y_strike = _integrate_step(dynamics, q, v, max_step_time, rtol, atol)
+    q_before, v_before, q_after, v_after = _strike(dynamics, y_strike, period)
     step_length = float(dynamics.swing_foot(q_before)[0][0])
 
     grid = np.linspace(0.0, period, samples)
