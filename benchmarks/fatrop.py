@@ -20,6 +20,10 @@ compiling, which are cached), each the minimum over `repeats` rounds (each round
 method once in turn); the build of each method's solver (layout, derivatives, and the first time,
 compiling) is reported apart, from its first round. The optimum (objective, and the largest angle difference from IPOPT's) says whether the
 methods agree. No timing is asserted anywhere.
+
+Where they do not (at 400 nodes, from that start, IPOPT and FATROP end in different minima), the
+same measurement is made again from a start both return to (`same_optimum` in the JSON): the
+passive gait, the certified multistart's answer at that node count, perturbed by 3% the same way.
 """
 
 from __future__ import annotations
@@ -33,28 +37,41 @@ from spacetime.problem_files.loader import load_problem
 from spacetime.solvers import solve
 
 NODES = (100, 200, 400, 800)
+SAME_OPTIMUM_NODES = (400,)
 METHODS = {"ipopt": ("ipopt", None), "ipopt compiled": ("ipopt", True),
            "fatrop": ("fatrop", False), "fatrop compiled": ("fatrop", True)}
 DEGREE = math.pi / 180
 
 
-def _start(nodes: int):
-    problem, guess, ipopt, _ = load_problem("downhill-walk", nodes=nodes, transcription="trapezoidal",
-                                            guess_amplitude=1 * DEGREE, guess_rate=3 * DEGREE)
-    reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
+# Where the timed solves start: IPOPT's one solve from +-1 deg (a local minimum), or the passive
+# gait (the certified multistart's answer, objective 0), each perturbed by 3%. From the first,
+# FATROP and IPOPT may end in different minima (at 400 nodes they do); from the second both
+# return to the passive gait, so their times compare the same solve.
+STARTS = {"reference": "IPOPT's optimum from +-1 deg perturbed by 3%",
+          "passive": "the passive gait (the certified multistart from +-1 deg) perturbed by 3%"}
+
+
+def _start(nodes: int, start: str = "reference"):
+    loaded = load_problem("downhill-walk", nodes=nodes, transcription="trapezoidal",
+                          guess_amplitude=1 * DEGREE, guess_rate=3 * DEGREE)
+    problem, guess, ipopt, _ = loaded
+    if start == "passive":
+        reference = loaded.solve(progress=False)
+    else:
+        reference = solve(problem, guess, ipopt, progress=False, check_discretisation=False)
     noise = np.random.default_rng(0).standard_normal(reference.x.size)
     return problem, guess, ipopt, reference, reference.x * (1 + 0.03 * noise) + 0.03 * noise
 
 
-def run(nodes=NODES, repeats: int = 2) -> dict:
+def run(nodes=NODES, repeats: int = 2, start: str = "reference") -> dict:
     rows = []
     for n in nodes:
-        problem, guess, ipopt, reference, start = _start(n)
+        problem, guess, ipopt, reference, start_x = _start(n, start)
         found = {name: {"solve_s": math.inf} for name in METHODS}
         for round_ in range(repeats):
             for name, (solver, compiled) in METHODS.items():
                 started, cpu = time.perf_counter(), time.process_time()
-                solution = solve(problem, guess, ipopt if solver == "ipopt" else None, progress=False, x0=start,
+                solution = solve(problem, guess, ipopt if solver == "ipopt" else None, progress=False, x0=start_x,
                                  solver=solver, compiled=compiled, check_discretisation=False)
                 whole, cpu = time.perf_counter() - started, time.process_time() - cpu
                 entry = found[name]
@@ -70,8 +87,7 @@ def run(nodes=NODES, repeats: int = 2) -> dict:
             entry["time_ratio_to_ipopt"] = entry["solve_s"] / baseline
             entry["cpu_ratio_to_ipopt"] = entry["cpu_s"] / baseline_cpu
         rows.append({"nodes": n, "reference_objective": reference.objective, "methods": found})
-    return {"problem": "downhill-walk (trapezoidal), start: IPOPT's optimum from +-1 deg perturbed by 3%",
-            "repeats": repeats, "rows": rows}
+    return {"problem": f"downhill-walk (trapezoidal), start: {STARTS[start]}", "repeats": repeats, "rows": rows}
 
 
 def flat(result: dict) -> list[dict]:
@@ -110,3 +126,9 @@ if __name__ == "__main__":
         measured = part if measured is None else {**measured, "rows": measured["rows"] + part["rows"]}
         output.write_text(json.dumps({"conditions": conditions(), **measured, "table": flat(measured)}, indent=1))
         print(table(part), flush=True)
+    # The same optimum from both: the node count where the methods parted, from the passive gait
+    same = run(nodes=SAME_OPTIMUM_NODES, start="passive")
+    measured = {**measured, "same_optimum": {"problem": same["problem"], "rows": same["rows"],
+                                             "table": flat(same)}}
+    output.write_text(json.dumps({"conditions": conditions(), **measured, "table": flat(measured)}, indent=1))
+    print(table(same), flush=True)

@@ -6,10 +6,13 @@ a Python loop over the nodes, SX symbols, `nlpsol` with IPOPT; the same NLP as t
 (benchmarks/downhill_walk.py checks that both reach the same objective). It imports casadi and
 numpy only, so that run as a script it is the whole process a user without spacetime would run:
 
-    python benchmarks/hand_written_walker.py NODES AMPLITUDE_DEG RATE_DEG_PER_S
+    python benchmarks/hand_written_walker.py NODES AMPLITUDE_DEG RATE_DEG_PER_S [careful]
 
 solves once from the linear guess (leg angles from -A to +A at the given rate) and prints one
-JSON line: build and solve times, iterations, objective, success.
+JSON line: build and solve times, iterations, objective, success. With `careful`, the settings
+of spacetime's first multistart start instead of IPOPT's defaults: the guess's duration times
+CAREFUL_STRETCH and the monotone barrier from mu = 100 (CAREFUL_BARRIER), which from both of the
+seed's guesses reach the passive gait where the defaults end in a local minimum.
 """
 
 from __future__ import annotations
@@ -28,7 +31,10 @@ L = A + B
 MIN_TIME_STEP = 1e-5
 # spacetime.solvers.ipopt.DEFAULT_IPOPT, written out (benchmarks/multistart.py checks that they agree)
 IPOPT = {"tol": 1e-10, "constr_viol_tol": 1e-10, "max_iter": 1000, "hessian_approximation": "exact",
-         "mu_strategy": "adaptive", "sb": "yes", "print_level": 0}
+         "mu_strategy": "adaptive", "sb": "yes", "option_file_name": "", "print_level": 0}
+# spacetime.solvers.multistart's first start, written out (benchmarks/multistart.py checks them)
+CAREFUL_BARRIER = {"mu_strategy": "monotone", "mu_init": 100.0}
+CAREFUL_STRETCH = 0.8
 
 
 def closed_form():
@@ -67,9 +73,9 @@ def closed_form():
     return inverse_dynamics, swing_foot, foot_rate, heel_strike
 
 
-def build(n: int, amplitude: float, rate: float, ipopt: dict | None = None):
+def build(n: int, amplitude: float, rate: float, ipopt: dict | None = None, stretch: float = 1.0):
     """The NLP of problems/downhill-walk.toml by hand, from the linear guess of `amplitude` (rad)
-    and `rate` (rad/s); returns (solver, arguments)."""
+    and `rate` (rad/s), its duration times `stretch`; returns (solver, arguments)."""
     rnea, swing_foot, foot_rate, heel_strike = closed_form()
     duration = casadi.SX.sym("duration")
     q, v, a = casadi.SX.sym("q", 2, n), casadi.SX.sym("v", 2, n), casadi.SX.sym("a", 2, n)
@@ -105,7 +111,7 @@ def build(n: int, amplitude: float, rate: float, ipopt: dict | None = None):
     solver = casadi.nlpsol("baseline", "ipopt", {"x": x, "f": f, "g": casadi.vertcat(*g)},
                            {"ipopt": options, "print_time": False, "error_on_fail": False})
     guess_q = np.vstack([np.linspace(-amplitude, amplitude, n), np.linspace(2 * amplitude, -2 * amplitude, n)])
-    guess_dt = 2 * amplitude / rate / (n - 1)
+    guess_dt = stretch * 2 * amplitude / rate / (n - 1)
     guess_v = np.gradient(guess_q, guess_dt, axis=1)
     guess_a = np.gradient(guess_v, guess_dt, axis=1)
     x0 = np.concatenate([[guess_dt * (n - 1)], guess_q.ravel("F"), guess_v.ravel("F"), guess_a.ravel("F")])
@@ -114,9 +120,10 @@ def build(n: int, amplitude: float, rate: float, ipopt: dict | None = None):
     return solver, arguments
 
 
-def solve_once(n: int, amplitude: float, rate: float) -> dict:
+def solve_once(n: int, amplitude: float, rate: float, careful: bool = False) -> dict:
     start = time.perf_counter()
-    solver, arguments = build(n, amplitude, rate)
+    solver, arguments = (build(n, amplitude, rate, {**IPOPT, **CAREFUL_BARRIER}, CAREFUL_STRETCH) if careful
+                         else build(n, amplitude, rate))
     built = time.perf_counter()
     result = solver(**arguments)
     solved = time.perf_counter()
@@ -126,4 +133,5 @@ def solve_once(n: int, amplitude: float, rate: float) -> dict:
 
 if __name__ == "__main__":
     nodes, amplitude_deg, rate_deg = int(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3])
-    print(json.dumps(solve_once(nodes, math.radians(amplitude_deg), math.radians(rate_deg))))
+    careful = sys.argv[4:] == ["careful"]
+    print(json.dumps(solve_once(nodes, math.radians(amplitude_deg), math.radians(rate_deg), careful)))

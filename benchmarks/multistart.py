@@ -7,7 +7,13 @@
    each of the seed's guesses (+-1 deg at 3 deg/s, +-30 deg at 90 deg/s). Target: at most 1.0.
    The baseline solves once with IPOPT's default (adaptive) barrier, which from these guesses
    ends in a local minimum at 100 nodes (its objective is reported); spacetime's answer is the
-   certified passive gait.
+   certified passive gait. The fair comparison is therefore also measured: the same hand-written
+   process with the settings of spacetime's first start (`careful`: the monotone barrier from
+   mu = 100, the guess's duration times 0.8), one solve that reaches the passive gait; the
+   ratios to it are `process_over_fair` and `cpu_over_fair`.
+   The processes run with Python's bytecode cache written and used (PYTHONDONTWRITEBYTECODE
+   unset, one unmeasured round first), as an installed package has it: without it every
+   process compiles spacetime's modules from source again.
 2. `solve_multistart` in this process with 2 worker processes against 1, certified (the first
    start that reaches the bound ends it) and with every start run (certify=False), from the
    +-30 deg guess; the answers are checked to be equal to the last bit.
@@ -43,6 +49,8 @@ _dispatch = importlib.import_module("spacetime.solvers.dispatch")
 _ipopt = importlib.import_module("spacetime.solvers.ipopt")
 FOLDER = pathlib.Path(__file__).resolve().parent
 NODES = 100  # problems/downhill-walk.toml
+BASELINE = "hand-written CasADi + IPOPT, one solve"
+FAIR = "hand-written, the first start's settings"
 GUESSES = {"+-1 deg": (1.0, 3.0), "+-30 deg": (30.0, 90.0)}
 
 
@@ -57,6 +65,7 @@ def _hand_written():
 def _environment() -> dict:
     """This process's environment, with spacetime importable from where this one was imported."""
     env = dict(os.environ, PYTHONSAFEPATH="1")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # an installed package has its bytecode: so does this one
     package_parent = str(pathlib.Path(st.__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join([package_parent] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
     return env
@@ -85,30 +94,34 @@ def processes(repeats: int) -> list[dict]:
                         str(rate)]
             solve = [sys.executable, "-P", "-m", "spacetime.cli", "solve", "downhill-walk", "--guess-amplitude-deg",
                      str(amplitude), "--guess-rate-deg-per-s", str(rate), "--quiet", "--overwrite"]
-            methods = {"hand-written CasADi + IPOPT, one solve": baseline,
+            methods = {BASELINE: baseline, FAIR: baseline + ["careful"],
                        "spacetime solve": solve + ["--out", f"{scratch}/walk"],
                        "spacetime solve --no-report": solve + ["--no-report", "--out", f"{scratch}/walk"]}
             times = {method: [] for method in methods}
             cpu = {method: [] for method in methods}
             outcome = {}
+            for command in methods.values():  # unmeasured: the bytecode cache written
+                _timed(command)
             for _ in range(repeats):
                 for method, command in methods.items():
                     elapsed, used, stdout = _timed(command)
                     times[method].append(elapsed)
                     cpu[method].append(used)
-                    if method == "hand-written CasADi + IPOPT, one solve":
+                    if method in (BASELINE, FAIR):
                         outcome[method] = json.loads(stdout)
                     else:
                         metadata = json.loads((pathlib.Path(scratch) / "walk" / "result.json").read_text())
                         outcome[method] = {key: metadata.get(key) for key in ("iterations", "objective", "success",
                                                                           "certified_global_optimum")}
                         outcome[method]["starts_run"] = len(metadata["starts"])
-            base = min(times["hand-written CasADi + IPOPT, one solve"])
-            base_cpu = min(cpu["hand-written CasADi + IPOPT, one solve"])
+            base, base_cpu = min(times[BASELINE]), min(cpu[BASELINE])
+            fair, fair_cpu = min(times[FAIR]), min(cpu[FAIR])
             for method in methods:
                 rows.append({"guess": name, "method": method, "process_s": min(times[method]),
                              "process_over_baseline": min(times[method]) / base, "cpu_s": min(cpu[method]),
-                             "cpu_over_baseline": min(cpu[method]) / base_cpu, **outcome[method]})
+                             "cpu_over_baseline": min(cpu[method]) / base_cpu,
+                             "process_over_fair": min(times[method]) / fair, "cpu_over_fair": min(cpu[method]) / fair_cpu,
+                             **outcome[method]})
     return rows
 
 
@@ -167,17 +180,21 @@ def run(repeats: int = 3) -> dict:
     expected = dict(_ipopt.DEFAULT_IPOPT, print_level=0)
     if hand.IPOPT != expected:
         raise AssertionError(f"hand_written_walker.IPOPT {hand.IPOPT} is not spacetime's DEFAULT_IPOPT {expected}")
+    first = (_multistart.STRETCH_ORDER[0], _multistart.BARRIER_ORDER[0][1])
+    if (hand.CAREFUL_STRETCH, hand.CAREFUL_BARRIER) != first:
+        raise AssertionError(f"hand_written_walker's careful settings are not the multistart's first start {first}")
     return {"processes": processes(repeats), "parallel": parallel(repeats), "progress": progress_overhead(repeats),
             "cpus": os.cpu_count(), "load_average": list(os.getloadavg())}
 
 
 def table(result: dict) -> str:
     lines = ["whole processes, 100 nodes (min over the repeats):",
-             f"  {'guess':<9s} {'method':<40s} {'wall s':>7s} {'/base':>6s} {'CPU s':>6s} {'/base':>6s} {'iter':>5s} "
-             f"{'starts':>6s}  objective"]
+             f"  {'guess':<9s} {'method':<40s} {'wall s':>7s} {'/base':>6s} {'CPU s':>6s} {'/base':>6s} {'/fair':>6s} {'CPU/f':>6s} "
+             f"{'iter':>5s} {'starts':>6s}  objective"]
     for row in result["processes"]:
         lines.append(f"  {row['guess']:<9s} {row['method']:<40s} {row['process_s']:7.2f} "
-                     f"{row['process_over_baseline']:6.2f} {row['cpu_s']:6.2f} {row['cpu_over_baseline']:6.2f} {row['iterations']:5d} {row.get('starts_run', 1):6d}  "
+                     f"{row['process_over_baseline']:6.2f} {row['cpu_s']:6.2f} {row['cpu_over_baseline']:6.2f} "
+                     f"{row['process_over_fair']:6.2f} {row['cpu_over_fair']:6.2f} {row['iterations']:5d} {row.get('starts_run', 1):6d}  "
                      f"{row['objective']:.3g}" + ("  certified" if row.get("certified_global_optimum") else ""))
     lines.append("multistart in this process, +-30 deg, 1 and 2 worker processes:")
     for row in result["parallel"]:

@@ -297,9 +297,11 @@ def test_fatrop_stays_at_ipopts_optimum_of_solos_squat():
     """Solo-12's squat (free-flyer, four contacts, 11 nodes as in its file): IPOPT's optimum, then
     FATROP warm-started there (WARM_FATROP) stays at it: objective to 1e-6 relative, angles to
     1e-6 rad, constraints within 1e-8 (its iterates keep IPOPT's point to about 1e-8). FATROP
-    does not certify it: it ends with LocalInfeasibility (why is not found yet; from the file's
-    guess it ends there too), which this test records as an expected failure rather than hiding
-    it: it passes once FATROP succeeds."""
+    does not certify it: it ends with LocalInfeasibility (from the file's guess too), which this
+    test records as an expected failure rather than hiding it: it passes once FATROP succeeds.
+    What was found (docs/performance.md, "FATROP and Solo's squat"): every iteration needs a
+    large inertia correction; the rank-deficient equality rows are not the cause (made inactive,
+    the run is the same); without rest at the last node (a stage without controls) it converges."""
     problem, guess, ipopt = loaded("solo-squat", 11)
     by_ipopt = solve(problem, guess, ipopt, progress=False, compiled=False, check_discretisation=False)
     assert by_ipopt.success, by_ipopt.status

@@ -187,10 +187,10 @@ def _solve(args: argparse.Namespace) -> int:
     folder = write_results(out, metadata, trajectory, overwrite=args.overwrite)
     if checkpoint is not None:  # the results are whole: nothing left to resume
         checkpoint.unlink(missing_ok=True)
-    report = _write_products(folder, problem.system or problem.model, args.no_report)
     if args.quiet:
+        _write_products(folder, problem.system or problem.model, args.no_report)
         print(folder)
-    else:
+    else:  # the answer first, then the report (its plots and animation take longer than the rest)
         step = f", step length {metadata['step_length_m']:.6f} m" if metadata.get("step_length_m") is not None else ""
         print(f"{problem.name}: {solution.solver} {solution.status} after {solution.iterations} iterations "
               f"({solution.solve_time_s:.2f} s solving, {solution.build_time_s:.2f} s building)")
@@ -212,7 +212,8 @@ def _solve(args: argparse.Namespace) -> int:
             print(_violated_line(solution))
         if "limit_cycle" in metadata:  # a walker's: searched, or why not (actuated, not periodic, failed)
             print(f"  {_cycle_line(metadata)}")
-        print(f"  results: {folder}")
+        print(f"  results: {folder}", flush=True)
+        report = _write_products(folder, problem.system or problem.model, args.no_report)
         if report is not None:
             print(f"  report: {report}")
     return 0 if solution.success else 1
