@@ -212,3 +212,21 @@ def test_no_lift_off_is_reported(walker):
 def test_bad_input_is_refused(walker, q0, v0, steps, options, error, message):
     with pytest.raises(error, match=message):
         sim.simulate(walker, q0, v0, steps, **options)
+
+
+def test_the_step_to_step_map_ends_where_the_sampled_step_does(walker, seed_run):
+    """The step-to-step map of the limit-cycle search (`state_after_step`: no samples, no dense
+    output kept) ends each step in the state after heel strike that a sampled step (`step_from`)
+    ends in, to the last bit: the integrator takes the same steps and locates the same events
+    either way (it interpolates the step where an event fires in both), so the arithmetic is the
+    same and equality is exact. Checked from the seed run's first state, from a state after one of
+    its heel strikes and under a hip torque (another step length and duration)."""
+    dynamics = sim.StanceDynamics(walker, None)
+    pushed = sim.StanceDynamics(walker, lambda t, q, v: np.array([0.0, 0.3]))
+    q0, v0 = sim.seed_initial_state()
+    later = seed_run.steps[3]
+    for prepared, q, v in ((dynamics, q0, v0), (dynamics, later.q_after_strike, later.v_after_strike),
+                           (pushed, q0, v0)):
+        sampled = sim.step_from(prepared, q, v, sim.MAX_STEP_TIME, sim.SAMPLES_PER_STEP, 0.0, sim.RTOL, sim.ATOL)
+        fast = sim.state_after_step(prepared, q, v, sim.MAX_STEP_TIME, sim.RTOL, sim.ATOL)
+        np.testing.assert_array_equal(fast, sampled.state_after_strike)
