@@ -12,6 +12,7 @@ from spacetime.problem.constraints.ballistic_center_of_mass import BallisticCent
 from spacetime.problem.constraints.center_of_mass_position import CenterOfMassPosition
 from spacetime.problem.constraints.conserved_angular_momentum import ConservedAngularMomentum
 from spacetime.problem.constraints.control_bounds import ControlBounds
+from spacetime.problem.constraints.control_periodicity import ControlPeriodicity
 from spacetime.problem.constraints.duration import Duration
 from spacetime.problem.constraints.fixed_state import FixedState
 from spacetime.problem.constraints.frame_above_ground import FrameAboveGround
@@ -32,6 +33,7 @@ from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
 
 __all__ = [
     "AverageSpeed", "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "ControlBounds",
+    "ControlPeriodicity",
     "Duration", "FixedState",
     "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",

@@ -25,10 +25,12 @@ class StatePeriodicity(Constraint):
     name = "state_periodicity"
     mx_ready = True
     needs = ("forces",)
+    of = "state"  # or "control": ControlPeriodicity
 
     def add(self, problem, nodes, nlp):
-        names = nodes.state_names
-        rows = matching(self.name, "state", ".*" if self.pattern is None else self.pattern, names)
+        names = nodes.state_names if self.of == "state" else nodes.control_names
+        values = nodes.x if self.of == "state" else nodes.u
+        rows = matching(self.name, self.of, ".*" if self.pattern is None else self.pattern, names)
         partners = []
         for row in rows:
             if not self.mirror:
@@ -36,9 +38,9 @@ class StatePeriodicity(Constraint):
                 continue
             found = [names.index(other) for other in mirrored_names(names[row]) if other in names]
             if len(found) > 1:
-                raise ProblemError(f"{self.name}: state '{names[row]}' has several mirror partners: "
+                raise ProblemError(f"{self.name}: {self.of} '{names[row]}' has several mirror partners: "
                                    f"{', '.join(names[i] for i in found)}")
             partners.append(found[0] if found else row)
         last, first = nodes.n - 1, 0
         label = self.name if self.pattern is None else f"{self.name}({self.pattern})"
-        nlp.constrain(label, nodes.x[rows, last] - nodes.x[partners, first], nodes=[last])
+        nlp.constrain(label, values[rows, last] - values[partners, first], nodes=[last])
