@@ -70,7 +70,7 @@ def _common(model, path, intervals: int):
                    st.constraints.ControlPeriodicity(pattern="lumbarAct/control")]
     constraints += [st.constraints.JointRange(joint, low, high) for joint, (low, high) in BOUNDS.items()]
     constraints += [st.constraints.JointVelocityRange(joint, -SPEED_BOUND, SPEED_BOUND) for joint in model.joint_names]
-    return forces, constraints, st.transcriptions.HermiteSimpson(intervals + 1)
+    return forces, constraints, st.transcriptions.HermiteSimpson(intervals + 1, interpolate_controls=True)
 
 
 def track_problem(intervals: int = 24, duration: float = TRACKED_DURATION):

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spacetime.errors import ProblemError
 from spacetime.transcriptions.base import ImplicitCollocation
 from spacetime.transcriptions.helpers import interval_lengths
 
@@ -31,10 +32,34 @@ class HermiteSimpson(ImplicitCollocation):
     reads them unchanged. Torques vary quadratically over an interval (through its three nodes).
     The state's error is fourth order in h, against the trapezoidal rule's second. q' = v (no
     free-flyer quaternion).
+
+    Force elements' controls u are decisions at every node; with `interpolate_controls` those at
+    the midpoints are tied to their interval's ends, u_m = (u_k + u_k+1) / 2 (controls piecewise
+    linear over the mesh, as OpenSim Moco's Hermite-Simpson does by default): the same NLP as
+    Moco's, and a motion whose controls a forward simulation can replay between mesh points.
     """
+
+    def __post_init__(self):
+        if not isinstance(self.interpolate_controls, bool):
+            raise ProblemError(f"{self.name}: interpolate_controls must be true or false, got "
+                               f"{self.interpolate_controls!r}")
+        super().__post_init__()
+
+    def transcribe(self, model, nlp, guess, dt_bounds, forces=None):
+        nodes = super().transcribe(model, nlp, guess, dt_bounds, forces=forces)
+        if self.interpolate_controls and forces is not None and nodes.u.shape[0]:
+            u = nodes.u
+            middle = list(range(1, 2 * self.nodes - 1, 2))
+            nlp.constrain(f"{self.name}(control midpoint)", u[:, middle] - (u[:, [m - 1 for m in middle]]
+                                                                             + u[:, [m + 1 for m in middle]]) / 2,
+                          nodes=middle)
+        return nodes
 
     nodes: int = 50  # mesh points; the phase has 2 nodes - 1 instants
     mesh: tuple[float, ...] | None = None  # the mesh points as fractions of the duration; None: even
+    # Force elements' controls at the midpoints: free decisions (False), or the mean of the
+    # interval's end values (True: Moco's interpolate_control_mesh_interior_points, its default)
+    interpolate_controls: bool = False
     name = "hermite-simpson"
     order = 4
     mx_ready = True  # builds 3x faster on the five-link walk (0.54 s against 1.85 s), same iterates

@@ -44,8 +44,9 @@ class CoordinateActuator(ForceElement):
 
     def control_guess(self, model):
         lower, upper = self.control_bounds(model)
-        both = np.isfinite(lower) & np.isfinite(upper)
-        return np.where(both, (lower + upper) / 2, 0.0)  # a torque at rest when a bound is open
+        if np.isfinite(lower[0]) and np.isfinite(upper[0]):
+            return (lower + upper) / 2
+        return np.clip(np.zeros(1), lower, upper)  # no torque when a bound is open, if the bounds allow it
 
     def _torque(self, model):
         one_dof = [j for j in model.joint_names if model.pinocchio.joints[model.joint_id(j)].nv == 1]
