@@ -106,3 +106,175 @@ def predict_problem(intervals: int = 50, speed: float = 1.2, duration: tuple[flo
     constraints = [st.constraints.Duration(*duration), st.constraints.AverageSpeed(speed)] + constraints
     return st.Problem(model=model, transcription=transcription, actuated=[], forces=forces,
                       constraints=constraints, objectives=objectives, name="gait2d-predict")
+
+
+# --- guesses ------------------------------------------------------------------------------------------
+def reference_guess(problem, duration: float = TRACKED_DURATION):
+    """Moco's guess for MocoTrack (apply_tracked_states_to_guess): the filtered reference
+    coordinates at the node times (the interpolating natural quintic spline, as the tracking goal's),
+    speeds from the spline's derivative, the force elements' states and controls at their bounds'
+    middles (the elements' own guesses)."""
+    import spacetime as st
+    from spacetime.tables import model_columns, natural_spline_of, read_table
+    from spacetime.transcriptions.base import node_fractions
+
+    model = problem.model
+    data = model_columns(read_table(str(data_folder() / "referenceCoordinates.sto")).filtered(6.0), model,
+                         allow_unused=True)
+    times = node_fractions(problem.transcription) * duration
+    splines = [natural_spline_of(data.times, data.q[name]) for name in model.joint_names]
+    q = np.array([spline(times)[:, 0] for spline in splines])
+    v = np.array([spline(times, derivative=1)[:, 0] for spline in splines])
+    return st.Guess(q=q, v=v, dt=duration / (times.size - 1))
+
+
+def resampled_guess(problem, solution):
+    """A solved motion (q, v, states, controls) interpolated linearly onto `problem`'s nodes,
+    over the same duration: the start of the prediction from the tracking solution."""
+    import spacetime as st
+    from spacetime.transcriptions.base import node_fractions
+
+    forces = problem.force_dynamics()
+    fractions = node_fractions(problem.transcription)
+    old = solution.t / solution.t[-1]
+
+    def on(values):
+        return np.array([np.interp(fractions, old, row) for row in np.atleast_2d(values)])
+
+    x = np.array([np.interp(fractions, old, solution.states[name]) for name in forces.states])
+    u = np.array([np.interp(fractions, old, solution.controls[name]) for name in forces.controls])
+    return st.Guess(q=on(solution.q.T), v=on(solution.v.T), x=x, u=u,
+                    dt=float(solution.t[-1]) / (fractions.size - 1))
+
+
+def objective_terms(problem, guess, x) -> dict[str, float]:
+    """Each objective term of `problem` at the decision vector x (named as the problem names them)."""
+    import casadi
+
+    nlp, _ = problem.build(guess)
+    values = casadi.Function("terms", [nlp.x], [casadi.vertcat(*[e for _, e in nlp.objective_terms])])(x)
+    return {name: float(value) for (name, _), value in zip(nlp.objective_terms, np.array(values).ravel())}
+
+
+# --- the benchmark -----------------------------------------------------------------------------------
+IPOPT = {"tol": 1e-4, "constr_viol_tol": 1e-4, "max_iter": 1000}  # the example's prediction tolerances;
+# MocoTrack's own are 1e-2 (its log), so spacetime's tracking solve is the stricter of the two
+
+
+def moco_numbers(python: str | None, out: pathlib.Path) -> dict:
+    """Moco's tracking run: measured now by `python` (the Moco script, --problem track), or read
+    from the JSON a previous run wrote (MOCO_JSON)."""
+    if python:
+        out.mkdir(parents=True, exist_ok=True)
+        subprocess.run([python, str(FOLDER / "moco" / "example2d_walking.py"), "--data", str(data_folder()),
+                        "--out", str(out), "--problem", "track"], check=True)
+        return {**json.loads((out / "moco-track.json").read_text(encoding="utf-8")), "measured": "in this run"}
+    return {**json.loads(MOCO_JSON.read_text(encoding="utf-8")), "measured": f"earlier, read from {MOCO_JSON.name}"}
+
+
+def solved(problem, guess, x0=None) -> tuple[object, dict]:
+    """Solve and record: status, iterations, objective and its terms, times."""
+    import spacetime as st
+
+    started = time.perf_counter()
+    solution = st.solve(problem, guess, IPOPT, progress=False, x0=x0, check_discretisation=False)
+    wall = time.perf_counter() - started
+    return solution, {"status": solution.status, "success": bool(solution.success),
+                      "iterations": solution.iterations, "objective": solution.objective,
+                      "terms": objective_terms(problem, guess, solution.x), "solver_s": solution.solve_time_s,
+                      "build_s": solution.build_time_s, "wall_s": wall,
+                      "max_constraint_violation": solution.max_constraint_violation,
+                      "duration_s": float(solution.t[-1] - solution.t[0]), "nodes": int(solution.t.size)}
+
+
+def rms_against_reference(solution) -> dict:
+    """RMS difference per coordinate (rad, m; pelvis_tx relative to its start) and per foot's
+    ground reaction (N, fore-aft x and vertical y) between a solved half stride and the reference,
+    both on the fraction of the half stride (the durations may differ)."""
+    from spacetime.external_loads import read_external_loads
+    from spacetime.model.smooth_contact import SmoothContactSet
+    from spacetime.tables import model_columns, natural_spline_of, read_table
+
+    import spacetime as st
+
+    folder = data_folder()
+    model = st.Model.from_osim(folder / "2D_gait.osim")
+    data = model_columns(read_table(str(folder / "referenceCoordinates.sto")).filtered(6.0), model, allow_unused=True)
+    fraction = (solution.t - solution.t[0]) / (solution.t[-1] - solution.t[0])
+    at = data.times[0] + fraction * TRACKED_DURATION
+    coordinates = {}
+    for i, name in enumerate(model.joint_names):
+        reference = natural_spline_of(data.times, data.q[name])(at)[:, 0]
+        motion = solution.q[:, i]
+        if name == "pelvis_tx":
+            reference, motion = reference - reference[0], motion - motion[0]
+        coordinates[name] = float(np.sqrt(np.mean((motion - reference) ** 2)))
+    contacts = SmoothContactSet.from_osim(folder / "2D_gait.osim", model)
+    loads = read_external_loads(folder / "referenceGRF.xml")
+    forces = {}
+    for group, names in FEET.items():
+        function = contacts.group_force(names)
+        model_force = np.array([np.array(function(q, v)[0]).ravel() for q, v in zip(solution.q, solution.v)])
+        load = loads[group]
+        reference = natural_spline_of(load.times, load.force)(load.times[0] + fraction * TRACKED_DURATION)
+        for axis, column in (("x", 0), ("y", 1)):
+            forces[f"{group} {axis}"] = float(np.sqrt(np.mean((model_force[:, column] - reference[:, column]) ** 2)))
+    return {"coordinates": coordinates, "ground_reaction_forces": forces}
+
+
+def run(moco_python: str | None = None, out: str | None = None, predict: bool = True) -> dict:
+    out_folder = pathlib.Path(out) if out else FOLDER / "moco" / "run"
+    moco = moco_numbers(moco_python, out_folder)
+    problem = track_problem()
+    guess = reference_guess(problem)
+    tracked, track = solved(problem, guess)
+    track["ratio_to_moco_solver_time"] = track["solver_s"] / moco["solver_s"]
+    track["ratio_to_moco_wall_time"] = track["wall_s"] / moco["wall_s"]
+    track["objective_difference_to_moco"] = track["objective"] / moco["objective"] - 1
+    track["rms"] = rms_against_reference(tracked)
+    result = {"moco_track": moco, "spacetime_track": track}
+    if predict:
+        problem = predict_problem()
+        guess = resampled_guess(problem, tracked)
+        predicted, entry = solved(problem, guess)
+        entry["rms"] = rms_against_reference(predicted)
+        entry["average_speed_m_per_s"] = float((predicted.q[-1, 0] - predicted.q[0, 0]) / entry["duration_s"])
+        result["spacetime_predict"] = entry
+    return result
+
+
+def table(result: dict) -> str:
+    lines = [f"{'problem':<22} {'status':<22} {'iter':>5} {'objective':>10} {'solver s':>9} {'wall s':>8}"]
+    for key in ("moco_track", "spacetime_track", "spacetime_predict"):
+        entry = result.get(key)
+        if entry:
+            lines.append(f"{key:<22} {entry['status']:<22} {entry['iterations']:>5} {entry['objective']:>10.6f} "
+                         f"{entry['solver_s']:>9.1f} {entry['wall_s']:>8.1f}")
+    track = result["spacetime_track"]
+    lines.append(f"track: objective {track['objective_difference_to_moco']:+.2e} relative to Moco's, solver time "
+                 f"{track['ratio_to_moco_solver_time']:.3f} of Moco's, wall time {track['ratio_to_moco_wall_time']:.3f}")
+    for key in ("spacetime_track", "spacetime_predict"):
+        if key in result:
+            rms = result[key]["rms"]
+            lines.append(f"{key} RMS: " + ", ".join(f"{k} {v:.4f}" for k, v in rms["coordinates"].items()))
+            lines.append(f"{key} GRF RMS (N): " + ", ".join(f"{k} {v:.1f}" for k, v in rms["ground_reaction_forces"].items()))
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--moco", metavar="PYTHON", help="run Moco's track first with this Python (opensim 4.6)")
+    parser.add_argument("--out", help="where Moco's run writes its files (default benchmarks/moco/run)")
+    parser.add_argument("--no-predict", action="store_true", help="the tracking problem only")
+    arguments = parser.parse_args(argv)
+    sys.path.insert(0, str(FOLDER))  # python -P adds no script folder
+    from run import conditions  # benchmarks/run.py
+
+    result = run(arguments.moco, arguments.out, predict=not arguments.no_predict)
+    MEASURED.write_text(json.dumps({"conditions": conditions(), **result}, indent=1, default=float), encoding="utf-8")
+    print(table(result), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

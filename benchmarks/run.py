@@ -33,7 +33,7 @@ import sys
 import time
 
 FOLDER = pathlib.Path(__file__).resolve().parent
-BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "fatrop", "scale")
+BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "fatrop", "scale", "gait2d")
 
 
 def available() -> list[str]:
