@@ -58,7 +58,7 @@ def data_folder() -> pathlib.Path:
     return st.model.models_folder() / "opensim"
 
 
-def _common(model, path, intervals: int):
+def _common(model, path, intervals: int, interpolate_controls: bool = True):
     """The parts both problems share: forces, periodicity and bounds."""
     import spacetime as st
     from spacetime.problem.forces import CoordinateActuator, Muscles, SmoothContacts
@@ -70,18 +70,20 @@ def _common(model, path, intervals: int):
                    st.constraints.ControlPeriodicity(pattern="lumbarAct/control")]
     constraints += [st.constraints.JointRange(joint, low, high) for joint, (low, high) in BOUNDS.items()]
     constraints += [st.constraints.JointVelocityRange(joint, -SPEED_BOUND, SPEED_BOUND) for joint in model.joint_names]
-    return forces, constraints, st.transcriptions.HermiteSimpson(intervals + 1, interpolate_controls=True)
+    return forces, constraints, st.transcriptions.HermiteSimpson(intervals + 1, interpolate_controls=interpolate_controls)
 
 
-def track_problem(intervals: int = 24, duration: float = TRACKED_DURATION):
+def track_problem(intervals: int = 24, duration: float = TRACKED_DURATION, interpolate_controls: bool = True):
     """Moco's MocoTrack problem of example2DWalking (see the module docstring), on
-    `intervals` Hermite-Simpson intervals: a `spacetime.Problem`."""
+    `intervals` Hermite-Simpson intervals: a `spacetime.Problem`. With `interpolate_controls`
+    False the midpoint controls are free decisions (a relaxation of Moco's NLP, whose midpoint
+    controls are their interval's mean: the same decisions, fewer constraints)."""
     import spacetime as st
 
     folder = data_folder()
     path = folder / "2D_gait.osim"
     model = st.Model.from_osim(path)
-    forces, constraints, transcription = _common(model, path, intervals)
+    forces, constraints, transcription = _common(model, path, intervals, interpolate_controls)
     objectives = [
         st.objectives.StateTracking(file=str(folder / "referenceCoordinates.sto"), lowpass=6.0, speeds="derivative",
                                     allow_unused=True, weight=1.0),
@@ -187,6 +189,21 @@ def solved(problem, guess, x0=None) -> tuple[object, dict]:
                       "duration_s": float(solution.t[-1] - solution.t[0]), "nodes": int(solution.t.size)}
 
 
+def solved_track(problem, guess) -> tuple[object, dict]:
+    """The tracking problem solved in two stages: first its relaxation with free midpoint controls
+    (`track_problem(interpolate_controls=False)`), from `guess`, then Moco's NLP itself from that
+    solution (same decision vector). Iterations and times are the two stages' sums; each stage's
+    own record is kept."""
+    relaxed_problem = track_problem(len(problem.transcription.knots()) - 1, interpolate_controls=False)
+    relaxed, first = solved(relaxed_problem, guess)
+    solution, second = solved(problem, guess, x0=relaxed.x)
+    entry = {**second, "stages": {"free midpoint controls": first, "interpolated midpoint controls": second}}
+    for key in ("iterations", "solver_s", "build_s", "wall_s"):
+        entry[key] = first[key] + second[key]
+    entry["success"] = first["success"] and second["success"]
+    return solution, entry
+
+
 def rms_against_reference(solution) -> dict:
     """RMS difference per coordinate (rad, m; pelvis_tx relative to its start) and per foot's
     ground reaction (N, fore-aft x and vertical y) between a solved half stride and the reference,
@@ -227,7 +244,7 @@ def run(moco_python: str | None = None, out: str | None = None, predict: bool = 
     moco = moco_numbers(moco_python, out_folder)
     problem = track_problem()
     guess = reference_guess(problem)
-    tracked, track = solved(problem, guess)
+    tracked, track = solved_track(problem, guess)
     track["ratio_to_moco_solver_time"] = track["solver_s"] / moco["solver_s"]
     track["ratio_to_moco_wall_time"] = track["wall_s"] / moco["wall_s"]
     track["objective_difference_to_moco"] = track["objective"] / moco["objective"] - 1

@@ -33,6 +33,7 @@ import spacetime.problem.constraints  # noqa: F401  (registers the built-in cons
 import spacetime.problem.objectives  # noqa: F401  (and objectives)
 import spacetime.walking  # noqa: F401  (and the walker's constraints)
 from spacetime.problem.modules import NEEDS, REGISTRY, create, field_types
+from spacetime.model.smooth_contact import ContactHalfSpace, ContactSphere, SmoothContact
 from spacetime.transcriptions.registry import TRANSCRIPTIONS
 from spacetime.nlp import NLP
 from spacetime.transcriptions import Guess, Nodes, node_fractions
@@ -74,8 +75,12 @@ def _compass_with_motor() -> Case:
     """The compass walker with its hip driven through a first-order motor as well: a force element
     with a state and a control, so that every module also builds beside element decisions."""
     walker = st.walking.Walker.compass()
-    motor = [st.forces.FirstOrderTorque("hip_motor", joint="hip_joint", peak=2.0)]
-    return Case("compass-walker-motor", frozenset({"walker", "joint", "frame", "flight", "forces"}), "hip_joint",
+    foot = SmoothContact("swing_contact", ContactSphere("swing_sphere", "swing_foot", 0.05),
+                         ContactHalfSpace.floor("floor"))
+    motor = [st.forces.FirstOrderTorque("hip_motor", joint="hip_joint", peak=2.0),
+             st.forces.SmoothContacts("foot_contact", [foot])]
+    return Case("compass-walker-motor", frozenset({"walker", "joint", "frame", "flight", "forces", "smooth_contact"}),
+                "hip_joint",
                 "swing_foot", walker.model,
                 lambda c, o, t: st.Problem(system=walker, constraints=c, objectives=o, transcription=t, name="factory",
                                            forces=motor),
@@ -101,6 +106,9 @@ EXAMPLES: dict[str, Callable[[Case, Any], dict]] = {
     "control_bounds": lambda case, model: {"pattern": "hip_motor/.*", "lower": -0.5, "upper": 0.5},
     "state_tracking": lambda case, model: {"file": str(pathlib.Path(__file__).parent / "data" / "tables" / "factory.sto"),
                                            "allow_unused": True, "speeds": "derivative"},
+    "contact_force_tracking": lambda case, model: {
+        "file": str(pathlib.Path(__file__).parent / "data" / "tables" / "factory_grf.xml"),
+        "groups": {"Swing_GRF": ["swing_contact"]}},
 }
 
 

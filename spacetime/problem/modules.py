@@ -70,6 +70,7 @@ NEEDS = {
     "flight": "a phase without contacts",
     "mirror": "a model that is its own left/right mirror image",
     "forces": "force elements with states and controls (Problem.forces)",
+    "smooth_contact": "smooth sphere-floor contacts (a SmoothContacts force element)",
 }
 
 

@@ -44,7 +44,7 @@ class ContactForceTracking(Objective):
     projection_vector: list[float] | None = None
     name = "contact_force_tracking"
     mx_ready = True
-    needs = ("forces",)
+    needs = ("forces", "smooth_contact")
     integrand_nodes = "all"
     lower_bound = 0.0
 
