@@ -178,13 +178,13 @@ def solved(problem, guess, x0=None) -> tuple[object, dict]:
     """Solve and record: status, iterations, objective and its terms, times."""
     import spacetime as st
 
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     solution = st.solve(problem, guess, IPOPT, progress=False, x0=x0, check_discretisation=False)
-    wall = time.perf_counter() - started
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     return solution, {"status": solution.status, "success": bool(solution.success),
                       "iterations": solution.iterations, "objective": solution.objective,
                       "terms": objective_terms(problem, guess, solution.x), "solver_s": solution.solve_time_s,
-                      "build_s": solution.build_time_s, "wall_s": wall,
+                      "build_s": solution.build_time_s, "wall_s": wall, "cpu_s": cpu,
                       "max_constraint_violation": solution.max_constraint_violation,
                       "duration_s": float(solution.t[-1] - solution.t[0]), "nodes": int(solution.t.size)}
 
@@ -198,7 +198,7 @@ def solved_track(problem, guess) -> tuple[object, dict]:
     relaxed, first = solved(relaxed_problem, guess)
     solution, second = solved(problem, guess, x0=relaxed.x)
     entry = {**second, "stages": {"free midpoint controls": first, "interpolated midpoint controls": second}}
-    for key in ("iterations", "solver_s", "build_s", "wall_s"):
+    for key in ("iterations", "solver_s", "build_s", "wall_s", "cpu_s"):
         entry[key] = first[key] + second[key]
     entry["success"] = first["success"] and second["success"]
     return solution, entry
@@ -239,7 +239,10 @@ def rms_against_reference(solution) -> dict:
     return {"coordinates": coordinates, "ground_reaction_forces": forces}
 
 
-def run(moco_python: str | None = None, out: str | None = None, predict: bool = True) -> dict:
+def run(moco_python: str | None = None, out: str | None = None, predict: bool = True, on_part=None) -> dict:
+    """Moco's numbers, spacetime's track, and (with `predict`) spacetime's prediction from the
+    tracking solution; `on_part(result)` is called after each part (main writes the JSON then,
+    so that a long run leaves what it measured)."""
     out_folder = pathlib.Path(out) if out else FOLDER / "moco" / "run"
     moco = moco_numbers(moco_python, out_folder)
     problem = track_problem()
@@ -250,6 +253,8 @@ def run(moco_python: str | None = None, out: str | None = None, predict: bool = 
     track["objective_difference_to_moco"] = track["objective"] / moco["objective"] - 1
     track["rms"] = rms_against_reference(tracked)
     result = {"moco_track": moco, "spacetime_track": track}
+    if on_part is not None:
+        on_part(result)
     if predict:
         problem = predict_problem()
         guess = resampled_guess(problem, tracked)
@@ -257,6 +262,8 @@ def run(moco_python: str | None = None, out: str | None = None, predict: bool = 
         entry["rms"] = rms_against_reference(predicted)
         entry["average_speed_m_per_s"] = float((predicted.q[-1, 0] - predicted.q[0, 0]) / entry["duration_s"])
         result["spacetime_predict"] = entry
+        if on_part is not None:
+            on_part(result)
     return result
 
 
@@ -287,9 +294,12 @@ def main(argv: list[str] | None = None) -> int:
     sys.path.insert(0, str(FOLDER))  # python -P adds no script folder
     from run import conditions  # benchmarks/run.py
 
-    result = run(arguments.moco, arguments.out, predict=not arguments.no_predict)
-    MEASURED.write_text(json.dumps({"conditions": conditions(), **result}, indent=1, default=float), encoding="utf-8")
-    print(table(result), flush=True)
+    def write(result: dict) -> None:
+        MEASURED.write_text(json.dumps({"conditions": conditions(), **result}, indent=1, default=float),
+                            encoding="utf-8")
+        print(table(result), flush=True)
+
+    run(arguments.moco, arguments.out, predict=not arguments.no_predict, on_part=write)
     return 0
 
 

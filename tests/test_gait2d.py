@@ -123,14 +123,14 @@ def test_at_mocos_solution_the_terms_are_mocos(builders):
 
 @pytest.mark.slow
 def test_the_tracking_solve_converges_near_the_full_problems_optimum(builders):
-    """On 12 intervals (half Moco's mesh) from Moco's guess (the reference states, speeds from their
-    derivatives, controls and activations at their bounds' middles), IPOPT converges at the
-    example's tolerance 1e-4, and the objective is within 5% of Moco's 1.54264 on 24 intervals (the
-    discretisation changes the optimum by about 1% here: measured 1.5xx at 12 intervals)."""
-    problem = builders.track_problem(12)
-    solution = st.solve(problem, builders.reference_guess(problem), builders.IPOPT, progress=False,
-                        check_discretisation=False)
-    assert solution.success, solution.status
-    assert solution.objective == pytest.approx(1.54264, rel=0.05)
+    """On 10 intervals (Moco's mesh has 24), from Moco's guess (the reference states, speeds from
+    their derivatives, controls and activations at their bounds' middles), the benchmark's two
+    stages (free midpoint controls, then Moco's interpolated ones) converge at tolerance 1e-4,
+    and the objective is within 5% of Moco's 1.54264 on 24 intervals (the coarser mesh moves the
+    optimum: measured MEASURED_10 here)."""
+    problem = builders.track_problem(10)
+    solution, entry = builders.solved_track(problem, builders.reference_guess(problem))
+    assert entry["success"], entry["stages"]
     assert solution.max_constraint_violation < 1e-4
-    assert math.isfinite(solution.objective)
+    assert solution.objective == pytest.approx(1.54264, rel=0.05)
+    assert sum(entry["terms"].values()) == pytest.approx(solution.objective, rel=1e-9)

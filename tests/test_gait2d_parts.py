@@ -239,3 +239,20 @@ def test_control_periodicity_and_interpolated_midpoint_controls(gait):
 
 def guess_for(gait, n):
     return st.Guess(q=np.zeros((gait.nq, n)), dt=0.3 / (n - 1))
+
+
+def test_the_new_modules_from_problem_file_tables():
+    """Problem files name the modules and give typed parameters: groups as a table of arrays of
+    strings, projection_vector as three numbers; a wrong type is one line naming the key."""
+    from spacetime.problem.modules import create
+
+    xml = str(OPENSIM / "referenceGRF.xml")
+    made = create({"module": "contact_force_tracking", "file": xml, "groups": FEET, "projection": "plane",
+                   "projection_vector": [0, 0, 1], "weight": 2.0}, "objective")
+    assert made == st.objectives.ContactForceTracking(file=xml, groups=FEET, projection="plane",
+                                                      projection_vector=[0.0, 0.0, 1.0], weight=2.0)
+    with pytest.raises(ProblemError, match=r"groups: must be a table of arrays of strings") as raised:
+        create({"module": "contact_force_tracking", "file": xml, "groups": {"Right_GRF": "contactHeel_r"}}, "objective")
+    assert "\n" not in str(raised.value)
+    assert create({"module": "control_periodicity", "pattern": "lumbarAct/control"}, "constraint") == \
+        st.constraints.ControlPeriodicity(pattern="lumbarAct/control")
