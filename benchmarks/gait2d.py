@@ -189,6 +189,23 @@ def solved(problem, guess, x0=None) -> tuple[object, dict]:
                       "duration_s": float(solution.t[-1] - solution.t[0]), "nodes": int(solution.t.size)}
 
 
+def mapped_start(problem, relaxed_problem, guess, relaxed_x) -> np.ndarray:
+    """The relaxed problem's decisions as a start of `problem`: every block the same, but the
+    controls, of which `problem` (interpolated midpoint controls) has the mesh points' only."""
+    values, offset = {}, 0
+    for name, variable, *_ in relaxed_problem.build(guess)[0].variables:
+        size = variable.numel()
+        values[name] = np.asarray(relaxed_x[offset:offset + size]).reshape(variable.shape, order="F")
+        offset += size
+    parts = []
+    for name, variable, *_ in problem.build(guess)[0].variables:
+        value = values[name]
+        if value.shape != variable.shape:  # the controls: keep the mesh points' (even nodes)
+            value = value[:, 0::2]
+        parts.append(value.flatten(order="F"))
+    return np.concatenate(parts)
+
+
 def solved_track(problem, guess) -> tuple[object, dict]:
     """The tracking problem solved in two stages: first its relaxation with free midpoint controls
     (`track_problem(interpolate_controls=False)`), from `guess`, then Moco's NLP itself from that
@@ -196,7 +213,7 @@ def solved_track(problem, guess) -> tuple[object, dict]:
     own record is kept."""
     relaxed_problem = track_problem(len(problem.transcription.knots()) - 1, interpolate_controls=False)
     relaxed, first = solved(relaxed_problem, guess)
-    solution, second = solved(problem, guess, x0=relaxed.x)
+    solution, second = solved(problem, guess, x0=mapped_start(problem, relaxed_problem, guess, relaxed.x))
     entry = {**second, "stages": {"free midpoint controls": first, "interpolated midpoint controls": second}}
     for key in ("iterations", "solver_s", "build_s", "wall_s", "cpu_s"):
         entry[key] = first[key] + second[key]

@@ -206,14 +206,15 @@ def test_a_coordinate_actuator_applies_optimal_force_times_its_control(gait):
 
 
 def test_control_periodicity_and_interpolated_midpoint_controls(gait):
-    """On a Hermite-Simpson problem with interpolate_controls, the NLP holds u_m = (u_k + u_k+1)/2
-    at each midpoint and ControlPeriodicity u(end) = u(start): evaluated at random controls, the
-    constraint rows are exactly those differences (the other rows are left alone)."""
+    """On a Hermite-Simpson problem with interpolate_controls, the controls are decisions at the
+    mesh points only and each midpoint's is the mean of its interval's ends (the node-wise u the
+    modules read); ControlPeriodicity holds u(end) = u(start). Evaluated at random mesh controls:
+    exact to rounding."""
     actuator = CoordinateActuator("lumbarAct", joint="lumbar", min_control=-150, max_control=150)
-    spring = CoordinateActuator("hipAct", joint="hip_flexion_r")
+    hip = CoordinateActuator("hipAct", joint="hip_flexion_r")
     mesh = 4
     n = 2 * mesh - 1
-    problem = st.Problem(model=gait, forces=[actuator, spring], actuated=[],
+    problem = st.Problem(model=gait, forces=[actuator, hip], actuated=[],
                          transcription=st.transcriptions.HermiteSimpson(mesh, interpolate_controls=True),
                          constraints=[st.constraints.Duration(0.3, 0.3),
                                       st.constraints.ControlPeriodicity(pattern="lumbarAct/control")],
@@ -221,15 +222,19 @@ def test_control_periodicity_and_interpolated_midpoint_controls(gait):
     rng = np.random.default_rng(3)
     u = rng.uniform(-1, 1, (2, n))
     guess = st.Guess(q=np.zeros((gait.nq, n)), dt=0.3 / (n - 1), u=u)
-    nlp, _ = problem.build(guess)
+    nlp, nodes = problem.build(guess)
+    (shape,) = [variable.shape for name, variable, *_ in nlp.variables if name == "u"]
+    assert shape == (2, mesh)  # decisions at the mesh points only
+    at_nodes = np.array(casadi.Function("u", [nlp.x], [nodes.u])(nlp.x0))
+    assert np.array_equal(at_nodes[:, 0::2], u[:, 0::2])  # the guess's mesh-point controls
+    assert np.allclose(at_nodes[:, 1::2], (u[:, 0:-1:2] + u[:, 2::2]) / 2, rtol=0, atol=1e-15)
     g = np.array(casadi.Function("g", [nlp.x], [nlp.g])(nlp.x0)).ravel()
-    blocks = {b.module: g[b.start:b.start + b.rows * len(b.nodes)].reshape(len(b.nodes), b.rows).T for b in nlp.blocks}
-    midpoint = blocks["hermite-simpson(control midpoint)"]
-    assert np.allclose(midpoint, u[:, 1::2] - (u[:, 0:-1:2] + u[:, 2::2]) / 2, rtol=0, atol=1e-15)
-    assert np.allclose(blocks["control_periodicity(lumbarAct/control)"], u[0, -1] - u[0, 0], rtol=0, atol=1e-15)
+    (block,) = [b for b in nlp.blocks if b.module == "control_periodicity(lumbarAct/control)"]
+    assert g[block.start] == pytest.approx(u[0, -1] - u[0, 0], abs=1e-15)
     plain = st.Problem(model=gait, forces=[actuator], actuated=[], transcription=st.transcriptions.HermiteSimpson(mesh),
                        objectives=[st.objectives.ControlSquared()])
-    assert not any("control midpoint" in b.module for b in plain.build(guess_for(gait, n))[0].blocks)
+    plain_nlp, _ = plain.build(guess_for(gait, n))
+    assert [v.shape for name, v, *_ in plain_nlp.variables if name == "u"] == [(1, n)]  # free midpoints
     with pytest.raises(ProblemError, match="interpolate_controls must be true or false"):
         st.transcriptions.HermiteSimpson(4, interpolate_controls="yes")
     with pytest.raises(ProblemError, match="pattern 'x' matches no force-element control"):

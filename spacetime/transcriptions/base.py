@@ -309,12 +309,17 @@ class ImplicitCollocation(Transcription):
         nodes = self.assemble(q, v, a, tau, dt)
         if forces is None:
             return nodes
-        x, u = force_decisions(nlp, forces, guess, n)
+        x, u = self.element_decisions(nlp, forces, guess, n)
         xdot, element_tau = forces.dynamics.map(n)(q, v, x, u)
         if x.shape[0]:
             for label, residual, at in self.defects(model, "x", x, xdot, self.steps(dt, x.shape[0])):
                 nlp.constrain(f"{self.name}({label})", residual, nodes=at)
         return force_nodes(nodes, forces, x, u, element_tau)
+
+    def element_decisions(self, nlp: NLP, forces: ForceDynamics, guess: Guess, n: int):
+        """The force elements' states and controls at the n nodes, (states, n) and (controls, n):
+        decisions at every node (`force_decisions`); a scheme may give some as expressions of others."""
+        return force_decisions(nlp, forces, guess, n)
 
     def steps(self, dt, rows: int):
         """The intervals' lengths h: dt on an even mesh, else (rows, intervals) (`interval_lengths`)."""

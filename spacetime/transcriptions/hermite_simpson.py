@@ -5,10 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi
 import numpy as np
 
 from spacetime.errors import ProblemError
-from spacetime.transcriptions.base import ImplicitCollocation
+from spacetime.transcriptions.base import ImplicitCollocation, force_decisions, force_guess
 from spacetime.transcriptions.helpers import interval_lengths
 
 
@@ -33,27 +34,11 @@ class HermiteSimpson(ImplicitCollocation):
     The state's error is fourth order in h, against the trapezoidal rule's second. q' = v (no
     free-flyer quaternion).
 
-    Force elements' controls u are decisions at every node; with `interpolate_controls` those at
-    the midpoints are tied to their interval's ends, u_m = (u_k + u_k+1) / 2 (controls piecewise
-    linear over the mesh, as OpenSim Moco's Hermite-Simpson does by default): the same NLP as
-    Moco's, and a motion whose controls a forward simulation can replay between mesh points.
+    Force elements' controls u are decisions at every node; with `interpolate_controls` they are
+    decisions at the mesh points only and each midpoint's is its interval's mean, u_m = (u_k +
+    u_k+1) / 2 (controls piecewise linear over the mesh, as OpenSim Moco's Hermite-Simpson has
+    them by default, there by a constraint): Moco's NLP with the midpoint controls substituted.
     """
-
-    def __post_init__(self):
-        if not isinstance(self.interpolate_controls, bool):
-            raise ProblemError(f"{self.name}: interpolate_controls must be true or false, got "
-                               f"{self.interpolate_controls!r}")
-        super().__post_init__()
-
-    def transcribe(self, model, nlp, guess, dt_bounds, forces=None):
-        nodes = super().transcribe(model, nlp, guess, dt_bounds, forces=forces)
-        if self.interpolate_controls and forces is not None and nodes.u.shape[0]:
-            u = nodes.u
-            middle = list(range(1, 2 * self.nodes - 1, 2))
-            nlp.constrain(f"{self.name}(control midpoint)", u[:, middle] - (u[:, [m - 1 for m in middle]]
-                                                                             + u[:, [m + 1 for m in middle]]) / 2,
-                          nodes=middle)
-        return nodes
 
     nodes: int = 50  # mesh points; the phase has 2 nodes - 1 instants
     mesh: tuple[float, ...] | None = None  # the mesh points as fractions of the duration; None: even
@@ -63,6 +48,26 @@ class HermiteSimpson(ImplicitCollocation):
     name = "hermite-simpson"
     order = 4
     mx_ready = True  # builds 3x faster on the five-link walk (0.54 s against 1.85 s), same iterates
+
+    def __post_init__(self):
+        if not isinstance(self.interpolate_controls, bool):
+            raise ProblemError(f"{self.name}: interpolate_controls must be true or false, got "
+                               f"{self.interpolate_controls!r}")
+        super().__post_init__()
+
+    def element_decisions(self, nlp, forces, guess, n):
+        """With `interpolate_controls`, the controls are decisions at the mesh points only and the
+        midpoints' are their interval's mean (expressions: no extra constraint, and the midpoint
+        values lie within the bounds because the ends do)."""
+        if not self.interpolate_controls or not forces.controls:
+            return force_decisions(nlp, forces, guess, n)
+        x_start, u_start = force_guess(forces, guess, n)
+        x = (nlp.variable("x", (len(forces.states), n), np.reshape(forces.state_lower, (-1, 1)),
+                          np.reshape(forces.state_upper, (-1, 1)), x_start)
+             if forces.states else nlp.symbols(0, n))
+        u_mesh = nlp.variable("u", (len(forces.controls), self.nodes), np.reshape(forces.control_lower, (-1, 1)),
+                              np.reshape(forces.control_upper, (-1, 1)), u_start[:, 0::2])
+        return x, casadi.mtimes(u_mesh, casadi.DM(midpoint_interpolation(self.nodes)))
 
     def fractions(self) -> np.ndarray:
         """The instants of the nodes (mesh points and midpoints, in time order) as fractions."""
@@ -89,6 +94,17 @@ class HermiteSimpson(ImplicitCollocation):
         f0, fm, f1 = rate[:, start], rate[:, middle], rate[:, end]
         return [(f"{state} midpoint", xm - (x0 + x1) / 2 - h / 8 * (f0 - f1), middle),
                 (state, x1 - x0 - h / 6 * (f0 + 4 * fm + f1), end)]
+
+
+def midpoint_interpolation(mesh_points: int) -> np.ndarray:
+    """(mesh points, 2 mesh points - 1): values at the mesh points times this matrix are the values
+    at every node, each midpoint the mean of its interval's ends."""
+    matrix = np.zeros((mesh_points, 2 * mesh_points - 1))
+    for k in range(mesh_points):
+        matrix[k, 2 * k] = 1.0
+    for k in range(mesh_points - 1):
+        matrix[k, 2 * k + 1] = matrix[k + 1, 2 * k + 1] = 0.5
+    return matrix
 
 
 def simpson_weights(knots: np.ndarray) -> np.ndarray:
