@@ -284,6 +284,36 @@ def run(moco_python: str | None = None, out: str | None = None, predict: bool = 
     return result
 
 
+def with_rows(result: dict) -> dict:
+    """The result with the flat rows the documentation's tables read: `rows` (one per solve,
+    Moco's and spacetime's stages included) and `rms_rows` (one per coordinate or force, track
+    and prediction side by side)."""
+    rows = []
+    moco = result["moco_track"]
+    rows.append({"problem": "track", "tool": moco["tool"], "stage": "MocoTrack (tol 1e-2, L-BFGS)",
+                 **{k: moco[k] for k in ("status", "iterations", "objective", "solver_s", "wall_s")}})
+    for key, problem in (("spacetime_track", "track"), ("spacetime_predict", "predict")):
+        entry = result.get(key)
+        if not entry:
+            continue
+        stages = entry.get("stages", {"": entry})
+        for stage, part in stages.items():
+            rows.append({"problem": problem, "tool": "spacetime", "stage": stage or "interpolated midpoint controls",
+                         **{k: part[k] for k in ("status", "iterations", "objective", "solver_s", "wall_s", "cpu_s")}})
+        if len(stages) > 1:
+            rows.append({"problem": problem, "tool": "spacetime", "stage": "both stages",
+                         **{k: entry[k] for k in ("status", "iterations", "objective", "solver_s", "wall_s", "cpu_s")}})
+    rms_rows = []
+    track, predict = result.get("spacetime_track", {}).get("rms"), result.get("spacetime_predict", {}).get("rms")
+    for group in ("coordinates", "ground_reaction_forces"):
+        for name in (track or predict or {}).get(group, {}):
+            unit = "N" if group != "coordinates" else "m" if name in ("pelvis_tx", "pelvis_ty") else "rad"
+            rms_rows.append({"quantity": name, "unit": unit,
+                             "track": track[group][name] if track else None,
+                             "predict": predict[group][name] if predict else None})
+    return {**result, "rows": rows, "rms_rows": rms_rows}
+
+
 def table(result: dict) -> str:
     lines = [f"{'problem':<22} {'status':<22} {'iter':>5} {'objective':>10} {'solver s':>9} {'wall s':>8}"]
     for key in ("moco_track", "spacetime_track", "spacetime_predict"):
@@ -312,7 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     from run import conditions  # benchmarks/run.py
 
     def write(result: dict) -> None:
-        MEASURED.write_text(json.dumps({"conditions": conditions(), **result}, indent=1, default=float),
+        MEASURED.write_text(json.dumps({"conditions": conditions(), **with_rows(result)}, indent=1, default=float),
                             encoding="utf-8")
         print(table(result), flush=True)
 
