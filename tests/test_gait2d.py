@@ -127,9 +127,8 @@ def test_the_tracking_solve_converges_near_the_full_problems_optimum(builders):
     their derivatives, controls and activations at their bounds' middles), the benchmark's two
     stages (free midpoint controls, then Moco's interpolated ones) converge at tolerance 1e-4,
     and the objective is within 20% of Moco's 1.54264 on 24 intervals: the coarser mesh moves the
-    optimum (measured 1.3212 here, 72 + 76 iterations, 282 s at a load average of 10 on two cores:
-    ten intervals resolve the ground reaction's peaks poorly, and the contact term is 0.111
-    against 0.375)."""
+    optimum (measured 1.3212 here, 282 s at a load average of 10 on two cores: ten intervals
+    resolve the ground reaction's peaks poorly, and the contact term is 0.111 against 0.375)."""
     problem = builders.track_problem(10)
     solution, entry = builders.solved_track(problem, builders.reference_guess(problem))
     assert entry["success"], entry["stages"]
