@@ -25,6 +25,7 @@ from typing import Any
 
 from spacetime.errors import ProblemError
 from spacetime.problem.forces.base import ForceElement
+from spacetime.problem.forces.coordinate_actuator import CoordinateActuator
 from spacetime.problem.forces.first_order_torque import FirstOrderTorque
 from spacetime.problem.forces.joint_spring import JointSpring
 from spacetime.problem.forces.muscles import Muscles
@@ -100,7 +101,8 @@ class OsimContacts(SmoothContacts):
 
 
 for _name, _cls in (("muscles", Muscles), ("smooth_contacts", OsimContacts),
-                    ("first_order_torque", FirstOrderTorque), ("joint_spring", JointSpring)):
+                    ("first_order_torque", FirstOrderTorque), ("joint_spring", JointSpring),
+                  ("coordinate_actuator", CoordinateActuator)):
     FORCES.register(_name, _cls)
 
 
