@@ -4,7 +4,8 @@ A guess is named in [guess] (spacetime.problem_files.schema.GUESSES): "linear" (
 swinging linearly), "simulation" (a passive walker's simulated step), "results" (a results
 folder's trajectory), "linear_configuration" (postures from initial to final) and "solution" (the
 solution of another single-phase problem file, solved when this file is read: `SOLUTIONS` keeps
-those solutions for one `load_problem` call, so phases that share one solve it once).
+those solutions for one `load_problem` call, so phases that share one solve it once) and
+"keyframes" (postures at fractions of the duration, linearly between them).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from spacetime.problem_files.paths import find_problem
 from spacetime.problem_files.schema import GUESSES, ConfigurationGuess, registry_key, validate
 from spacetime.io.guesses import guess_from_results
 from spacetime.problem.guesses import guess_from_trajectory
+from spacetime.problem.keyframes import keyframe_guess
 from spacetime.problem.problem import Problem, linear_configuration_guess
 from spacetime.transcriptions.base import Guess
 from spacetime.walking.guesses import guess_from_simulation, linear_walker_guess
@@ -185,3 +187,11 @@ class GuessBuilder:
         return guess, {"name": "linear-configuration", "initial_rad": postures["initial"],
                        "final_rad": postures["final"], "duration_s": duration}
 
+    def keyframes(self, table: dict, settings, problem: Problem) -> tuple[Guess, dict]:
+        """fractions, postures (one per fraction, nq values each), duration (s)."""
+        try:
+            guess = keyframe_guess(problem, settings.fractions, settings.postures, float(settings.duration))
+        except SpacetimeError as exc:
+            raise self.error("guess", str(exc)) from None
+        return guess, {"name": "keyframes", "fractions": list(settings.fractions),
+                       "postures": [list(p) for p in settings.postures], "duration_s": float(settings.duration)}

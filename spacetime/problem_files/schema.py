@@ -132,7 +132,7 @@ class GuessSection(OpenTable):
     """[guess]: the initial guess, by name; its other keys are those of that guess (the models below)."""
 
     name: str | None = key("a string", None, "linear (walkers; the default with a [walker]), simulation, results, "
-                                             "linear_configuration, solution")
+                                             "linear_configuration, solution, keyframes")
 
 
 class LinearGuess(Table):
@@ -181,8 +181,20 @@ class SolutionGuess(Table):
     problem: str = key("a string", description="a problem name or a path (beside this file first)")
 
 
+class KeyframesGuess(Table):
+    """[guess] name = "keyframes": postures at fractions of the duration, linearly between them."""
+
+    name: str | None = key("a string", None)
+    fractions: Numbers = key("an array of numbers from 0 to 1, increasing", description="where each posture is")
+    postures: Matrix = Field(description="one posture (nq values: rad, m, quaternion) per fraction",
+                             json_schema_extra={"accepts": "a matrix: an array of rows of equal length, each an "
+                                                           "array of finite numbers", "rows": True})
+    duration: float = key("a positive number (s)", description="s", gt=0)
+
+
 GUESSES: dict[str, type[Table]] = {"linear": LinearGuess, "simulation": SimulationGuess, "results": ResultsGuess,
-                                   "linear_configuration": ConfigurationGuess, "solution": SolutionGuess}
+                                   "linear_configuration": ConfigurationGuess, "solution": SolutionGuess,
+                                   "keyframes": KeyframesGuess}
 
 
 class ModuleTable(OpenTable):

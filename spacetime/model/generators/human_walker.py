@@ -115,3 +115,45 @@ def write_human_walker(path: str | pathlib.Path) -> pathlib.Path:
     path = pathlib.Path(path)
     write_file(path, human_walker_urdf())
     return path
+
+
+# The hand-made kinematic gait of `kinematic_gait`: segment lengths of the model (m).
+THIGH, SHANK = 0.439, 0.44
+HIP = (0.023, 0.082, -0.1)  # the left hip from the pelvis origin (z up; the right one at -y)
+
+
+def kinematic_gait(model, step_length: float, fractions) -> "np.ndarray":
+    """Postures (nq x len(fractions)) of a hand-made half stride of the walking human (`model`,
+    loaded from `human_walker_urdf` with a free-flyer root), right foot flat on the ground with
+    its ankle at x = 0, from the right heel's strike to the left heel's, `step_length` (m) apart.
+
+    Sagittal only, pelvis upright at y = 0: the stance hip goes from +theta to -theta
+    (2 (THIGH + SHANK) sin theta = step_length) with the knee flexed 10 deg sin(pi s) and the
+    ankle keeping the foot flat; the swing hip from -theta to +theta with the knee flexed
+    55 deg sin(pi s) and the foot kept parallel to the ground, toes raised 11 deg sin(pi s); the
+    arms swing +-17 deg against the legs. The pelvis height follows from the stance leg. A
+    guess, not a motion (the swing foot is not lifted by any rule but the knee's): both feet are
+    flat on the ground at the ends, knees straight, and the end posture is the mirror image of the
+    first moved forward by the step, so that the guess is periodic under the mirror map."""
+    import numpy as np
+
+    theta = math.asin(step_length / 2 / (THIGH + SHANK))
+    index = model.configuration_index
+    columns = []
+    for s in np.asarray(fractions, dtype=float):
+        stance_hip, stance_knee = theta * (1 - 2 * s), math.radians(10) * math.sin(math.pi * s)
+        swing_hip, swing_knee = -stance_hip, math.radians(55) * math.sin(math.pi * s)
+        thigh, shank = stance_hip, stance_hip - stance_knee  # absolute angles, forward positive
+        hip_x = -THIGH * math.sin(thigh) - SHANK * math.sin(shank)
+        hip_z = -SOLE + THIGH * math.cos(thigh) + SHANK * math.cos(shank)
+        q = np.zeros(model.nq)
+        q[0:3] = (hip_x - HIP[0], 0.0, hip_z - HIP[2])
+        q[6] = 1.0  # the quaternion (x, y, z, w): upright
+        q[index("right_hip_Z")], q[index("right_knee_Z")] = stance_hip, stance_knee
+        q[index("right_ankle_Z")] = stance_knee - stance_hip  # the foot flat
+        q[index("left_hip_Z")], q[index("left_knee_Z")] = swing_hip, swing_knee
+        q[index("left_ankle_Z")] = swing_knee - swing_hip + 0.2 * math.sin(math.pi * s)  # flat, toes raised
+        q[index("right_shoulder_Z")] = -0.3 * (1 - 2 * s)
+        q[index("left_shoulder_Z")] = 0.3 * (1 - 2 * s)
+        columns.append(q)
+    return np.array(columns).T

@@ -17,6 +17,8 @@ from spacetime.problem.constraints.fixed_state import FixedState
 from spacetime.problem.constraints.frame_above_ground import FrameAboveGround
 from spacetime.problem.constraints.frame_orientation import FrameOrientation
 from spacetime.problem.constraints.frame_position import FramePosition
+from spacetime.problem.constraints.frame_separation import FrameSeparation
+from spacetime.problem.constraints.impact_periodicity import ImpactPeriodicity
 from spacetime.problem.constraints.joint_range import JointRange
 from spacetime.problem.constraints.joint_velocity_range import JointVelocityRange
 from spacetime.problem.constraints.lengthening_velocity_limit import LengtheningVelocityLimit
@@ -33,7 +35,7 @@ from spacetime.problem.constraints.urdf_joint_limits import UrdfJointLimits
 __all__ = [
     "AverageSpeed", "BallisticCenterOfMass", "CenterOfMassPosition", "ConservedAngularMomentum", "ControlBounds",
     "Duration", "FixedState",
-    "FrameAboveGround", "FrameOrientation", "FramePosition", "JointRange", "JointVelocityRange",
+    "FrameAboveGround", "FrameOrientation", "FramePosition", "FrameSeparation", "ImpactPeriodicity", "JointRange", "JointVelocityRange",
     "LengtheningVelocityLimit", "MirrorSymmetric", "PERIODICITY_TRANSITIONS", "Periodicity", "Rest",
     "SegmentAngleRange", "SegmentAngularVelocityRange", "StateBounds", "StatePeriodicity",
     "TorqueRange", "UrdfJointLimits",
