@@ -335,3 +335,92 @@ def test_impact_periodicity_errors():
         ImpactPeriodicity(frames={"left_heel": "xw"})
     with pytest.raises(ProblemError, match="transition must be one of mirror, identity"):
         ImpactPeriodicity(frames={"left_heel": "xyz"}, transition="heel_strike")
+
+
+# --- the solved gait ----------------------------------------------------------------------------------
+def gait_summary(model: st.Model, solution) -> dict:
+    """The gait's spatio-temporal numbers and sagittal ranges from a solved half stride (right
+    stance): step length (right heel at the start to left heel at its strike), duration, cadence
+    (steps per minute), speed, stance fraction (single support of one half stride, impulsive double
+    support: each foot is in stance for one of the stride's two halves) and, over the whole
+    stride (the right leg's stance followed by the left leg's swing mirrored onto it), the ranges
+    of hip flexion, knee flexion and ankle dorsiflexion (deg)."""
+    q = solution.q.T
+    start, end = _placements(model, q[:, 0]), _placements(model, q[:, -1])
+    step = end["left_heel"].translation[0] - start["right_heel"].translation[0]
+    duration = float(solution.t[-1])
+    ranges = {}
+    for joint in ("hip_Z", "knee_Z", "ankle_Z"):
+        stride = np.concatenate([q[model.configuration_index(f"right_{joint}")],
+                                 q[model.configuration_index(f"left_{joint}")]])
+        ranges[joint] = (math.degrees(stride.min()), math.degrees(stride.max()))
+    return {"step_length_m": step, "duration_s": duration, "cadence_steps_per_min": 60.0 / duration,
+            "speed_m_s": step / duration, "stance_fraction": 0.5, "ranges_deg": ranges}
+
+
+@pytest.mark.slow
+def test_human_walk_solves_and_obeys_newton(walker):
+    """`problems/human-walk.toml` (its approach on the analytical path, then the exact-Hessian
+    polish) ends at an optimum, and the gait is checked with Pinocchio's numerics, apart from the
+    problem's symbolic functions:
+
+    - Newton's law for the whole body at every node: the contact forces sum to
+      m (a_com - g), a_com from pinocchio.centerOfMass(q, v, a) (tolerance 1e-4 N on 733 N: IPOPT's
+      tol 1e-6 on the dynamics rows);
+    - the joint torques are RNEA(q, v, a) - J^T f on the actuated rows, and zero on the pelvis's;
+    - the stance heel and toe stay where they started, on the ground (1e-8 m), the forces inside
+      the friction cone, the swing foot above the ground;
+    - the impact: pinocchio.impulseDynamics from the last state, stopping the heel (x, y, z) and
+      the toe (y, z), gives the velocity whose mirror image is the first node's (1e-6: the
+      constraint's tolerance over velocities of order 1 m/s), and the landing foot's heel and toe
+      are then at rest;
+    - the last configuration's mirror image is the first, the forward position excepted, and the
+      centre of mass advanced 1.2 m/s times the duration."""
+    loaded = st.load_problem(ROOT / "problems" / "human-walk.toml")
+    solution = loaded.solve(progress=False)
+    assert solution.success, solution.status
+    model, data = walker.pinocchio, walker.pinocchio.createData()
+    q, v, a, tau = solution.q.T, solution.v.T, solution.a.T, solution.tau.T
+    forces = {frame: f.T for frame, f in solution.forces.items()}
+    mass, g = pin.computeTotalMass(model), model.gravity.linear
+    actuated = [walker.velocity_index(j) for j in solution.actuated]
+    assert sorted(actuated) == list(range(6, 20))
+    jacobians = {}
+    for k in solution.dynamics_nodes:
+        pin.centerOfMass(model, data, q[:, k], v[:, k], a[:, k])
+        total = sum(forces[frame][:, k] for frame in forces)
+        np.testing.assert_allclose(total, mass * (data.acom[0] - g), atol=1e-4)
+        generalized = pin.rnea(model, data, q[:, k], v[:, k], a[:, k]).copy()
+        for frame in forces:
+            J = pin.computeFrameJacobian(model, data, q[:, k], model.getFrameId(frame), pin.LOCAL_WORLD_ALIGNED)[:3]
+            generalized -= J.T @ forces[frame][:, k]
+        np.testing.assert_allclose(generalized[:6], 0.0, atol=1e-4)
+        np.testing.assert_allclose(generalized[actuated], tau[:, solution.dynamics_nodes.index(k)], atol=1e-4)
+        for frame in forces:
+            f = forces[frame][:, k]
+            assert math.hypot(f[0], f[1]) <= 0.8 * f[2] + 1e-6
+    first = _placements(walker, q[:, 0])
+    for k in range(q.shape[1]):
+        here = _placements(walker, q[:, k])
+        for frame in ("right_heel", "right_toe"):
+            np.testing.assert_allclose(here[frame].translation, first[frame].translation, atol=1e-8)
+            assert abs(here[frame].translation[2]) < 1e-8
+        for frame in ("left_heel", "left_toe"):
+            assert here[frame].translation[2] > -1e-7
+    mirror = st.model.mirror_map(walker)
+    rows = []
+    for frame, axes in (("left_heel", (0, 1, 2)), ("left_toe", (1, 2))):
+        J = pin.computeFrameJacobian(model, data, q[:, -1], model.getFrameId(frame), pin.LOCAL_WORLD_ALIGNED)[:3]
+        rows.append(J[list(axes)])
+        jacobians[frame] = J
+    v_plus = pin.impulseDynamics(model, data, q[:, -1], v[:, -1], np.vstack(rows), 0.0, 0.0)
+    np.testing.assert_allclose(mirror.velocity(v_plus), v[:, 0], atol=1e-6)
+    for frame, J in jacobians.items():
+        np.testing.assert_allclose(J @ v_plus, 0.0, atol=1e-6)
+    end = mirror.configuration(q[:, -1])
+    end[0] = q[0, 0]
+    np.testing.assert_allclose(pin.difference(model, q[:, 0], end), 0.0, atol=1e-6)
+    com = [pin.centerOfMass(model, data, q[:, k]) for k in (0, -1)]
+    assert com[1][0] - com[0][0] == pytest.approx(1.2 * solution.t[-1], abs=1e-6)
+    summary = gait_summary(walker, solution)
+    assert summary["speed_m_s"] == pytest.approx(1.2, abs=0.05)  # the heels' advance, not the centre of mass's
