@@ -278,9 +278,10 @@ def test_generated_file_is_the_generator_output():
 # --- the problem file -----------------------------------------------------------------------------------
 def test_problem_file_builds_with_a_periodic_kinematic_guess(walker):
     """problems/human-walk.toml loads and builds; its keyframes are `kinematic_gait`'s (to the
-    file's 4 decimals); the guess is periodic under the mirror map and the 0.62 m step (to the
-    file's rounding) and keeps the stance (right) foot on the ground at its keyframes (the
-    kinematic gait's construction: Pinocchio's forward kinematics, 1e-4 m of rounding)."""
+    file's 4 decimals); the guess is periodic under the mirror map and the 0.62 m step but for the
+    ankles (to the file's rounding) and keeps the stance (right) foot on the ground at its
+    keyframes (the kinematic gait's construction: Pinocchio's forward kinematics, 1e-4 m of
+    rounding)."""
     loaded = st.load_problem(ROOT / "problems" / "human-walk.toml")
     problem, guess = loaded.problem, loaded.guess
     assert [c.frame for c in problem.contacts] == ["right_heel", "right_toe"]
@@ -291,7 +292,9 @@ def test_problem_file_builds_with_a_periodic_kinematic_guess(walker):
     mirror = st.model.mirror_map(walker)
     end = mirror.configuration(keyframes[:, -1])
     end[0] -= 0.62
-    np.testing.assert_allclose(end, keyframes[:, 0], atol=2e-4)
+    ankles = [walker.configuration_index(f"{side}_ankle_Z") for side in ("left", "right")]
+    rows = [i for i in range(walker.nq) if i not in ankles]
+    np.testing.assert_allclose(end[rows], keyframes[rows, 0], atol=2e-4)
     for column in keyframes.T:
         placements = _placements(walker, column)
         for point in ("right_heel", "right_toe"):
@@ -338,6 +341,22 @@ def test_impact_periodicity_errors():
 
 
 # --- the solved gait ----------------------------------------------------------------------------------
+def two_stage(loaded, approach_iterations: int = 250):
+    """The recipe of docs/guide/human.md: the file's problem on the analytical path (IPOPT's
+    L-BFGS Hessian) for `approach_iterations`, then on the file's symbolic path (exact Hessian)
+    from that decision vector."""
+    import dataclasses
+
+    analytical = st.Model.from_urdf(ROOT / "models" / "human_walker.urdf", root="free-flyer", derivatives="analytical")
+    approach = dataclasses.replace(loaded.problem, model=analytical)
+    ipopt = {key: value for key, value in loaded.ipopt.items() if key != "constr_mult_init_max"}
+    first = st.solve(approach, loaded.guess, {**ipopt, "max_iter": approach_iterations,
+                                              "limited_memory_max_history": 30},
+                     progress=False, check_discretisation=False)
+    return st.solve(loaded.problem, loaded.guess, loaded.ipopt, x0=first.x, progress=False,
+                    check_discretisation=False)
+
+
 def gait_summary(model: st.Model, solution) -> dict:
     """The gait's spatio-temporal numbers and sagittal ranges from a solved half stride (right
     stance): step length (right heel at the start to left heel at its strike), duration, cadence
@@ -360,9 +379,9 @@ def gait_summary(model: st.Model, solution) -> dict:
 
 @pytest.mark.slow
 def test_human_walk_solves_and_obeys_newton(walker):
-    """`problems/human-walk.toml` (its approach on the analytical path, then the exact-Hessian
-    polish) ends at an optimum, and the gait is checked with Pinocchio's numerics, apart from the
-    problem's symbolic functions:
+    """`problems/human-walk.toml` solved as docs/guide/human.md does (`two_stage`: 250 L-BFGS
+    iterations on the analytical path, then the exact Hessian from that point) ends at an optimum,
+    and the gait is checked with Pinocchio's numerics, apart from the problem's symbolic functions:
 
     - Newton's law for the whole body at every node: the contact forces sum to
       m (a_com - g), a_com from pinocchio.centerOfMass(q, v, a) (tolerance 1e-4 N on 733 N: IPOPT's
@@ -376,8 +395,7 @@ def test_human_walk_solves_and_obeys_newton(walker):
       are then at rest;
     - the last configuration's mirror image is the first, the forward position excepted, and the
       centre of mass advanced 1.2 m/s times the duration."""
-    loaded = st.load_problem(ROOT / "problems" / "human-walk.toml")
-    solution = loaded.solve(progress=False)
+    solution = two_stage(st.load_problem(ROOT / "problems" / "human-walk.toml"))
     assert solution.success, solution.status
     model, data = walker.pinocchio, walker.pinocchio.createData()
     q, v, a, tau = solution.q.T, solution.v.T, solution.a.T, solution.tau.T

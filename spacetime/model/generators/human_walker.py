@@ -130,11 +130,13 @@ def kinematic_gait(model, step_length: float, fractions) -> "np.ndarray":
     Sagittal only, pelvis upright at y = 0: the stance hip goes from +theta to -theta
     (2 (THIGH + SHANK) sin theta = step_length) with the knee flexed 10 deg sin(pi s) and the
     ankle keeping the foot flat; the swing hip from -theta to +theta with the knee flexed
-    55 deg sin(pi s) and the foot kept parallel to the ground, toes raised 11 deg sin(pi s); the
-    arms swing +-17 deg against the legs. The pelvis height follows from the stance leg. A
-    guess, not a motion (the swing foot is not lifted by any rule but the knee's): both feet are
-    flat on the ground at the ends, knees straight, and the end posture is the mirror image of the
-    first moved forward by the step, so that the guess is periodic under the mirror map."""
+    55 deg sin(pi s) and the ankle going from neutral (toes down behind, at toe-off) to the angle
+    that lands the foot flat, plus 11 deg sin(pi s) of dorsiflexion; the arms swing +-17 deg
+    against the legs. The pelvis height follows from the stance leg. A guess, not a motion (the
+    swing foot is not lifted by any rule but the knee's): the end posture is the mirror image of
+    the first moved forward by the step but for the ankles (the trailing foot's toes are down at
+    the start, the landing foot flat at the end). Of the guesses tried, this one led the solves
+    to the better optimum (docs/guide/human.md)."""
     import numpy as np
 
     theta = math.asin(step_length / 2 / (THIGH + SHANK))
@@ -152,7 +154,7 @@ def kinematic_gait(model, step_length: float, fractions) -> "np.ndarray":
         q[index("right_hip_Z")], q[index("right_knee_Z")] = stance_hip, stance_knee
         q[index("right_ankle_Z")] = stance_knee - stance_hip  # the foot flat
         q[index("left_hip_Z")], q[index("left_knee_Z")] = swing_hip, swing_knee
-        q[index("left_ankle_Z")] = swing_knee - swing_hip + 0.2 * math.sin(math.pi * s)  # flat, toes raised
+        q[index("left_ankle_Z")] = -s * swing_hip + 0.2 * math.sin(math.pi * s)  # toes down behind, flat ahead
         q[index("right_shoulder_Z")] = -0.3 * (1 - 2 * s)
         q[index("left_shoulder_Z")] = 0.3 * (1 - 2 * s)
         columns.append(q)
