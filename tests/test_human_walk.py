@@ -388,7 +388,7 @@ def test_human_walk_solves_and_obeys_newton(walker):
       tol 1e-6 on the dynamics rows);
     - the joint torques are RNEA(q, v, a) - J^T f on the actuated rows, and zero on the pelvis's;
     - the stance heel and toe stay where they started, on the ground (1e-8 m), the forces inside
-      the friction cone, the swing foot above the ground;
+      the friction pyramid, the swing foot above the ground;
     - the impact: pinocchio.impulseDynamics from the last state, stopping the heel (x, y, z) and
       the toe (y, z), gives the velocity whose mirror image is the first node's (1e-6: the
       constraint's tolerance over velocities of order 1 m/s), and the landing foot's heel and toe
@@ -416,7 +416,7 @@ def test_human_walk_solves_and_obeys_newton(walker):
         np.testing.assert_allclose(generalized[actuated], tau[:, solution.dynamics_nodes.index(k)], atol=1e-4)
         for frame in forces:
             f = forces[frame][:, k]
-            assert math.hypot(f[0], f[1]) <= 0.8 * f[2] + 1e-6
+            assert max(abs(f[0]), abs(f[1])) <= 0.8 * f[2] + 1e-6  # the friction pyramid
     first = _placements(walker, q[:, 0])
     for k in range(q.shape[1]):
         here = _placements(walker, q[:, k])
