@@ -20,7 +20,6 @@ mirror maps by names); the meshes keep their `package://` names.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ElementTree
 from collections.abc import Mapping, Sequence
 
@@ -168,8 +167,3 @@ def turn_axes(text: str, rpy: Sequence[float], source: str = "<urdf string>") ->
             for element in link.findall(kind):
                 _write_pose(element, element.find("origin"), T * _pose(element.find("origin")))
     return ElementTree.tostring(robot, encoding="unicode")
-
-
-def degrees(values: Sequence[float]) -> tuple[float, ...]:
-    """Degrees to radians, for tables written in degrees."""
-    return tuple(math.radians(v) for v in values)
