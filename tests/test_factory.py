@@ -94,6 +94,9 @@ def case(request) -> Case:
 EXAMPLES: dict[str, Callable[[Case, Any], dict]] = {
     "fixed_state": lambda case, model: {"v": [0.0] * model.nv},
     "frame_position": lambda case, model: {"z": 0.1},
+    "frame_separation": lambda case, model: {"other": model.frame_names[1], "lower": -10.0},
+    "impact_periodicity": lambda case, model: {"frames": {case.frame: "xz"}, "transition": "identity",
+                                               "free_forward": False},
     "center_of_mass_position": lambda case, model: {"z": 0.5},
     "tracking": lambda case, model: {"joints": [case.joint], "times": [0.0, 1.0], "values": [[0.0], [0.1]]},
     "frame_tracking": lambda case, model: {"axes": "xz", "times": [0.0, 1.0], "values": [[0.0, 0.0], [0.1, 0.1]]},

@@ -20,7 +20,7 @@ class FrameSeparation(Constraint):
     which a model without collisions would otherwise pass through."""
 
     frame: str = ""
-    other: str = ""
+    other: str | None = None  # a frame name; None (not "") so that it is not read as a choice
     axis: str = "y"
     lower: float = -math.inf
     upper: float = math.inf
