@@ -83,7 +83,7 @@ damping = 0.1
 
 @pytest.mark.parametrize("forces, key, words", [
     ('type = "musles"', "forces[0].type", "unknown force element type 'musles'; force element types: "
-                                          "first_order_torque, joint_spring, muscles, smooth_contacts"),
+                                          "coordinate_actuator, first_order_torque, joint_spring, muscles, smooth_contacts"),
     ('type = 3', "forces[0].type", "must be a string, got int 3"),
     ('type = "muscles"\nstrength = 2', "forces[0].strength",
      "'muscles' has no parameter 'strength'; parameters: ignore_tendon_compliance"),
