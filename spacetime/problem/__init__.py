@@ -10,7 +10,8 @@ from spacetime._lazy import lazy_exports
 _PUBLIC = {
     "spacetime.problem.problem": ("Problem", "linear_configuration_guess"),
     "spacetime.problem.modules": ("Constraint", "Module", "Objective", "register"),
-    "spacetime.problem.contacts": ("Contact", "contact_axes", "contact_impulse", "impact", "impact_transition"),
+    "spacetime.problem.contacts": ("Contact", "FlatContact", "contact_axes", "contact_impulse", "contact_wrenches", "impact",
+                                   "impact_transition"),
     "spacetime.problem.multiphase": ("MultiphaseProblem", "Phase"),
     "spacetime.problem.flight": ("centroidal_angular_momentum",),
     "spacetime.problem.guesses": ("guess_from_solution", "guess_from_trajectory"),

@@ -21,6 +21,17 @@ linearised pyramid (|f_x| <= mu f_z and |f_y| <= mu f_z: the square around the c
 allows up to sqrt(2) mu f_z along a diagonal) or as the exact cone mu^2 f_z^2 >= f_x^2 + f_y^2.
 "Up" (z here) is the model's `up_axis`, the world axis normal to the ground: z for URDF
 models, y for OpenSim's, whose sagittal plane is then (x, y).
+
+A `FlatContact` is a foot flat on the ground: the frame's whole placement is held (its origin and
+its orientation), and the ground acts on it with a wrench, a force f and a moment m about the
+frame's origin (world axes), both decisions; Newton's laws become tau = RNEA - sum J_c^T (f_c, m_c)
+with J_c the frame's 6-row Jacobian. The sole is a rectangle in the frame's x-y plane centred at
+its origin; the wrench is one that pressure and friction over that rectangle can give: f_z >= 0,
+friction as above, the centre of pressure inside the rectangle (|m_x| <= w/2 f_z and
+|m_y| <= l/2 f_z in the sole's axes), and the moment about the normal within
+mu f_z sqrt(l^2 + w^2)/2 (the most that friction at the farthest corner could give: a
+necessary bound, looser than the exact one of Caron et al. 2015). The force alone is the contact
+force in `Nodes.forces` and the Solution (a wrench is recovered with `contact_wrenches`).
 """
 
 from __future__ import annotations
@@ -68,6 +79,32 @@ class Contact:
             object.__setattr__(self, "point", tuple(point.tolist()))
 
 
+@dataclass(frozen=True)
+class FlatContact(Contact):
+    """A frame whose sole lies flat on the ground during the phase: a humanoid's foot.
+
+    `length` (along the frame's x) and `width` (along y), in m, are the sole's rectangle, centred at
+    the frame's origin, that the centre of pressure stays in. The placement is held: the origin at
+    `point` (or where it is at the first node), the orientation at its first node's; `level`
+    also makes the sole level at the first node (its normal, the frame's z, along the vertical):
+    a foot that lands flat.
+    """
+
+    length: float = 0.2
+    width: float = 0.1
+    level: bool = False
+
+    def __post_init__(self):
+        super().__post_init__()
+        for name in ("length", "width"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (0 < value < math.inf):
+                raise ProblemError(f"contact({self.frame}): the sole's {name} must be positive and finite (m), "
+                                   f"got {value!r}")
+        if not isinstance(self.level, bool):
+            raise ProblemError(f"contact({self.frame}): level must be true or false, got {self.level!r}")
+
+
 def contact_axes(model, frame: str) -> tuple[int, ...]:
     """The world axes a contact force at `frame` acts along: those the frame moves along, which
     always include the vertical (`Model.up_axis`): (0, 2) for a frame in the sagittal (x, z)
@@ -108,6 +145,12 @@ def check_contacts(problem) -> None:
         if contact.frame in frames:
             raise ProblemError(f"{problem.name}: contact frame '{contact.frame}' is listed twice")
         frames.append(contact.frame)
+        if isinstance(contact, FlatContact):
+            moving = contact_axes(problem.model, contact.frame)
+            if moving != (0, 1, 2) or problem.model.up_axis != 2:
+                raise ProblemError(f"{problem.name}: contact({contact.frame}): a flat contact needs a z-up model "
+                                   f"whose frame moves in space (x, y, z); this frame moves along "
+                                   f"{''.join('xyz'[i] for i in moving)}, up is {'xyz'[problem.model.up_axis]}")
     if problem.contacts and not problem.transcription.supports_contacts:
         fitting = sorted(name for name, cls in TRANSCRIPTIONS.items() if cls.supports_contacts)
         raise ProblemError(f"{problem.name}: contacts need a transcription with inverse dynamics "
@@ -124,6 +167,9 @@ def add_contacts(problem, nodes: Nodes, nlp: NLP) -> Nodes:
     tau, forces = nodes.tau, {}
     vertical = model.up_axis
     for contact in problem.contacts:
+        if isinstance(contact, FlatContact):
+            tau, forces[contact.frame] = _add_flat(model, contact, nodes, nlp, tau, weight / len(problem.contacts))
+            continue
         axes = contact_axes(model, contact.frame)
         guess = np.zeros((len(axes), 1))
         guess[axes.index(vertical)] = weight / len(problem.contacts)  # the weight shared evenly
@@ -135,6 +181,45 @@ def add_contacts(problem, nodes: Nodes, nlp: NLP) -> Nodes:
         _friction(contact, axes, vertical, f, nlp, dynamics)
         _hold(model, contact, nodes, nlp)
     return dataclasses.replace(nodes, tau=tau, forces=forces)
+
+
+def _add_flat(model, contact: FlatContact, nodes: Nodes, nlp: NLP, tau, share: float):
+    """A flat contact's wrench decisions, its limits and its held placement; (tau, force)."""
+    dynamics = list(nodes.dynamics_nodes)
+    n = len(dynamics)
+    guess = np.zeros((3, 1))
+    guess[2] = share
+    lower = np.array([[-np.inf], [-np.inf], [0.0]])
+    f = nlp.variable(f"force({contact.frame})", (3, n), lower, np.inf, guess)
+    m = nlp.variable(f"moment({contact.frame})", (3, n), -np.inf, np.inf, np.zeros((3, 1)))
+    q, fs, ms = casadi.SX.sym("q", model.nq), casadi.SX.sym("f", 3), casadi.SX.sym("m", 3)
+    J = model.frame_jacobian(contact.frame)(q)
+    generalized = casadi.Function("contact_wrench", [q, fs, ms], [J.T @ casadi.vertcat(fs, ms)])
+    tau = tau - generalized.map(n)(nodes.q[:, dynamics], f, m)
+    _friction(contact, (0, 1, 2), 2, f, nlp, dynamics)
+    # The wrench in the sole's axes: the centre of pressure in the rectangle, the twist bounded.
+    rotation = model.frame_placement(contact.frame)(q)[1]
+    local_m, local_f = rotation.T @ ms, rotation.T @ fs
+    half_l, half_w = contact.length / 2, contact.width / 2
+    twist = contact.mu * math.hypot(half_l, half_w)
+    rows = casadi.vertcat(half_w * local_f[2] - local_m[0], half_w * local_f[2] + local_m[0],
+                          half_l * local_f[2] - local_m[1], half_l * local_f[2] + local_m[1],
+                          twist * local_f[2] - local_m[2], twist * local_f[2] + local_m[2])
+    sole = casadi.Function("sole", [q, fs, ms], [rows]).map(n)
+    nlp.constrain(f"contact({contact.frame} centre of pressure and twist)", sole(nodes.q[:, dynamics], f, m),
+                  0.0, math.inf, nodes=dynamics)
+    _hold(model, contact, nodes, nlp, (0, 1, 2))
+    q0 = casadi.SX.sym("q0", model.nq)
+    relative = model.frame_placement(contact.frame)(q0)[1].T @ rotation
+    axial = casadi.vertcat(relative[2, 1] - relative[1, 2], relative[0, 2] - relative[2, 0],
+                           relative[1, 0] - relative[0, 1]) / 2
+    turn = casadi.Function("sole_turn", [q0, q], [axial]).map(nodes.n - 1)
+    nlp.constrain(f"contact({contact.frame} orientation)",
+                  turn(casadi.repmat(nodes.q[:, 0], 1, nodes.n - 1), nodes.q[:, 1:]), nodes=range(1, nodes.n))
+    if contact.level:
+        normal = model.frame_placement(contact.frame)(nodes.q[:, 0])[1][:2, 2]
+        nlp.constrain(f"contact({contact.frame} level)", normal, nodes=[0])
+    return tau, f
 
 
 def _friction(contact: Contact, axes: tuple[int, ...], vertical: int, f, nlp: NLP, dynamics: list[int]) -> None:
@@ -149,9 +234,9 @@ def _friction(contact: Contact, axes: tuple[int, ...], vertical: int, f, nlp: NL
         nlp.constrain(label, contact.mu ** 2 * normal ** 2 - squared, 0.0, math.inf, nodes=dynamics)
 
 
-def _hold(model, contact: Contact, nodes: Nodes, nlp: NLP) -> None:
+def _hold(model, contact: Contact, nodes: Nodes, nlp: NLP, axes: tuple[int, ...] | None = None) -> None:
     """The frame's origin stays put at every node."""
-    axes = contact_axes(model, contact.frame)
+    axes = contact_axes(model, contact.frame) if axes is None else axes
     position = model.frame_placement(contact.frame).map(nodes.n)(nodes.q)[0][list(axes), :]
     if contact.point is None:
         nlp.constrain(f"contact({contact.frame} position)", position[:, 1:] - position[:, 0] @ np.ones((1, nodes.n - 1)),
@@ -163,12 +248,13 @@ def _hold(model, contact: Contact, nodes: Nodes, nlp: NLP) -> None:
 
 def _impact_system(model, frames: list[str]):
     """Symbols (q, v-) and the impact's (v+, impulses): M (v+ - v-) = J^T P, J v+ = 0."""
-    if isinstance(frames, str):
+    if isinstance(frames, (str, FlatContact)):
         frames = [frames]
     if not frames:
         raise ProblemError("impact: give at least one contact frame")
     q, v_minus = casadi.SX.sym("q", model.nq), casadi.SX.sym("v_minus", model.nv)
-    J = casadi.vertcat(*[model.frame_jacobian(frame)(q)[list(contact_axes(model, frame)), :] for frame in frames])
+    J = casadi.vertcat(*[model.frame_jacobian(frame.frame)(q) if isinstance(frame, FlatContact) else
+                         model.frame_jacobian(frame)(q)[list(contact_axes(model, frame)), :] for frame in frames])
     M = model.mass_matrix(q)
     m = J.shape[0]
     kkt = casadi.blockcat([[M, -J.T], [J, casadi.SX(m, m)]])
@@ -183,6 +269,8 @@ def impact(model, frames: str | list[str]) -> casadi.Function:
     The impulses P (world axes at each frame's origin) solve the KKT system
     [M -J^T; J 0] [v+; P] = [M v-; 0]: the generalized momentum changes by J^T P, and the landing
     frames stop (J v+ = 0). No sticking or sliding check: the impulse is what stops the contact.
+    A `FlatContact` among `frames` lands flat: its velocity and its angular velocity stop (its
+    six rows of J, world-aligned, and an impulsive force and moment about its origin in P).
     A plain function, so that it can serve as a transition between phases.
     """
     q, v_minus, v_plus, _ = _impact_system(model, frames)
@@ -190,7 +278,8 @@ def impact(model, frames: str | list[str]) -> casadi.Function:
 
 
 def contact_impulse(model, frames: str | list[str]) -> casadi.Function:
-    """(q, v-) -> the impulses P of `impact` (N s), stacked frame by frame along `contact_axes`."""
+    """(q, v-) -> the impulses P of `impact` (N s), stacked frame by frame along `contact_axes`
+    (a `FlatContact`: force then moment, N s and N m s, six rows)."""
     q, v_minus, _, impulse = _impact_system(model, frames)
     return casadi.Function("contact_impulse", [q, v_minus], [impulse], ["q", "v_minus"], ["impulse"])
 
@@ -200,3 +289,27 @@ def impact_transition(model, frames: str | list[str]) -> casadi.Function:
     the configuration unchanged across the instant of the impact."""
     q, v_minus, v_plus, _ = _impact_system(model, frames)
     return casadi.Function("impact_transition", [q, v_minus], [q, v_plus], ["q", "v_minus"], ["q_plus", "v_plus"])
+
+
+def contact_wrenches(model, contacts, q: np.ndarray, v: np.ndarray, a: np.ndarray, tau: np.ndarray,
+                     actuated: list[int]) -> list[np.ndarray]:
+    """The contact wrenches (force, moment about the frame's origin; world axes) that Newton's laws
+    need at one instant, from Pinocchio's numeric RNEA: the least-squares solution of
+    sum_c J_c^T w_c = RNEA(q, v, a) - S^T tau, `actuated` the velocity indices of tau's entries.
+    Exact when the motion is one that contact wrenches at these frames can produce (a solution's node);
+    its residual says how far it is from one. One (6,) array per contact (a point contact's moment is 0)."""
+    data = model.pinocchio.createData()
+    generalized = np.array(pin.rnea(model.pinocchio, data, q, v, a))
+    generalized[list(actuated)] -= tau
+    columns = []
+    for contact in contacts:
+        J = pin.computeFrameJacobian(model.pinocchio, data, q, model.frame_id(contact.frame), pin.LOCAL_WORLD_ALIGNED)
+        columns.append(J if isinstance(contact, FlatContact) else J[:3])
+    stacked = np.vstack(columns)
+    w = np.linalg.lstsq(stacked.T, generalized, rcond=None)[0]
+    wrenches, start = [], 0
+    for rows in columns:
+        part = w[start:start + len(rows)]
+        wrenches.append(part if len(part) == 6 else np.concatenate([part, np.zeros(3)]))
+        start += len(rows)
+    return wrenches

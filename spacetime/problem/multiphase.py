@@ -3,7 +3,9 @@
 Each `Phase` is a `Problem` (its own model or walker, transcription, node count, Duration,
 constraints and objectives) and the map from its last state to the next phase's first:
 "heel_strike" (the phase's walker: impact at its swing foot, legs relabelled into the next
-stance model), "identity", "mirror" (the model's left/right mirror image, `spacetime.model.mirror`;
+stance model), "identity", "impact" (a perfectly inelastic impact at the next phase's contacts:
+those that land stop, those already standing stay; `spacetime.problem.contacts.impact_transition`),
+"mirror" (the model's left/right mirror image, `spacetime.model.mirror`;
 `mirror_transition` adds a forward step) or a casadi.Function (q-, v-) -> (q+, v+). With
 `periodic=True` the last phase's transition carries its end onto the first phase's start: a stride of two steps of a
 walker with unequal legs, or a period-two gait.
@@ -31,10 +33,11 @@ import casadi
 from spacetime.errors import ModelError, ProblemError
 from spacetime.model.mirror import mirror_map, mirrored_names
 from spacetime.nlp.nlp import NLP
+from spacetime.problem.contacts import FlatContact, impact_transition
 from spacetime.problem.problem import Problem
 from spacetime.transcriptions.base import Guess, Nodes
 
-TRANSITIONS = ("heel_strike", "identity", "mirror")
+TRANSITIONS = ("heel_strike", "identity", "mirror", "impact")
 
 
 @dataclass
@@ -114,6 +117,11 @@ class MultiphaseProblem:
                 function = mirror_map(model).transition()
             except ModelError as exc:
                 raise ProblemError(f"{where} (mirror): {exc}") from None
+        elif before.transition == "impact":
+            if not after.problem.contacts:
+                raise ProblemError(f"{where} (impact): phase '{after.name}' has no contacts to land on")
+            function = impact_transition(model, [c if isinstance(c, FlatContact) else c.frame
+                                                 for c in after.problem.contacts])
         elif before.transition == "identity":
             q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
             function = casadi.Function("identity", [q, v], [q, v])

@@ -30,7 +30,7 @@ from spacetime.limits import HOW_TO_LIFT, MAX_DURATION, lifted as limits_lifted
 from spacetime.model import robots
 from spacetime.model.model import ROOTS, Model
 from spacetime.problem import modules
-from spacetime.problem.contacts import Contact
+from spacetime.problem.contacts import Contact, FlatContact
 from spacetime.problem.problem import Problem
 from spacetime.solvers.options import check_problem_file
 from spacetime.transcriptions.registry import resolve_transcription
@@ -410,7 +410,11 @@ class Reader:
         for index, contact in enumerate(self.file.contacts):
             spec = contact.model_dump(exclude_none=True)
             try:
-                created.append(Contact(**{k: tuple(v) if k == "point" else v for k, v in spec.items()}))
+                spec = {k: tuple(v) if k == "point" else v for k, v in spec.items()}
+                if "sole" in spec or "level" in spec:
+                    created.append(_flat_contact(spec))
+                    continue
+                created.append(Contact(**spec))
             except ProblemError as exc:
                 raise self.error(f"contacts[{index}]", str(exc)) from None
         return created
@@ -458,3 +462,13 @@ def _parameters(cls: type) -> list[str]:
     if dataclasses.is_dataclass(cls):
         return [field.name for field in dataclasses.fields(cls) if field.init]
     return [name for name in inspect.signature(cls).parameters if name != "self"]
+
+
+def _flat_contact(spec: dict) -> FlatContact:
+    """[[contacts]] with `sole = [length, width]` (and `level`): a FlatContact."""
+    sole = spec.pop("sole", None)
+    if sole is None:
+        raise ProblemError(f"contact({spec.get('frame')}): level goes with a flat foot: give sole = [length, width] (m)")
+    if len(sole) != 2:
+        raise ProblemError(f"contact({spec.get('frame')}): sole must be two numbers, length and width (m), got {sole!r}")
+    return FlatContact(**spec, length=sole[0], width=sole[1])

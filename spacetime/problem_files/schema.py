@@ -200,6 +200,9 @@ class ContactTable(Table):
                                                       "pyramid (linearised) or cone (exact)")
     point: list[float] | None = key("an array of finite numbers", None,
                                     "x, y, z where the frame is held (m); default its first-node position")
+    sole: list[float] | None = key("an array of two positive numbers", None,
+                                   "a flat foot (spacetime.problem.FlatContact): the sole's length and width (m)")
+    level: bool | None = key("true or false", None, "a flat foot's sole level at the first node (default false)")
 
 
 class SolverSection(Table):
@@ -240,7 +243,7 @@ class PhaseTable(Table):
     """[[phases]]: one phase; a section it gives replaces the shared one, its modules add to the shared ones."""
 
     name: str = key("a string", description="unique among the phases")
-    transition: str | None = key("a string", None, "heel_strike (default), identity, mirror")
+    transition: str | None = key("a string", None, "heel_strike (default), identity, mirror, impact")
     model: ModelSection | None = key("a table ([model])", None)
     walker: WalkerSection | None = key("a table ([walker])", None)
     transcription: TranscriptionSection | None = key("a table ([transcription])", None)
