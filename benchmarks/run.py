@@ -14,7 +14,8 @@ whole process against the hand-written one, worker processes, the progress displ
 compiled dynamics against Pinocchio's numeric algorithms), solvers.py when present (solver
 comparison), import_time.py (start-up: `import spacetime`, `spacetime --help`, each dependency) and
 scale.py (solves against degrees of freedom and nodes on the symbolic and analytical derivative paths;
-long: minutes per case).
+long: minutes per case) and crocoddyl/ (Talos walking side by side with Crocoddyl, which runs in an
+environment of its own; long: minutes).
 Compiled code goes to the usual cache ($SPACETIME_CACHE or ~/.cache/spacetime): the first run
 compiles, later ones load.
 """
@@ -33,11 +34,17 @@ import sys
 import time
 
 FOLDER = pathlib.Path(__file__).resolve().parent
-BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "fatrop", "scale")
+BENCHMARKS = ("downhill_walk", "model_size", "solvers", "multistart", "import_time", "fatrop", "scale", "crocoddyl")
+
+
+def _file(name: str) -> pathlib.Path:
+    """A benchmark's module: NAME.py, or NAME/benchmark.py for one with files of its own."""
+    single = FOLDER / f"{name}.py"
+    return single if single.is_file() else FOLDER / name / "benchmark.py"
 
 
 def available() -> list[str]:
-    return [name for name in BENCHMARKS if (FOLDER / f"{name}.py").is_file()]
+    return [name for name in BENCHMARKS if _file(name).is_file()]
 
 
 def conditions() -> dict:
@@ -52,7 +59,7 @@ def conditions() -> dict:
 
 def _load(name: str):
     """A benchmark module by file, so that `spacetime` is whichever one is installed."""
-    spec = importlib.util.spec_from_file_location(f"spacetime_benchmark_{name}", FOLDER / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(f"spacetime_benchmark_{name}", _file(name))
     module = importlib.util.module_from_spec(spec)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
@@ -76,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
         if not (callable(getattr(module, "run", None)) and callable(getattr(module, "table", None))):
             print(f"== {name} == (no run/table: run as a script)", flush=True)
             started = time.perf_counter()
-            runpy.run_path(str(FOLDER / f"{name}.py"), run_name="__main__")
+            runpy.run_path(str(_file(name)), run_name="__main__")
             results[name] = {"wall_time_s": time.perf_counter() - started}
             continue
         accepted = inspect.signature(module.run).parameters

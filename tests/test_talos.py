@@ -185,7 +185,7 @@ def test_the_walking_file_states_crocoddyls_sequence_and_timing():
     assert all(lower == upper for lower, upper in durations)
     assert sum(lower for lower, _ in durations) == pytest.approx(2.7)
     for phase, (lower, _) in zip(phases, durations):
-        assert lower / (phase.problem.transcription.n - 1) == pytest.approx(0.03)
+        assert lower / (phase.problem.transcription.nodes - 1) == pytest.approx(0.03)
         for contact in phase.problem.contacts:
             assert isinstance(contact, FlatContact)
             assert (contact.length, contact.width, contact.mu) == (0.1, 0.05, pytest.approx(0.7 / math.sqrt(2)))

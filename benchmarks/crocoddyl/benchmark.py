@@ -1,0 +1,164 @@
+"""Side by side with Crocoddyl: Talos walking with Crocoddyl's own contact sequence and timing.
+
+    python -m benchmarks crocoddyl                # both tools in one run, then spacetime's extras
+    SPACETIME_CROCODDYL_PYTHON=/path/to/python    # the Python with crocoddyl 3.2.1 (default /work/venv-croc)
+
+Crocoddyl's side (benchmarks/crocoddyl/biped_walk.py, run in its own environment: crocoddyl
+3.2.1 needs pin 4.0.0) solves `SimpleBipedGaitProblem.createWalkingProblem` for talos_legs with
+FDDP, as its example does, twice: on example-robot-data's talos_legs (its rotor inertias
+included) and on spacetime's models/talos/talos_legs.urdf (none, as spacetime's model). Spacetime's
+side solves problems/talos-walk.toml: the same sequence and timing as phases, flat feet, the
+impact at the right foot's landing, least integral of squared torques. The cost on one
+definition is the integral of the squared joint torques over the motion, each tool's own torque
+trajectory integrated exactly as it is represented (Crocoddyl's torques are held constant over
+each 0.03 s knot; spacetime's are linear between nodes, the trapezoidal rule). Crocoddyl
+minimises its own sum of regularisation and tracking terms, spacetime this integral: each
+solution is best at its own cost, and the benchmark says how far the other is at it.
+
+Then spacetime's extras on the same task: every phase's duration free (between half and twice
+Crocoddyl's), and a half stride periodic under the left/right mirror map (double support then a
+0.6 m left swing landing flat, mirrored onto the start 0.3 m ahead), each with what it changes.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+FOLDER = pathlib.Path(__file__).resolve().parent
+ROOT = FOLDER.parent.parent
+URDF = ROOT / "models" / "talos" / "talos_legs.urdf"
+WALK = ROOT / "problems" / "talos-walk.toml"
+CROCODDYL_PYTHON = os.environ.get("SPACETIME_CROCODDYL_PYTHON", "/work/venv-croc/bin/python")
+
+
+def crocoddyl_side(repeats: int = 3) -> dict:
+    """Crocoddyl's solve in its own environment (a subprocess), its JSON read back."""
+    with tempfile.TemporaryDirectory() as folder:
+        out = pathlib.Path(folder) / "crocoddyl.json"
+        subprocess.run([CROCODDYL_PYTHON, str(FOLDER / "biped_walk.py"), "--out", str(out), "--repeats", str(repeats),
+                        "--urdf", str(URDF)], check=True, cwd=folder)
+        return json.loads(out.read_text())
+
+
+def summary(solution, wall_s: float) -> dict:
+    """A spacetime multiphase solution's figures for the table."""
+    return {"success": bool(solution.success), "status": solution.status, "iterations": int(solution.iterations),
+            "torque_squared_integral": float(solution.objective), "wall_time_s": wall_s,
+            "solve_time_s": float(solution.solve_time_s), "build_time_s": float(solution.build_time_s),
+            "duration_s": float(solution.period), "phase_durations_s": [float(p.period) for p in solution.phases],
+            "max_abs_torque_Nm": float(solution.max_abs_torque),
+            "max_constraint_violation": float(solution.max_constraint_violation)}
+
+
+def free_timing(loaded, fixed):
+    """The same phases, each duration free between half and twice Crocoddyl's, warm-started."""
+    import spacetime as st
+    from spacetime.solvers import solve_multiphase
+
+    problem = copy.copy(loaded.problem)
+    phases = []
+    for phase in loaded.problem.phases:
+        T = phase.problem.duration_bounds()[0]
+        constraints = [st.constraints.Duration(0.5 * T, 2.0 * T) if c.name == "duration" else c
+                       for c in phase.problem.constraints]
+        phases.append(dataclasses.replace(phase, problem=dataclasses.replace(phase.problem, constraints=constraints)))
+    problem = st.MultiphaseProblem(phases, periodic=False, name="talos-walk-free-timing")
+    started = time.perf_counter()
+    solution = solve_multiphase(problem, loaded.guesses, loaded.ipopt, progress=False, x0=fixed.x)
+    return solution, time.perf_counter() - started
+
+
+def periodic_half_stride(loaded, fixed):
+    """Double support, then the left foot's 0.6 m swing landing flat, the landing state mirrored
+    (left and right exchanged) and moved back 0.3 m onto the start: a periodic gait, free timing."""
+    import casadi
+    import spacetime as st
+    from spacetime.model.mirror import mirror_transition
+    from spacetime.problem import FlatContact
+    from spacetime.solvers import solve_multiphase
+
+    names = ["double-support-2", "left-swing-up", "left-swing-down"]
+    source = {p.name: p for p in loaded.problem.phases}
+    model = source[names[0]].problem.model
+    feet = [FlatContact("left_sole_link", mu=0.4949747, length=0.1, width=0.05),
+            FlatContact("right_sole_link", mu=0.4949747, length=0.1, width=0.05, level=True)]
+    land = st.problem.impact_transition(model, [FlatContact("left_sole_link"), FlatContact("right_sole_link")])
+    # Talos's legs mirror each other to 2e-3 of the model's size (its base's centre of mass is 8 mm
+    # off the sagittal plane), so the map is checked to 1e-2.
+    mirror = mirror_transition(model, forward=0.3, tolerance=1e-2)
+    q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
+    q_landed, v_landed = land(q, v)
+    closing = casadi.Function("land_and_mirror", [q, v], list(mirror(q_landed, v_landed)))
+    phases = []
+    for name in names:
+        phase = source[name]
+        T = phase.problem.duration_bounds()[0]
+        constraints = [st.constraints.Duration(0.5 * T, 2.0 * T) if c.name == "duration" else c
+                       for c in phase.problem.constraints if not (c.name == "frame_position" and c.node == "final"
+                                                                  and name == "left-swing-down")]
+        contacts = phase.problem.contacts
+        if name == "double-support-2":
+            contacts = feet
+            constraints += [st.constraints.FramePosition(frame=f.frame, node="initial", z=0.0) for f in feet]
+        if name == "left-swing-down":
+            constraints.append(st.constraints.FramePosition(frame="left_sole_link", node="final", z=0.0))
+        if name == "left-swing-up":
+            constraints = [c for c in constraints if c.name != "frame_position"] + [
+                st.constraints.FramePosition(frame="left_sole_link", node="final", z=0.1)]
+        transition = closing if name == names[-1] else "identity"
+        phases.append(st.Phase(dataclasses.replace(phase.problem, constraints=constraints, contacts=contacts),
+                               transition, name=name))
+    problem = st.MultiphaseProblem(phases, periodic=True, name="talos-walk-periodic")
+    guesses = [st.problem.guess_from_solution(fixed.phase(name), phases[i].problem) for i, name in enumerate(names)]
+    started = time.perf_counter()
+    solution = solve_multiphase(problem, guesses, loaded.ipopt, progress=False)
+    return solution, time.perf_counter() - started
+
+
+def run(repeats: int = 3) -> dict:
+    import spacetime as st
+
+    result = {"crocoddyl": crocoddyl_side(repeats)}
+    started = time.perf_counter()
+    loaded = st.load_problem(WALK)
+    fixed = loaded.solve(progress=False)
+    result["spacetime"] = summary(fixed, time.perf_counter() - started)
+    free, wall = free_timing(loaded, fixed)
+    result["spacetime_free_timing"] = summary(free, wall)
+    periodic, wall = periodic_half_stride(loaded, fixed)
+    result["spacetime_periodic"] = summary(periodic, wall)
+    return result
+
+
+def table(result: dict) -> str:
+    croc = result["crocoddyl"]
+    rows = [("Crocoddyl FDDP, talos_legs (rotor inertia)", croc["shipped"]),
+            ("Crocoddyl FDDP, the URDF legs", croc["same_model"])]
+    lines = ["| solve | integral of squared torques (N^2 m^2 s) | own cost | iterations | wall time (s) | duration (s) |",
+             "|---|---|---|---|---|---|"]
+    for label, item in rows:
+        lines.append(f"| {label} | {item['torque_squared_integral']:.1f} | {item['cost']:.1f} | {item['iterations']} | "
+                     f"{item['solve_wall_time_s']:.2f} | {item['duration_s']:.2f} |")
+    for key, label in (("spacetime", "spacetime IPOPT, fixed timing"), ("spacetime_free_timing", "spacetime, free timing"),
+                       ("spacetime_periodic", "spacetime, periodic half stride (mirror)")):
+        item = result.get(key)
+        if item:
+            lines.append(f"| {label} | {item['torque_squared_integral']:.1f} | = | {item['iterations']} | "
+                         f"{item['wall_time_s']:.1f} | {item['duration_s']:.2f} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    output = run()
+    print(table(output))
+    pathlib.Path(sys.argv[1] if len(sys.argv) > 1 else "measured-crocoddyl.json").write_text(json.dumps(output, indent=1))
