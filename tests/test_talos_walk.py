@@ -6,12 +6,14 @@ impact of both flat feet."""
 
 import pathlib
 
+import casadi
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import spacetime as st
 from spacetime.problem import FlatContact
+from spacetime.solvers import solve_multiphase
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 WALK = ROOT / "problems" / "talos-walk.toml"
@@ -27,8 +29,10 @@ def walk(tmp_path_factory):
         text = text.replace(old, new)
     path = tmp_path_factory.mktemp("talos") / "talos-walk-coarse.toml"
     path.write_text(text)
-    loaded = st.load_problem(path)
-    solution = loaded.solve(progress=False)
+    loaded = st.load_problem(path, check=False)
+    # Every node inlined (SX), not compiled: the exact Hessian evaluates fastest so (docs/guide/talos.md).
+    solution = solve_multiphase(loaded.problem, loaded.guesses, loaded.ipopt, progress=False, symbols=casadi.SX,
+                                compiled=False)
     return loaded, solution
 
 

@@ -41,6 +41,12 @@ WALK = ROOT / "problems" / "talos-walk.toml"
 CROCODDYL_PYTHON = os.environ.get("SPACETIME_CROCODDYL_PYTHON", "/work/venv-croc/bin/python")
 
 
+# Symbolic derivatives with every node inlined (SX) and not compiled: the exact Hessian of the
+# Lagrangian evaluates 8 times faster inlined than through mapped per-node functions (MX), and the
+# NLP's C would be hundreds of MB (docs/guide/talos.md).
+PATH = {"symbols": None, "compiled": False}
+
+
 def crocoddyl_side(repeats: int = 3) -> dict:
     """Crocoddyl's solve in its own environment (a subprocess), its JSON read back."""
     with tempfile.TemporaryDirectory() as folder:
@@ -74,7 +80,8 @@ def free_timing(loaded, fixed):
         phases.append(dataclasses.replace(phase, problem=dataclasses.replace(phase.problem, constraints=constraints)))
     problem = st.MultiphaseProblem(phases, periodic=False, name="talos-walk-free-timing")
     started = time.perf_counter()
-    solution = solve_multiphase(problem, loaded.guesses, loaded.ipopt, progress=False, x0=fixed.x)
+    solution = solve_multiphase(problem, loaded.guesses, loaded.ipopt, progress=False, x0=fixed.x, **PATH)
+    # (x0: the fixed-timing solution, the same decision layout with the durations now free)
     return solution, time.perf_counter() - started
 
 
@@ -121,17 +128,21 @@ def periodic_half_stride(loaded, fixed):
     problem = st.MultiphaseProblem(phases, periodic=True, name="talos-walk-periodic")
     guesses = [st.problem.guess_from_solution(fixed.phase(name), phases[i].problem) for i, name in enumerate(names)]
     started = time.perf_counter()
-    solution = solve_multiphase(problem, guesses, loaded.ipopt, progress=False)
+    solution = solve_multiphase(problem, guesses, loaded.ipopt, progress=False, **PATH)
     return solution, time.perf_counter() - started
 
 
 def run(repeats: int = 3) -> dict:
+    import casadi
     import spacetime as st
 
+    PATH["symbols"] = casadi.SX
     result = {"crocoddyl": crocoddyl_side(repeats)}
     started = time.perf_counter()
+    from spacetime.solvers import solve_multiphase
+
     loaded = st.load_problem(WALK)
-    fixed = loaded.solve(progress=False)
+    fixed = solve_multiphase(loaded.problem, loaded.guesses, loaded.ipopt, progress=False, **PATH)
     result["spacetime"] = summary(fixed, time.perf_counter() - started)
     free, wall = free_timing(loaded, fixed)
     result["spacetime_free_timing"] = summary(free, wall)

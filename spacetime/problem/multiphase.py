@@ -160,7 +160,14 @@ class MultiphaseProblem:
             all_nodes.append(nodes)
         for (i, j), function in zip(self.links(), self._maps):
             q, v = function(all_nodes[i].q[:, -1], all_nodes[i].v[:, -1])
-            gap = casadi.vertcat(q - all_nodes[j].q[:, 0], v - all_nodes[j].v[:, 0])
+            model = self.phases[j].problem.model
+            if model.nq != model.nv:
+                # On the configuration's Lie group (nv rows): q's nq entries, each phase's unit
+                # quaternions included, would repeat the quaternion's norm, a rank-deficient Jacobian.
+                q_gap = model.difference(all_nodes[j].q[:, 0], q)
+            else:
+                q_gap = q - all_nodes[j].q[:, 0]
+            gap = casadi.vertcat(q_gap, v - all_nodes[j].v[:, 0])
             nlp.constrain(f"transition({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
             self._carry_states(nlp, i, j, all_nodes[i], all_nodes[j])
         return nlp, parts, all_nodes
