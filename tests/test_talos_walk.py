@@ -77,9 +77,9 @@ def test_newton_for_the_whole_body(walk):
 
 
 def test_feet_in_contact_stay_put_and_centres_of_pressure_stay_in_the_soles(walk):
-    """Each foot in contact keeps its placement (1e-7 m, rad), its velocity at the nodes is that of
-    the trapezoidal rule's discretisation error (the chord between nodes holds it, the nodes' own
-    velocities average to zero), and the centre of pressure of the wrench that Newton's laws need
+    """Each foot in contact keeps its placement (1e-7 m, rad); its twist at the nodes is that of
+    the trapezoidal rule's discretisation error (the chord between nodes holds it: the average of
+    two nodes' twists is within dt |v|^2 times a 1 m reach, second order), and the centre of pressure of the wrench that Newton's laws need
     there, recovered from Pinocchio's RNEA (`contact_wrenches`, independent of the NLP's moment
     decisions), lies in the 0.1 m by 0.05 m sole (to 1e-6 m) with the normal force positive."""
     loaded, solution = walk
@@ -96,7 +96,11 @@ def test_feet_in_contact_stay_put_and_centres_of_pressure_stay_in_the_soles(walk
                 data = model.pinocchio.createData()
                 twists = [pin.computeFrameJacobian(model.pinocchio, data, phase.q[j], frame, pin.LOCAL_WORLD_ALIGNED)
                           @ phase.v[j] for j in (k, k + 1)]
-                np.testing.assert_allclose((twists[0] + twists[1]) / 2, 0.0, atol=2e-2)
+                # p(q) held at both nodes: J (v_k + v_k+1) / 2 is the chord's second-order error,
+                # of order dt |v|^2 times the leg's reach (1 m).
+                dt = phase.t[k + 1] - phase.t[k]
+                bound = dt * max(np.abs(phase.v[k]).max(), np.abs(phase.v[k + 1]).max()) ** 2 * 1.0
+                assert np.abs((twists[0] + twists[1]) / 2).max() <= bound
         for k in range(len(phase.t)):
             wrenches = st.problem.contact_wrenches(model, phase_problem.contacts, phase.q[k], phase.v[k], phase.a[k],
                                                    phase.tau[k], actuated)
@@ -135,3 +139,15 @@ def test_the_landing_is_an_inelastic_impact_of_both_feet(walk):
     function = np.array(st.problem.contact_impulse(model, [FlatContact("left_sole_link"),
                                                            FlatContact("right_sole_link")])(q, v_minus)).ravel()
     np.testing.assert_allclose(function, impulse, atol=1e-6)
+
+
+def test_the_swing_foot_stays_above_the_ground(walk):
+    """The file sets no ground condition on a swinging foot (it would be degenerate at lift-off and
+    touchdown): the swinging sole's origin is above the ground at every node but where it lifts off
+    and lands (Pinocchio's forward kinematics; 1e-6 m, the constraint tolerance)."""
+    loaded, solution = walk
+    model = loaded.problem.phases[0].problem.model
+    for name, frame in (("right-swing-up", "right_sole_link"), ("right-swing-down", "right_sole_link"),
+                        ("left-swing-up", "left_sole_link"), ("left-swing-down", "left_sole_link")):
+        heights = [_frames(model, q).oMf[model.frame_id(frame)].translation[2] for q in solution.phase(name).q]
+        assert min(heights[1:-1]) > -1e-6, (name, min(heights))
