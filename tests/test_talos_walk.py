@@ -47,7 +47,8 @@ pytestmark = pytest.mark.slow
 
 def test_the_coarse_walk_solves(walk):
     """IPOPT converges; the right foot lands level 0.3 m ahead and the left 0.6 m ahead (the
-    file's footsteps, to the solver's tolerance of 1e-6 m)."""
+    file's footsteps, to the solver's tolerance of 1e-6 m), the centre of mass ending each step
+    where Crocoddyl's reference puts it (Pinocchio's centerOfMass)."""
     loaded, solution = walk
     assert solution.success, solution.status
     assert solution.period == pytest.approx(2.7)
@@ -57,6 +58,9 @@ def test_the_coarse_walk_solves(walk):
     np.testing.assert_allclose(right.rotation[:2, 2], 0.0, atol=1e-6)
     left = _frames(model, solution.phase("left-swing-down").q[-1]).oMf[model.frame_id("left_sole_link")]
     np.testing.assert_allclose(left.translation, [-0.008847 + 0.6, 0.084817, 0.0], atol=1e-6)
+    for phase, x in (("right-swing-down", 0.141153), ("left-swing-down", 0.441153)):
+        data = model.pinocchio.createData()
+        assert pin.centerOfMass(model.pinocchio, data, solution.phase(phase).q[-1])[0] == pytest.approx(x, abs=1e-6)
 
 
 def test_newton_for_the_whole_body(walk):
