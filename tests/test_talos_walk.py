@@ -85,7 +85,8 @@ def test_feet_in_contact_stay_put_and_centres_of_pressure_stay_in_the_soles(walk
     the trapezoidal rule's discretisation error (the chord between nodes holds it: the average of
     two nodes' twists is within dt |v|^2 times a 1 m reach, second order), and the centre of pressure of the wrench that Newton's laws need
     there, recovered from Pinocchio's RNEA (`contact_wrenches`, independent of the NLP's moment
-    decisions), lies in the 0.1 m by 0.05 m sole (to 1e-6 m) with the normal force positive."""
+    decisions), lies in the 0.1 m by 0.05 m sole with the normal force positive (as moments:
+    |m_y| <= l/2 f_z, |m_x| <= w/2 f_z, to 1e-4 N m)."""
     loaded, solution = walk
     for phase_problem, phase in zip((p.problem for p in loaded.problem.phases), solution.phases):
         model = phase_problem.model
@@ -112,10 +113,12 @@ def test_feet_in_contact_stay_put_and_centres_of_pressure_stay_in_the_soles(walk
                 np.testing.assert_allclose(wrench[:3], phase.forces[contact.frame][k], atol=1e-3)
                 rotation = _frames(model, phase.q[k]).oMf[model.frame_id(contact.frame)].rotation
                 force, moment = rotation.T @ wrench[:3], rotation.T @ wrench[3:]
-                assert force[2] > 0
-                centre = np.array([-moment[1], moment[0]]) / force[2]
-                assert abs(centre[0]) <= contact.length / 2 + 1e-6
-                assert abs(centre[1]) <= contact.width / 2 + 1e-6
+                # The centre of pressure (-m_y, m_x) / f_z in the rectangle, written as moments: a foot
+                # about to lift off carries almost nothing, where dividing by f_z would amplify the
+                # recovery's round-off (RNEA residuals of 1e-6 N through lever arms of 1 m: 1e-4 N m).
+                assert force[2] > -1e-4
+                assert abs(moment[1]) <= contact.length / 2 * force[2] + 1e-4, (phase_problem.name, k, force, moment)
+                assert abs(moment[0]) <= contact.width / 2 * force[2] + 1e-4, (phase_problem.name, k, force, moment)
 
 
 def test_the_landing_is_an_inelastic_impact_of_both_feet(walk):
