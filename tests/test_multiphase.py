@@ -367,7 +367,7 @@ def test_errors_before_solving():
     with pytest.raises(ProblemError, match=r"inputs of sizes \(\(3, 1\), \(2, 1\)\), the phase's state is q \(2, 1\)"):
         MultiphaseProblem([Phase(compass, casadi.Function("bad", [q, v], [q[:2], v])),
                            Phase(walk_phase(st.walking.Walker.compass(), "next"))])
-    with pytest.raises(ProblemError, match="transition must be one of heel_strike, identity, mirror or a casadi.Function"):
+    with pytest.raises(ProblemError, match="transition must be one of heel_strike, identity, mirror, impact or a casadi.Function"):
         Phase(compass, "teleport")
     slow = st.Problem(constraints=[st.constraints.Duration(0.8, 1.0), st.constraints.Duration(0.1, 0.5)], objectives=[st.objectives.TorqueSquared()],
                       system=st.walking.Walker.compass(), name="slow")
