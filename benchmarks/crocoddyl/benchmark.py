@@ -126,7 +126,10 @@ def periodic_half_stride(loaded, fixed):
         phases.append(st.Phase(dataclasses.replace(phase.problem, constraints=constraints, contacts=contacts),
                                transition, name=name))
     problem = st.MultiphaseProblem(phases, periodic=True, name="talos-walk-periodic")
-    guesses = [st.problem.guess_from_solution(fixed.phase(name), phases[i].problem) for i, name in enumerate(names)]
+    # The fixed-timing solution's phases as they are (the same nodes; guess_from_solution resamples
+    # q and v together, which needs nq = nv).
+    guesses = [st.Guess(q=fixed.phase(name).q.T, v=fixed.phase(name).v.T,
+                        dt=fixed.phase(name).period / (len(fixed.phase(name).t) - 1)) for name in names]
     started = time.perf_counter()
     solution = solve_multiphase(problem, guesses, loaded.ipopt, progress=False, **PATH)
     return solution, time.perf_counter() - started
@@ -163,7 +166,9 @@ def table(result: dict) -> str:
     for key, label in (("spacetime", "spacetime IPOPT, fixed timing"), ("spacetime_free_timing", "spacetime, free timing"),
                        ("spacetime_periodic", "spacetime, periodic half stride (mirror)")):
         item = result.get(key)
-        if item:
+        if item and "error" in item:
+            lines.append(f"| {label} | failed: {item['error']} | | | | |")
+        elif item:
             lines.append(f"| {label} | {item['torque_squared_integral']:.1f} | = | {item['iterations']} | "
                          f"{item['wall_time_s']:.1f} | {item['duration_s']:.2f} |")
     return "\n".join(lines)
