@@ -3,7 +3,9 @@
 Each `Phase` is a `Problem` (its own model or walker, transcription, node count, Duration,
 constraints and objectives) and the map from its last state to the next phase's first:
 "heel_strike" (the phase's walker: impact at its swing foot, legs relabelled into the next
-stance model), "identity", "mirror" (the model's left/right mirror image, `spacetime.model.mirror`;
+stance model), "identity", "impact" (a perfectly inelastic impact at the next phase's contacts:
+those that land stop, those already standing stay; `spacetime.problem.contacts.impact_transition`),
+"mirror" (the model's left/right mirror image, `spacetime.model.mirror`;
 `mirror_transition` adds a forward step) or a casadi.Function (q-, v-) -> (q+, v+). With
 `periodic=True` the last phase's transition carries its end onto the first phase's start: a stride of two steps of a
 walker with unequal legs, or a period-two gait.
@@ -31,10 +33,11 @@ import casadi
 from spacetime.errors import ModelError, ProblemError
 from spacetime.model.mirror import mirror_map, mirrored_names
 from spacetime.nlp.nlp import NLP
+from spacetime.problem.contacts import FlatContact, impact_transition
 from spacetime.problem.problem import Problem
 from spacetime.transcriptions.base import Guess, Nodes
 
-TRANSITIONS = ("heel_strike", "identity", "mirror")
+TRANSITIONS = ("heel_strike", "identity", "mirror", "impact")
 
 
 @dataclass
@@ -114,6 +117,11 @@ class MultiphaseProblem:
                 function = mirror_map(model).transition()
             except ModelError as exc:
                 raise ProblemError(f"{where} (mirror): {exc}") from None
+        elif before.transition == "impact":
+            if not after.problem.contacts:
+                raise ProblemError(f"{where} (impact): phase '{after.name}' has no contacts to land on")
+            function = impact_transition(model, [c if isinstance(c, FlatContact) else c.frame
+                                                 for c in after.problem.contacts])
         elif before.transition == "identity":
             q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
             function = casadi.Function("identity", [q, v], [q, v])
@@ -152,7 +160,14 @@ class MultiphaseProblem:
             all_nodes.append(nodes)
         for (i, j), function in zip(self.links(), self._maps):
             q, v = function(all_nodes[i].q[:, -1], all_nodes[i].v[:, -1])
-            gap = casadi.vertcat(q - all_nodes[j].q[:, 0], v - all_nodes[j].v[:, 0])
+            model = self.phases[j].problem.model
+            if model.nq != model.nv:
+                # On the configuration's Lie group (nv rows): q's nq entries, each phase's unit
+                # quaternions included, would repeat the quaternion's norm, a rank-deficient Jacobian.
+                q_gap = model.difference(all_nodes[j].q[:, 0], q)
+            else:
+                q_gap = q - all_nodes[j].q[:, 0]
+            gap = casadi.vertcat(q_gap, v - all_nodes[j].v[:, 0])
             nlp.constrain(f"transition({self.phases[i].name} -> {self.phases[j].name})", gap, nodes=[0])
             self._carry_states(nlp, i, j, all_nodes[i], all_nodes[j])
         return nlp, parts, all_nodes
