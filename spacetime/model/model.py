@@ -483,6 +483,14 @@ class Model:
 
     def __setstate__(self, state):
         state.setdefault("derivatives", "auto")  # a Model pickled before the option existed
+        # The bridge's functions unpickle as copies; share them through _BUILT as `_function`
+        # does, so that several Models of one robot (a multiphase problem's phases) hold one
+        # function again and the NLP built from the copy is the original's (the same fingerprint).
+        cache = state.get("_cache", {})
+        for key, function in list(cache.items()):
+            if len(key) == 4 and key[0] != "analytical" and isinstance(function, CheckedFunction):
+                shared = _BUILT.setdefault(key, casadi.Function(function))
+                cache[key] = CheckedFunction(shared, function.label, function.source)
         self.__dict__.update(state)
 
 
