@@ -32,7 +32,7 @@ execute_process(
 find_package(nanobind CONFIG REQUIRED)
 
 nanobind_add_module(_bridge NB_STATIC
-  bridge/module.cpp bridge/dynamics.cpp bridge/kinematics.cpp)
+  bridge/module.cpp bridge/dynamics.cpp bridge/kinematics.cpp bridge/external.cpp)
 
 target_include_directories(_bridge SYSTEM PRIVATE
   "${CMEEL_PREFIX}/include" "${CASADI_DIR}/include" "${CASADI_DIR}/include/eigen3")

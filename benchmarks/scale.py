@@ -28,6 +28,22 @@ inverse dynamics' Jacobian function (the callback CasADi calls at each node) cal
 times through casadi.Function.buffer, and (2) the whole mapped Jacobian d tau / d(q, v, a) that a
 transcription's NLP holds, assembled by CasADi from the callbacks; and the traced path's
 uncompiled mapped Jacobian, for reference.
+
+The external functions (`external_evaluation`, `--external`): for the xArm7 (nv 7), Solo-12 (18),
+the human (42) and Talos (50), inverse and forward dynamics on the analytical path's external
+backend (bridge/external.cpp) at `EVALUATION_NODES` random states, against Pinocchio's
+computeRNEADerivatives / computeABADerivatives called from Python at each state: the Jacobian
+function of one node called as often through casadi.Function.buffer, the whole mapped Jacobian
+d f / d(q, v, x) as an NLP holds it, and the mapped Hessian of lambda^T f (exact second
+derivatives, which Pinocchio's Python bindings do not have: against its first derivatives);
+the old callback's mapped Jacobian for reference.
+
+The paths' solves and the Hessian choice (`path_solves`, `--paths-solves`): Solo-12's squat and
+Talos's (problem files and the task above) on the symbolic path, the old callbacks (L-BFGS), and
+the external backend with its exact Hessian and with L-BFGS; and the five-link walk
+(problems/five-link-walk.toml) and talos_legs standing (the squat task) for the Hessian choice.
+Paths: "symbolic", "analytical" (external, exact Hessian), "analytical-lbfgs" (external,
+L-BFGS), "callback" (the Python callbacks, L-BFGS).
 """
 
 from __future__ import annotations
@@ -48,13 +64,35 @@ TIME_LIMIT_S = 900
 MEMORY_LIMIT_BYTES = 6 * 1024 ** 3
 EVALUATION_NODES = 30
 FEET = {"solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], "human": ["left_foot", "right_foot"],
-        "talos_full_v2": ["left_sole_link", "right_sole_link"]}
+        "talos_full_v2": ["left_sole_link", "right_sole_link"], "talos_legs": ["left_sole_link", "right_sole_link"]}
+EXTERNAL_MODELS = ("xarm7", "solo12", "human", "talos_full_v2")
+# (task, path): the problem files, or a model of the squat task, on each path
+PATH_SOLVES = (("solo-squat", ("symbolic", "analytical", "analytical-lbfgs", "callback")),
+               ("five-link-walk", ("symbolic", "analytical", "analytical-lbfgs")),
+               ("talos_legs", ("symbolic", "analytical", "analytical-lbfgs")),
+               ("talos_full_v2", ("analytical", "analytical-lbfgs", "callback")))
+PATH_NODES = 11
 # Solo's neutral posture has its legs straight down; it stands with hips and knees bent
 SOLO_STANDING = [0, 0.8, -1.6, 0, 0.8, -1.6, 0, -0.8, 1.6, 0, -0.8, 1.6]
 
 
+def _path(derivatives: str) -> str:
+    """The Model's derivatives for a benchmark path, after setting the process's backend and
+    the external functions' Hessian for it (benchmark paths: see the module's docstring)."""
+    from spacetime.model import analytical
+    from spacetime.solvers import dispatch
+
+    if derivatives == "callback":
+        analytical.DEFAULT_BACKEND = "callback"
+    if derivatives == "analytical-lbfgs":
+        dispatch.EXTERNAL_HESSIAN = "limited-memory"
+    return "symbolic" if derivatives == "symbolic" else "analytical"
+
+
 def _model(name: str, derivatives: str):
     import spacetime as st
+
+    derivatives = _path(derivatives)
 
     if name == "compass_walker":
         walker = st.walking.Walker.compass()
@@ -158,10 +196,12 @@ def _limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
 
 
-def run_child(name: str, derivatives: str, nodes: int, time_limit: float = TIME_LIMIT_S, probe: bool = False) -> dict:
-    """`solve_case` (or `probe_case`) in a child process under the memory and time limits."""
-    command = [sys.executable, "-P", str(pathlib.Path(__file__).resolve()), "--probe-child" if probe else "--child",
-               name, derivatives, str(nodes)]
+def run_child(name: str, derivatives: str, nodes: int, time_limit: float = TIME_LIMIT_S, probe: bool = False,
+              kind: str | None = None) -> dict:
+    """`solve_case` (or `probe_case`, or with kind "--path-child" `path_case`) in a child process
+    under the memory and time limits."""
+    kind = kind or ("--probe-child" if probe else "--child")
+    command = [sys.executable, "-P", str(pathlib.Path(__file__).resolve()), kind, name, derivatives, str(nodes)]
     environment = {**os.environ, "PYTHONSAFEPATH": "1"}
     case = {"model": name, "nodes": nodes, "derivatives": derivatives}
     try:
@@ -240,6 +280,130 @@ def evaluation_ratio(name: str = "talos_full_v2", nodes: int = EVALUATION_NODES,
             "symbolic_over_pinocchio": timings["symbolic"] / timings["pinocchio"]}
 
 
+def _timed(function, arguments, repeats: int, calls: int = 1) -> float:
+    """Seconds of `calls` evaluations of `function` through casadi.Function.buffer on arrays bound
+    once (as an NLP's virtual machine calls it), best of `repeats`."""
+    import numpy as np
+
+    arrays = [np.asfortranarray(np.asarray(a, dtype=float)).ravel(order="F") for a in arguments]
+    outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+    buffer, evaluate = function.buffer()
+    for i, value in enumerate(arrays):
+        buffer.set_arg(i, memoryview(value))
+    for i, value in enumerate(outputs):
+        buffer.set_res(i, memoryview(value))
+    evaluate()
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        for _ in range(calls):
+            evaluate()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def external_evaluation(name: str, nodes: int = EVALUATION_NODES, repeats: int = 5) -> list[dict]:
+    """Rows (one per function) of seconds per evaluation at `nodes` states: Pinocchio's first
+    derivatives from Python, the external Jacobian per node, the mapped Jacobian and Hessian of
+    the external functions, and the old callbacks' mapped Jacobian."""
+    import casadi
+    import numpy as np
+    import pinocchio as pin
+
+    from spacetime.model import analytical
+
+    model = _model(name, "analytical")
+    analytical.DEFAULT_BACKEND = "callback"
+    old = _model(name, "analytical")
+    callbacks = {f: getattr(old, f) for f in ("inverse_dynamics", "forward_dynamics")}
+    analytical.DEFAULT_BACKEND = "external" if analytical.has_external_functions() else "callback"
+    rng = np.random.default_rng(0)
+    states = [model.random_state(rng) for _ in range(nodes)]
+    q = np.column_stack([s[0] for s in states])
+    v = np.column_stack([s[1] for s in states])
+    x = rng.uniform(-1, 1, (model.nv, nodes))
+    weights = rng.uniform(-1, 1, (model.nv, nodes))
+    data = model.pinocchio.createData()
+    columns = [(np.ascontiguousarray(q[:, k]), np.ascontiguousarray(v[:, k]), np.ascontiguousarray(x[:, k]))
+               for k in range(nodes)]
+    rows = []
+    for function, derivatives in (("inverse_dynamics", pin.computeRNEADerivatives),
+                                  ("forward_dynamics", pin.computeABADerivatives)):
+        best = np.inf
+        for _ in range(repeats):
+            start = time.perf_counter()
+            for qk, vk, xk in columns:
+                derivatives(model.pinocchio, data, qk, vk, xk)
+            best = min(best, time.perf_counter() - start)
+        seconds = {"pinocchio": best}
+        fast = getattr(model, function)
+        qk, vk, xk = columns[0]
+        seconds["jacobian_per_node"] = _timed(fast.jacobian(), [qk, vk, xk, np.array(fast(qk, vk, xk)).ravel()],
+                                              repeats, nodes)
+        for label, f in (("mapped_jacobian", fast), ("callback_mapped_jacobian", callbacks[function])):
+            Q, V, X = (casadi.MX.sym(s, model.nq if s == "q" else model.nv, nodes) for s in "qvx")
+            Z = casadi.vertcat(casadi.vec(Q), casadi.vec(V), casadi.vec(X))
+            mapped = f.map(nodes)(Q, V, X)
+            seconds[label] = _timed(casadi.Function("J", [Q, V, X], [casadi.jacobian(casadi.vec(mapped), Z)]),
+                                    [q, v, x], repeats if label == "mapped_jacobian" else 2)
+            if label == "mapped_jacobian":
+                W = casadi.MX.sym("w", model.nv, nodes)
+                hessian, _ = casadi.hessian(casadi.dot(W, mapped), Z)
+                seconds["mapped_hessian"] = _timed(casadi.Function("H", [Q, V, X, W], [hessian]), [q, v, x, weights],
+                                                   repeats)
+        rows.append({"model": name, "nv": model.nv, "nodes": nodes, "function": function, "seconds": seconds,
+                     **{f"{k}_over_pinocchio": seconds[k] / seconds["pinocchio"]
+                        for k in ("jacobian_per_node", "mapped_jacobian", "mapped_hessian", "callback_mapped_jacobian")}})
+    return rows
+
+
+def _problem_file(task: str, derivatives: str):
+    """(problem, guess, ipopt) of a shipped problem file on a benchmark path."""
+    import pathlib as _pathlib
+    import tempfile
+
+    import spacetime as st
+
+    derivatives = _path(derivatives)
+    text = (_pathlib.Path(__file__).resolve().parent.parent / "problems" / f"{task}.toml").read_text()
+    text = text.replace("[model]\n", f'[model]\nderivatives = "{derivatives}"\n', 1)
+    with tempfile.TemporaryDirectory() as folder:
+        path = _pathlib.Path(folder) / f"{task}.toml"
+        path.write_text(text)
+        loaded = st.load_problem(path)
+    return loaded.problem, loaded.guess, loaded.ipopt
+
+
+def path_case(task: str, derivatives: str, nodes: int = PATH_NODES) -> dict:
+    """One solve of a task (a problem file's name, or a model's squat task) on a benchmark path."""
+    import spacetime as st
+
+    started = time.perf_counter()
+    if task in FEET or task in MODELS:
+        built, guess = problem(task, derivatives, nodes)
+        ipopt = {"tol": 1e-8, "constr_viol_tol": 1e-8, "max_iter": 3000}
+    else:
+        built, guess, ipopt = _problem_file(task, derivatives)
+        ipopt = {**ipopt, "max_iter": 3000}
+    solution = st.solve(built, guess, ipopt=ipopt, progress=False, check_discretisation=False)
+    return {"task": task, "nv": built.model.nv, "derivatives": derivatives, "success": bool(solution.success),
+            "status": solution.status, "iterations": int(solution.iterations), "objective": float(solution.objective),
+            "build_time_s": float(solution.build_time_s), "solve_time_s": float(solution.solve_time_s),
+            "wall_time_s": time.perf_counter() - started,
+            "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def path_solves(cases=PATH_SOLVES, time_limit: float = TIME_LIMIT_S) -> list[dict]:
+    rows = []
+    for task, paths in cases:
+        for path in paths:
+            row = run_child(task, path, PATH_NODES, time_limit, probe=False, kind="--path-child")
+            row.setdefault("task", task)
+            print(json.dumps(row), flush=True)
+            rows.append(row)
+    return rows
+
+
 PROBED = ("solo12", "human", "talos_full_v2")
 
 
@@ -297,8 +461,31 @@ def main(argv=None) -> int:
     parser.add_argument("--time-limit", type=float, default=TIME_LIMIT_S)
     parser.add_argument("--evaluation-only", action="store_true")
     parser.add_argument("--no-evaluation", action="store_true", help="leave out the evaluation ratio")
+    parser.add_argument("--path-child", nargs=3, metavar=("TASK", "PATH", "NODES"), help=argparse.SUPPRESS)
+    parser.add_argument("--external", action="store_true",
+                        help="only the external functions' evaluation and the paths' solves, merged into --json")
+    parser.add_argument("--no-path-solves", action="store_true", help="with --external: the evaluation only")
     parser.add_argument("--json", help="write the result here")
     arguments = parser.parse_args(argv)
+    if arguments.path_child:
+        task, path, n = arguments.path_child
+        print(json.dumps(path_case(task, path, int(n))), flush=True)
+        return 0
+    if arguments.external:
+        rows = []
+        for name in EXTERNAL_MODELS:
+            rows += external_evaluation(name)
+            print(json.dumps(rows[-2:]), flush=True)
+        result = {"external_evaluation": rows}
+        if not arguments.no_path_solves:
+            result["path_solves"] = path_solves(time_limit=arguments.time_limit)
+        if arguments.json:
+            target = pathlib.Path(arguments.json)
+            merged = json.loads(target.read_text()) if target.is_file() else {}
+            merged.setdefault("scale", {}).update(result)
+            target.write_text(json.dumps(merged, indent=1))
+        print(json.dumps(result, indent=1))
+        return 0
     if arguments.child:
         name, path, n = arguments.child
         print(json.dumps(solve_case(name, path, int(n))), flush=True)

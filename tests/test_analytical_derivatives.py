@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
+from spacetime.model import analytical
 from spacetime.model.analytical import ANALYTICAL_FUNCTIONS, AnalyticalCheckedFunction
 from spacetime.model.model import ANALYTICAL_FROM_DOF
 
@@ -211,13 +212,14 @@ def _pendulum_problem(derivatives: str) -> tuple[st.Problem, st.Guess]:
     return problem, linear_configuration_guess(problem, start, end, 1.0)
 
 
-def test_a_small_problem_solves_to_the_same_optimum_on_both_paths():
-    """The pendulum swing's NLP is the same function on both paths: its constraints, objective
+def test_a_small_problem_solves_to_the_same_optimum_on_both_paths(monkeypatch):
+    """The callback backend (tests/test_analytical_external.py has the external one's): the pendulum swing's NLP is the same function on both paths: its constraints, objective
     and their first derivatives agree to 1e-9 at the symbolic optimum. Solved on the symbolic
     path (exact Hessian) and on the analytical path (limited-memory Hessian), it ends at the same
     optimum: the objectives agree to 1e-7 relative, and q to 1e-3 rad, what an objective that
     close allows about a minimum whose curvature is of order one (an L-BFGS run stops at IPOPT's
     tolerance on a less accurate iterate than Newton's)."""
+    monkeypatch.setattr(analytical, "DEFAULT_BACKEND", "callback")
     symbolic_problem, guess = _pendulum_problem("symbolic")
     problem, _ = _pendulum_problem("analytical")
     symbolic = st.solve(symbolic_problem, guess, progress=False)
@@ -249,9 +251,10 @@ def test_fingerprint_tells_models_apart_and_matches_a_rebuild():
     assert not _pendulum_problem("symbolic")[0].build(guess)[0].holds_callbacks()
 
 
-def test_a_problem_pickles_and_builds_the_same_nlp():
-    """A Problem on the analytical path pickles (as a process-pool multistart sends it) and the
+def test_a_problem_pickles_and_builds_the_same_nlp(monkeypatch):
+    """The callback backend (the external one's: tests/test_analytical_external.py): a Problem on the analytical path pickles (as a process-pool multistart sends it) and the
     copy builds an NLP of the same fingerprint, whose constraints have the same values."""
+    monkeypatch.setattr(analytical, "DEFAULT_BACKEND", "callback")
     problem, guess = _pendulum_problem("analytical")
     copy = pickle.loads(pickle.dumps(problem))
     original, rebuilt = problem.build(guess)[0], copy.build(guess)[0]

@@ -1,4 +1,4 @@
-"""Model functions evaluated numerically by Pinocchio, with Pinocchio's analytical first derivatives.
+"""Model functions evaluated numerically by Pinocchio, with Pinocchio's analytical derivatives.
 
 The bridge's functions are Pinocchio's algorithms traced on casadi.SX: CasADi differentiates the
 trace, and at humanoid size that trace's Jacobian is millions of operations. The functions here
@@ -8,7 +8,22 @@ from its analytical derivatives (computeRNEADerivatives, computeABADerivatives,
 getFrameVelocityDerivatives, getFrameAccelerationDerivatives, frame and center-of-mass
 Jacobians), exact to rounding, with no finite differences and nothing traced.
 
-What they do not have:
+Two backends (`BACKENDS`, `DEFAULT_BACKEND`):
+- "external" (the default where the compiled bridge has it): inverse and forward dynamics are
+  CasADi external functions compiled into the bridge (bridge/external.cpp), which CasADi calls
+  from C with no Python in the loop (a map over nodes, the NLP's Jacobian and Hessian assembly).
+  They carry their Jacobian, forward and reverse sweeps, and the exact Hessian of lambda^T f:
+  Pinocchio's computeRNEASecondOrderDerivatives for inverse dynamics and, by differentiating
+  rnea(q, v, aba(q, v, tau)) = tau twice, the same tensors for forward dynamics. Pinocchio has
+  no second derivatives of frame velocities and accelerations, so the frame functions and the
+  centre of mass are the bridge's traced SX functions on this backend (a frame's kinematics is
+  a chain of a few joints: small traces, exact second derivatives from CasADi, evaluated in C).
+  An NLP on this backend therefore has an exact Hessian; it is never compiled to C (the generated
+  code would call symbols of the bridge), see `holds_externals`.
+- "callback": the Python `casadi.Callback`s below, first derivatives only, for every function of
+  ANALYTICAL_FUNCTIONS; what a bridge without the external functions gives.
+
+What the callbacks do not have:
 - second derivatives: a callback's Jacobian has no Jacobian of its own, so an NLP that holds one
   is solved with a quasi-Newton Hessian (IPOPT's limited-memory; `spacetime.solvers.dispatch`);
 - C code: an NLP that holds one is never compiled;
@@ -38,7 +53,8 @@ import numpy as np
 import pinocchio as pin
 
 from spacetime.errors import ModelError
-from spacetime.model.symbolic import CheckedFunction, build_function
+from spacetime.model.symbolic import (EXTERNAL_PREFIX, CheckedFunction, build_function, external_function,
+                                      has_external_functions)
 
 # The functions this module provides; the model's others stay on the bridge's traced path.
 ANALYTICAL_FUNCTIONS = ("inverse_dynamics", "forward_dynamics", "frame_placement", "frame_velocity",
@@ -48,10 +64,19 @@ _REFERENCES = {"world": pin.ReferenceFrame.WORLD, "local": pin.ReferenceFrame.LO
                "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED}
 
 
+# The functions the bridge evaluates as external functions (bridge/external.cpp).
+EXTERNAL_FUNCTIONS = ("inverse_dynamics", "forward_dynamics")
+BACKENDS = ("external", "callback")
+# "external" where the compiled bridge has the external functions (a bridge built before them
+# has not: then the callbacks). A process may set it before building models (the benchmarks do).
+DEFAULT_BACKEND = "external" if has_external_functions() else "callback"
+
+
 @dataclass(frozen=True)
 class Recipe:
     """What an analytical function is a function of: a Pinocchio model (its text archive) and the
-    function's name, frame index (-1: none) and reference frame; enough to build it again."""
+    function's name, frame index (-1: none) and reference frame; enough to build it again.
+    `backend`: one of BACKENDS, "" for DEFAULT_BACKEND at the time the function is built."""
 
     archive: str
     name: str
@@ -59,6 +84,7 @@ class Recipe:
     reference: str = "local_world_aligned"
     label: str = ""
     source: str = ""
+    backend: str = ""
 
     @property
     def digest(self) -> str:
@@ -540,24 +566,27 @@ def _symbolic(args) -> bool:
 
 
 class AnalyticalCheckedFunction(CheckedFunction):
-    """The CheckedFunction of an AnalyticalFunction: checked input sizes, pickled as its recipe.
+    """The CheckedFunction of an analytical function (a callback, an external function or, for
+    the frames and the centre of mass on the external backend, the traced function): checked
+    input sizes, pickled as its recipe.
 
-    A callback takes numbers and casadi.MX only. Called on casadi.SX (a module that builds its own
-    SX function of a frame's position, a problem whose modules are not MX-ready), it gives the
-    bridge's traced function instead, which has the same values: so SX code keeps working and
-    only MX graphs hold callbacks."""
+    A callback or external function takes numbers and casadi.MX only. Called on casadi.SX (a
+    module that builds its own SX function of a frame's position, a problem whose modules are not
+    MX-ready), it gives the bridge's traced function instead, which has the same values: so SX
+    code keeps working and only MX graphs hold callbacks or external functions."""
 
-    def __init__(self, callback: AnalyticalFunction, label: str, source: str):
-        super().__init__(callback, label, source)
-        self.callback = callback
+    def __init__(self, function: casadi.Function, label: str, source: str, recipe: Recipe):
+        super().__init__(function, label, source)
+        self.recipe = recipe
+        self.callback = function if isinstance(function, AnalyticalFunction) else None
 
     def __reduce__(self):
-        return analytical_function, (self.callback.recipe,)
+        return analytical_function, (self.recipe,)
 
     @property
     def symbolic(self) -> CheckedFunction:
         """The bridge's traced function of the same recipe (built on first use, then cached)."""
-        return _traced(self.callback.recipe)
+        return _traced(self.recipe)
 
     def __call__(self, *args, **kwargs):
         if _symbolic(args) or _symbolic(kwargs.values()):
@@ -588,23 +617,65 @@ _TRACED: dict[Recipe, CheckedFunction] = {}
 
 
 def _traced(recipe: Recipe) -> CheckedFunction:
-    if recipe not in _TRACED:
-        _TRACED[recipe] = build_function(recipe.archive, recipe.name, recipe.frame_id, recipe.reference,
-                                         recipe.label or recipe.name, recipe.source)
-    return _TRACED[recipe]
+    key = Recipe(recipe.archive, recipe.name, recipe.frame_id, recipe.reference)
+    if key not in _TRACED:
+        _TRACED[key] = build_function(recipe.archive, recipe.name, recipe.frame_id, recipe.reference,
+                                      recipe.label or recipe.name, recipe.source)
+    return _TRACED[key]
 
 
-# Every callback built in this process, by recipe: never freed (see AnalyticalFunction).
-_CALLBACKS: dict[Recipe, AnalyticalFunction] = {}
+# Every callback and external function built in this process, by recipe: never freed (CasADi
+# holds a callback by a plain pointer; an external function holds a slot of the bridge).
+_CALLBACKS: dict[Recipe, casadi.Function] = {}
 _CALLBACKS_LOCK = threading.Lock()
+
+
+def _backend(recipe: Recipe) -> str:
+    backend = recipe.backend or DEFAULT_BACKEND
+    if backend not in BACKENDS:
+        raise ModelError(f"unknown analytical backend '{backend}'; choose one of {', '.join(BACKENDS)}")
+    if backend == "external" and not has_external_functions():
+        return "callback"
+    return backend
+
+
+def _build(recipe: Recipe, backend: str) -> casadi.Function:
+    label = recipe.label or recipe.name
+    if backend == "callback":
+        return AnalyticalFunction(recipe)
+    if recipe.name not in EXTERNAL_FUNCTIONS:
+        return _traced(recipe)  # frames and the centre of mass: see the module's docstring
+    try:
+        return external_function(recipe.archive, recipe.name, label, recipe.source)
+    except ModelError:
+        # a joint the external functions do not handle (bridge/external.cpp): the callbacks
+        # handle every joint, through the traced tangent map
+        return AnalyticalFunction(recipe)
 
 
 def analytical_function(recipe: Recipe) -> AnalyticalCheckedFunction:
     """The analytical function of `recipe`, built once per process."""
     _signature(recipe, 0, 0)  # an unknown name is refused before a model is read
+    backend = _backend(recipe)
+    key = Recipe(recipe.archive, recipe.name, recipe.frame_id, recipe.reference, backend=backend)
     with _CALLBACKS_LOCK:
-        if recipe not in _CALLBACKS:
-            _CALLBACKS[recipe] = AnalyticalFunction(recipe)
-        callback = _CALLBACKS[recipe]
+        if key not in _CALLBACKS:
+            _CALLBACKS[key] = _build(recipe, backend)
+        function = _CALLBACKS[key]
     label = recipe.label or recipe.name
-    return AnalyticalCheckedFunction(callback, label, recipe.source)
+    return AnalyticalCheckedFunction(function, label, recipe.source, recipe)
+
+
+def _encoded(text: str) -> str:
+    """`text` as it appears in a CasADi serialization (each byte as two letters, low half first)."""
+    return "".join(chr(97 + (byte & 15)) + chr(97 + (byte >> 4)) for byte in text.encode())
+
+
+_EXTERNAL_IN_SERIALIZED = _encoded(EXTERNAL_PREFIX)
+
+
+def holds_externals(function: casadi.Function) -> bool:
+    """Whether `function` (an NLP's x -> (f, g)) calls one of the bridge's external functions: it
+    then has exact first and second derivatives, and no C code of its own (the code would call
+    symbols of the bridge, which a compiled library cannot reach)."""
+    return _EXTERNAL_IN_SERIALIZED in function.serialize()

@@ -75,6 +75,29 @@ def build_function(archive: str, name: str, frame_id: int, reference: str, label
     return CheckedFunction(casadi.Function.deserialize(blob), label, source)
 
 
+# The name of the external function in slot k of the bridge is EXTERNAL_PREFIX + str(k)
+# (bridge/external.cpp)
+EXTERNAL_PREFIX = "spacetime_ext"
+
+
+def has_external_functions() -> bool:
+    """Whether the compiled bridge exports external functions (a bridge built before them has not)."""
+    return hasattr(_bridge, "register_external")
+
+
+def external_function(archive: str, name: str, label: str, source: str) -> casadi.Function:
+    """The bridge's external function `name` (inverse_dynamics, forward_dynamics) of a model given
+    as Pinocchio's text archive: a casadi.Function that CasADi evaluates, and differentiates twice,
+    in C (bridge/external.cpp). Each call takes one of the bridge's slots for the process's life.
+    Raises ModelError for a model the external functions do not handle (a joint whose
+    configuration is neither its velocity's integral nor a quaternion) or when the slots are used up."""
+    try:
+        slot = _bridge.register_external(archive, name)
+    except (ValueError, RuntimeError) as exc:
+        raise ModelError(f"{label} of {source}: no external function: {exc}") from None
+    return casadi.external(f"{EXTERNAL_PREFIX}{slot}", _bridge.__file__)
+
+
 def bridge_versions() -> dict[str, str]:
     """The Pinocchio and CasADi versions the bridge was compiled against."""
     return {"pinocchio": _bridge.PINOCCHIO_VERSION, "casadi": _bridge.CASADI_VERSION}

@@ -23,6 +23,7 @@ import numpy as np
 
 from spacetime import _interrupts as interrupts
 from spacetime.errors import SolverError
+from spacetime.model.analytical import holds_externals
 from spacetime.nlp.checkpoint import Checkpoint, CheckpointWriter, IterateRecorder, load_checkpoint
 from spacetime.nlp.nlp import NLP
 from spacetime.solvers.ipopt import (DEFAULT_IPOPT, RESUME_IPOPT, ipopt_solver, iteration_recorder, refused_options,
@@ -35,6 +36,11 @@ log = logging.getLogger(__name__)
 # IPOPT's L-BFGS memory when a problem's derivatives are first-order only: its default of 6 pairs
 # took 159 iterations on the compass walker's swing (benchmarks/scale.py), 50 pairs 49
 LBFGS_HISTORY = 50
+# The Hessian IPOPT and sqpmethod use for an NLP that calls the bridge's external functions
+# (spacetime.model.analytical, backend "external"), which have exact second derivatives:
+# "exact" or "limited-memory", chosen from benchmarks/scale.py's measurement (docs/performance.md,
+# "Exact second derivatives on the analytical path").
+EXTERNAL_HESSIAN = "exact"
 
 SOLVERS = ("ipopt", "witkin-kass", "sqpmethod", "fatrop")
 # Solvers that take the NLP laid out stage by stage (spacetime.nlp.stagewise): built with
@@ -116,11 +122,16 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
     # Analytical derivatives (spacetime.model.analytical) are first derivatives only, in Python:
     # a quasi-Newton Hessian and no C code
     first_order = nlp.holds_callbacks()
-    if first_order:
+    # The bridge's external functions (analytical derivatives in C): exact second derivatives,
+    # but no C code of the NLP's own; quasi-Newton only if EXTERNAL_HESSIAN says so
+    external = not first_order and nlp.symbols is casadi.MX and holds_externals(nlp.function())
+    if first_order or external:
         if compiled is True:
             raise SolverError(f"{name}: compiled functions need symbolic derivatives; this problem's model "
                               "uses analytical ones (load it with derivatives='symbolic', or do not ask to compile)")
         compiled, worth_compiling = False, False
+    if external and EXTERNAL_HESSIAN != "exact":
+        first_order = True
     if first_order and solver == "witkin-kass":
         raise SolverError(f"{name}: witkin-kass needs second derivatives, which this problem's model, on analytical "
                           "derivatives, does not have; use ipopt, or load the model with derivatives='symbolic'")
@@ -149,7 +160,8 @@ def solve_nlp(name: str, nlp: NLP, x0: np.ndarray, *, solver: str = "ipopt", ipo
         if warm is not None:
             settings.update(RESUME_IPOPT)
         if first_order and settings.get("hessian_approximation") == "exact":
-            log.info("%s: analytical derivatives have no second derivatives: IPOPT's limited-memory Hessian", name)
+            log.info("%s: analytical derivatives without second derivatives (or EXTERNAL_HESSIAN): IPOPT's "
+                     "limited-memory Hessian", name)
             settings["hessian_approximation"] = "limited-memory"
         if first_order:
             settings.setdefault("limited_memory_max_history", LBFGS_HISTORY)

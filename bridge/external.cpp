@@ -1,0 +1,582 @@
+// Pinocchio's numeric dynamics and their analytical derivatives as CasADi external functions.
+//
+// CasADi loads an external function `name` from a shared library by looking up C symbols:
+// `name` (the evaluation), `name_n_in`, `name_n_out`, `name_name_in`, `name_name_out`,
+// `name_sparsity_in`, `name_sparsity_out`, `name_work`; and finds its derivatives by name:
+// `jac_name` (the Jacobian), `fwd<n>_name` and `adj<n>_name` (n forward / reverse directions, n a
+// power of two), and recursively the derivatives of those (`jac_adj1_name`). This library is
+// that library: Python loads it as the extension spacetime._bridge, and casadi.external(name,
+// its path) dlopens the same file, which returns the same handle, so the models registered from
+// Python (register_external) are the ones the exported functions evaluate. A registered function
+// takes a slot k and is the external "spacetime_ext<k>"; the slots' symbols are generated below.
+//
+// What each function computes, for f = inverse dynamics tau(q, v, a) or forward dynamics
+// a(q, v, tau), the inputs (q, v, x) and the output y:
+//   f:        y, from rnea / aba at the normalised q;
+//   jac_f:    dy/dq, dy/dv, dy/dx, with dy/dq in q's own coordinates (below);
+//   fwdN_f:   dy/d(q, v, x) times N seeds; adjN_f: the transposed Jacobian times N seeds;
+//   jac_adj1_f: the Jacobian of (q, v, x, y, lambda) -> J^T lambda, whose (q, v, x) blocks are the
+//             Hessian of lambda^T f: from computeRNEASecondOrderDerivatives for inverse dynamics,
+//             and for forward dynamics from the same tensors by differentiating
+//             rnea(q, v, aba(q, v, tau)) = tau twice (implicit differentiation).
+// Configuration coordinates: Pinocchio differentiates in the configuration's tangent space; a
+// free flyer's or spherical joint's quaternion u (4 entries, 3 tangent directions) is read as
+// normalised, and d/du = (d/d tangent) P(u) with P(u) the left inverse of the tangent map
+// (P = 4 Q(u)^T / |u|^2 for the quaternion, R(u)^T for a free flyer's position), zero along u
+// itself. The second derivatives in q's coordinates add the derivative of P(u) (see hessian_q).
+#include "external.hpp"
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/rnea-second-order-derivatives.hpp>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+using casadi_int = long long int;  // CasADi's integer type (casadi/mem.h) in its C API
+
+namespace spacetime_bridge {
+
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using Tensor3 = pinocchio::Data::Tensor3x;
+
+constexpr int kSlots = 64;
+enum Family { F = 0, JAC = 1, FWD = 2, ADJ = 3, JAC_ADJ = 4 };
+
+// A quaternion joint's coordinates: q index of the quaternion (after a free flyer's position),
+// v index of its angular velocity, and whether a position (free flyer) comes first.
+struct QuaternionJoint {
+  long iq, iv;
+  bool free_flyer;
+};
+
+struct Shape {
+  long rows, cols;
+  bool empty;  // structurally zero
+};
+
+struct Slot {
+  pinocchio::Model model;
+  std::unique_ptr<pinocchio::Data> data;
+  bool inverse = true;  // inverse dynamics, else forward dynamics
+  std::vector<QuaternionJoint> quaternions;
+  std::vector<std::array<long, 3>> runs;  // (q start, v start, length) of joints with q' = v
+  std::mutex lock;
+  std::mutex pattern_lock;
+  std::map<std::tuple<int, int, bool, long>, std::vector<casadi_int>> patterns;
+  std::deque<std::string> names;
+  std::map<std::tuple<int, int, bool, long>, const char *> name_index;
+};
+
+Slot * slots[kSlots] = {};
+std::mutex registry_lock;
+
+// ---- configuration coordinates ----
+
+// R(n) of a unit quaternion n = (x, y, z, w) and its derivatives dR/dn_m (Eigen's formula).
+Eigen::Matrix3d rotation(const double * n) {
+  const double x = n[0], y = n[1], z = n[2], w = n[3];
+  Eigen::Matrix3d R;
+  R << 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+       2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+       2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y);
+  return R;
+}
+
+std::array<Eigen::Matrix3d, 4> rotation_derivatives(const double * n) {
+  const double x = n[0], y = n[1], z = n[2], w = n[3];
+  std::array<Eigen::Matrix3d, 4> d;
+  d[0] << 0, 2 * y, 2 * z, 2 * y, -4 * x, -2 * w, 2 * z, 2 * w, -4 * x;
+  d[1] << -4 * y, 2 * x, 2 * w, 2 * x, 0, 2 * z, -2 * w, 2 * z, -4 * y;
+  d[2] << -4 * z, -2 * w, 2 * x, 2 * w, -4 * z, 2 * y, 2 * x, 2 * y, 0;
+  d[3] << 0, -2 * z, 2 * y, 2 * z, 0, -2 * x, -2 * y, 2 * x, 0;
+  return d;
+}
+
+// M(u) = [[w, z, -y, -x], [-z, w, x, -y], [y, -x, w, -z]]: 2 Q(u)^T for u = (x, y, z, w).
+Eigen::Matrix<double, 3, 4> quaternion_map(const double * u) {
+  const double x = u[0], y = u[1], z = u[2], w = u[3];
+  Eigen::Matrix<double, 3, 4> m;
+  m << w, z, -y, -x, -z, w, x, -y, y, -x, w, -z;
+  return m;
+}
+
+// The quaternion block of P(u): (2 / |u|^2) M(u), and its derivative along u_k.
+Eigen::Matrix<double, 3, 4> quaternion_block(const double * u) {
+  const double r2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + u[3] * u[3];
+  return (2.0 / r2) * quaternion_map(u);
+}
+
+Eigen::Matrix<double, 3, 4> quaternion_block_derivative(const double * u, int k) {
+  const double r2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + u[3] * u[3];
+  double e[4] = {0, 0, 0, 0};
+  e[k] = 1;
+  return (2.0 / r2) * quaternion_map(e) - (4.0 * u[k] / (r2 * r2)) * quaternion_map(u);
+}
+
+void unit(const double * u, double * n) {
+  const double r = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + u[3] * u[3]);
+  for (int i = 0; i < 4; ++i) n[i] = u[i] / r;
+}
+
+// A (rows x nv) in tangent coordinates -> A P (rows x nq) in q's coordinates.
+MatrixXd right_p(const Slot & s, const MatrixXd & A, const VectorXd & q) {
+  MatrixXd out = MatrixXd::Zero(A.rows(), s.model.nq);
+  for (const auto & run : s.runs) out.middleCols(run[0], run[2]) = A.middleCols(run[1], run[2]);
+  for (const auto & j : s.quaternions) {
+    long iq = j.iq, iv = j.iv;
+    if (j.free_flyer) {
+      double n[4];
+      unit(q.data() + iq + 3, n);
+      out.middleCols(iq, 3) = A.middleCols(iv, 3) * rotation(n).transpose();
+      iq += 3;
+      iv += 3;
+    }
+    out.middleCols(iq, 4) = A.middleCols(iv, 3) * quaternion_block(q.data() + iq);
+  }
+  return out;
+}
+
+// sum_i g_i dP[i, c] / du_k (nq x nq; c rows, k columns): the second-derivative term that the
+// quaternions' chart adds, for a function whose tangent gradient is g.
+MatrixXd chart_term(const Slot & s, const VectorXd & g, const VectorXd & q) {
+  const long nq = s.model.nq;
+  MatrixXd out = MatrixXd::Zero(nq, nq);
+  for (const auto & j : s.quaternions) {
+    long iq = j.iq, iv = j.iv;
+    if (j.free_flyer) {
+      const double * u = q.data() + iq + 3;
+      double n[4];
+      unit(u, n);
+      const double r = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2] + u[3] * u[3]);
+      const auto dR = rotation_derivatives(n);
+      const Eigen::Vector3d lin = g.segment(iv, 3);
+      for (int k = 0; k < 4; ++k) {
+        Eigen::Matrix3d d = Eigen::Matrix3d::Zero();  // d R(n(u)) / d u_k
+        for (int m = 0; m < 4; ++m) d += dR[m] * (((m == k) ? 1.0 : 0.0) - n[m] * n[k]) / r;
+        out.block(iq, iq + 3 + k, 3, 1) = d * lin;  // P[i, c] = R[c, i]
+      }
+      iq += 3;
+      iv += 3;
+    }
+    const Eigen::Vector3d ang = g.segment(iv, 3);
+    for (int k = 0; k < 4; ++k)
+      out.block(iq, iq + k, 4, 1) = quaternion_block_derivative(q.data() + iq, k).transpose() * ang;
+  }
+  return out;
+}
+
+// ---- the numbers ----
+
+struct Inputs {
+  VectorXd q, qn, v, x;
+};
+
+Inputs read_inputs(const Slot & s, const double ** arg) {
+  Inputs in;
+  const long nq = s.model.nq, nv = s.model.nv;
+  in.q = arg[0] ? VectorXd(Eigen::Map<const VectorXd>(arg[0], nq)) : VectorXd(VectorXd::Zero(nq));
+  in.v = arg[1] ? VectorXd(Eigen::Map<const VectorXd>(arg[1], nv)) : VectorXd(VectorXd::Zero(nv));
+  in.x = arg[2] ? VectorXd(Eigen::Map<const VectorXd>(arg[2], nv)) : VectorXd(VectorXd::Zero(nv));
+  in.qn = in.q;
+  for (const auto & j : s.quaternions) {
+    const long iq = j.iq + (j.free_flyer ? 3 : 0);
+    unit(in.q.data() + iq, in.qn.data() + iq);
+  }
+  return in;
+}
+
+void symmetrize_upper(MatrixXd & m) {
+  m.triangularView<Eigen::StrictlyLower>() = m.transpose().triangularView<Eigen::StrictlyLower>();
+}
+
+// First derivatives: (dy/dq in q's coordinates, dy/dv, dy/dx); also the tangent dy/dq.
+struct First {
+  MatrixXd dq_tangent, dq, dv, dx;
+};
+
+First first_derivatives(Slot & s, const Inputs & in) {
+  const long nv = s.model.nv;
+  First d;
+  d.dq_tangent = MatrixXd::Zero(nv, nv);
+  d.dv = MatrixXd::Zero(nv, nv);
+  d.dx = MatrixXd::Zero(nv, nv);
+  if (s.inverse) {
+    pinocchio::computeRNEADerivatives(s.model, *s.data, in.qn, in.v, in.x, d.dq_tangent, d.dv, d.dx);
+  } else {
+    pinocchio::computeABADerivatives(s.model, *s.data, in.qn, in.v, in.x, d.dq_tangent, d.dv, d.dx);
+  }
+  symmetrize_upper(d.dx);  // M or M^-1: Pinocchio fills the upper triangle
+  d.dq = right_p(s, d.dq_tangent, in.q);
+  return d;
+}
+
+// sum_r lambda_r T(r, i, j) as an nv x nv matrix (i rows, j columns).
+MatrixXd contract(const Tensor3 & t, const VectorXd & lambda) {
+  const long n = lambda.size();
+  MatrixXd out = MatrixXd::Zero(n, n);
+  for (long j = 0; j < n; ++j)
+    for (long i = 0; i < n; ++i) {
+      double sum = 0;
+      for (long r = 0; r < n; ++r) sum += lambda[r] * t(r, i, j);
+      out(i, j) = sum;
+    }
+  return out;
+}
+
+// Tensor index conventions (see rnea-second-order-derivatives.hpp); settable for the tests that
+// pin them down against finite differences.
+int tensor_order = 0;
+
+// The tangent-space Hessian blocks of mu^T rnea at (q, v, a): Hqq[i, j] (i the Jacobian's column,
+// j the direction), Hqv[j_q, k_v], Hvv, Haq[i_a, j_q] = sum_r mu_r dM[r, i] / dq_j.
+struct RneaHessian {
+  MatrixXd qq, qv, vv, aq;
+};
+
+RneaHessian rnea_hessian(Slot & s, const VectorXd & qn, const VectorXd & v, const VectorXd & a,
+                         const VectorXd & mu) {
+  const long nv = s.model.nv;
+  Tensor3 dqdq(nv, nv, nv), dvdv(nv, nv, nv), dqdv(nv, nv, nv), dadq(nv, nv, nv);
+  dqdq.setZero();
+  dvdv.setZero();
+  dqdv.setZero();
+  dadq.setZero();
+  pinocchio::ComputeRNEASecondOrderDerivatives(s.model, *s.data, qn, v, a, dqdq, dvdv, dqdv, dadq);
+  RneaHessian h;
+  h.qq = contract(dqdq, mu);
+  if (tensor_order & 1) h.qq.transposeInPlace();
+  // dqdv(r, k_v, j_q) by the header's words: contract gives [k_v, j_q]
+  h.qv = contract(dqdv, mu);
+  if (!(tensor_order & 2)) h.qv.transposeInPlace();
+  h.vv = contract(dvdv, mu);
+  h.aq = contract(dadq, mu);  // (r, i_a, j_q)
+  if (tensor_order & 4) h.aq.transposeInPlace();
+  return h;
+}
+
+// The Hessian of lambda^T f in tangent coordinates of q: blocks over (q, v, x).
+struct Hessian {
+  MatrixXd qq, qv, qx, vv, vx, xx;
+};
+
+Hessian tangent_hessian(Slot & s, const Inputs & in, const First & d, const VectorXd & lambda) {
+  const long nv = s.model.nv;
+  Hessian H;
+  if (s.inverse) {
+    RneaHessian h = rnea_hessian(s, in.qn, in.v, in.x, lambda);
+    H.qq = h.qq;
+    H.qv = h.qv;
+    H.qx = h.aq.transpose();
+    H.vv = h.vv;
+    H.vx = MatrixXd::Zero(nv, nv);
+    H.xx = MatrixXd::Zero(nv, nv);
+    return H;
+  }
+  // forward dynamics: rnea(q, v, a(q, v, tau)) = tau twice differentiated; mu = M^-1 lambda
+  const VectorXd a = s.data->ddq;
+  const VectorXd mu = d.dx * lambda;
+  const MatrixXd & a_q = d.dq_tangent, & a_v = d.dv, & a_tau = d.dx;
+  RneaHessian h = rnea_hessian(s, in.qn, in.v, a, mu);
+  const MatrixXd haq_t = h.aq.transpose();
+  H.qq = -(h.qq + haq_t * a_q + a_q.transpose() * h.aq);
+  H.qv = -(h.qv + haq_t * a_v);
+  H.qx = -(haq_t * a_tau);
+  H.vv = -h.vv;
+  H.vx = MatrixXd::Zero(nv, nv);
+  H.xx = MatrixXd::Zero(nv, nv);
+  return H;
+}
+
+// ---- the functions' signatures ----
+
+std::vector<Shape> inputs_of(const Slot & s, int family, int n) {
+  const long nq = s.model.nq, nv = s.model.nv;
+  std::vector<Shape> in = {{nq, 1, false}, {nv, 1, false}, {nv, 1, false}};
+  if (family == F) return in;
+  in.push_back({nv, 1, false});  // the nominal output
+  if (family == JAC) return in;
+  if (family == FWD) {
+    in.push_back({nq, n, false});
+    in.push_back({nv, n, false});
+    in.push_back({nv, n, false});
+    return in;
+  }
+  in.push_back({nv, n, false});  // the adjoint seed
+  if (family == ADJ) return in;
+  in.push_back({nq, 1, false});  // JAC_ADJ: the nominal outputs of adj1
+  in.push_back({nv, 1, false});
+  in.push_back({nv, 1, false});
+  return in;
+}
+
+std::vector<Shape> outputs_of(const Slot & s, int family, int n) {
+  const long nq = s.model.nq, nv = s.model.nv;
+  if (family == F) return {{nv, 1, false}};
+  if (family == JAC) return {{nv, nq, false}, {nv, nv, false}, {nv, nv, false}};
+  if (family == FWD) return {{nv, n, false}};
+  if (family == ADJ) return {{nq, n, false}, {nv, n, false}, {nv, n, false}};
+  std::vector<Shape> out;
+  const long rows[3] = {nq, nv, nv};
+  const long cols[5] = {nq, nv, nv, nv, nv};
+  for (int o = 0; o < 3; ++o)
+    for (int i = 0; i < 5; ++i) out.push_back({rows[o], cols[i], i == 3});
+  return out;
+}
+
+std::string name_of(const Slot & s, int family, bool input, long i) {
+  const std::vector<std::string> base = s.inverse ? std::vector<std::string>{"q", "v", "a"}
+                                                  : std::vector<std::string>{"q", "v", "tau"};
+  const std::string y = s.inverse ? "tau" : "a";
+  std::vector<std::string> in = base;
+  in.push_back("out_" + y);
+  if (family == F) return input ? base.at(i) : y;
+  if (family == JAC) return input ? in.at(i) : "jac_" + y + "_" + base.at(i);
+  if (family == FWD) {
+    for (const auto & b : base) in.push_back("fwd_" + b);
+    return input ? in.at(i) : "fwd_" + y;
+  }
+  in.push_back("adj_" + y);
+  std::vector<std::string> adj;
+  for (const auto & b : base) adj.push_back("adj_" + b);
+  if (family == ADJ) return input ? in.at(i) : adj.at(i);
+  for (const auto & b : adj) in.push_back("out_" + b);
+  if (input) return in.at(i);
+  return "jac_" + adj.at(i / 5) + "_" + in.at(i % 5);
+}
+
+// ---- evaluation ----
+
+void write(double * res, const MatrixXd & m) {
+  if (res) std::memcpy(res, m.data(), sizeof(double) * m.size());
+}
+
+int evaluate(int k, int family, int n, const double ** arg, double ** res) {
+  Slot * s = slots[k];
+  if (!s) return 1;
+  try {
+    std::lock_guard<std::mutex> guard(s->lock);
+    const long nq = s->model.nq, nv = s->model.nv;
+    const Inputs in = read_inputs(*s, arg);
+    if (family == F) {
+      if (s->inverse)
+        write(res[0], pinocchio::rnea(s->model, *s->data, in.qn, in.v, in.x));
+      else
+        write(res[0], pinocchio::aba(s->model, *s->data, in.qn, in.v, in.x));
+      return 0;
+    }
+    const First d = first_derivatives(*s, in);
+    if (family == JAC) {
+      write(res[0], d.dq);
+      write(res[1], d.dv);
+      write(res[2], d.dx);
+      return 0;
+    }
+    if (family == FWD) {
+      MatrixXd out = MatrixXd::Zero(nv, n);
+      if (arg[4]) out += d.dq * Eigen::Map<const MatrixXd>(arg[4], nq, n);
+      if (arg[5]) out += d.dv * Eigen::Map<const MatrixXd>(arg[5], nv, n);
+      if (arg[6]) out += d.dx * Eigen::Map<const MatrixXd>(arg[6], nv, n);
+      write(res[0], out);
+      return 0;
+    }
+    const MatrixXd seed = arg[4] ? MatrixXd(Eigen::Map<const MatrixXd>(arg[4], nv, n)) : MatrixXd(MatrixXd::Zero(nv, n));
+    if (family == ADJ) {
+      write(res[0], d.dq.transpose() * seed);
+      write(res[1], d.dv.transpose() * seed);
+      write(res[2], d.dx.transpose() * seed);
+      return 0;
+    }
+    // JAC_ADJ: blocks (adj_q, adj_v, adj_x) x (q, v, x, out_y, adj_y)
+    const VectorXd lambda = seed.col(0);
+    const Hessian H = tangent_hessian(*s, in, d, lambda);
+    const VectorXd g = d.dq_tangent.transpose() * lambda;  // the tangent gradient
+    // q's coordinates: d(adj_q)[c] / du_k = sum_ij P[i, c] Hqq[i, j] P[j, k] + the chart's term
+    const MatrixXd qq = right_p(*s, right_p(*s, H.qq, in.q).transpose(), in.q).transpose() +
+                        chart_term(*s, g, in.q);
+    const MatrixXd qv = right_p(*s, H.qv.transpose(), in.q).transpose();  // P^T Hqv (nq x nv)
+    const MatrixXd qx = right_p(*s, H.qx.transpose(), in.q).transpose();
+    // adj_q rows
+    write(res[0], qq);
+    write(res[1], qv);
+    write(res[2], qx);
+    write(res[4], d.dq.transpose());
+    // adj_v rows: d adj_v / dq = Hqv^T P
+    write(res[5], right_p(*s, H.qv.transpose(), in.q));
+    write(res[6], H.vv);
+    write(res[7], H.vx);
+    write(res[9], d.dv.transpose());
+    // adj_x rows
+    write(res[10], right_p(*s, H.qx.transpose(), in.q));
+    write(res[11], H.vx.transpose());
+    write(res[12], H.xx);
+    write(res[14], d.dx.transpose());
+    return 0;
+  } catch (const std::exception &) {
+    return 1;
+  }
+}
+
+// ---- the C API's queries ----
+
+const casadi_int * pattern(int k, int family, int n, bool input, long i) {
+  Slot * s = slots[k];
+  if (!s) return nullptr;
+  std::lock_guard<std::mutex> guard(s->pattern_lock);
+  auto key = std::make_tuple(family, n, input, i);
+  auto found = s->patterns.find(key);
+  if (found != s->patterns.end()) return found->second.data();
+  const auto shapes = input ? inputs_of(*s, family, n) : outputs_of(*s, family, n);
+  if (i < 0 || i >= static_cast<long>(shapes.size())) return nullptr;
+  const Shape shape = shapes[i];
+  std::vector<casadi_int> p = {shape.rows, shape.cols};
+  for (long c = 0; c <= shape.cols; ++c) p.push_back(shape.empty ? 0 : c * shape.rows);
+  if (!shape.empty)
+    for (long c = 0; c < shape.cols; ++c)
+      for (long r = 0; r < shape.rows; ++r) p.push_back(r);
+  return s->patterns.emplace(key, std::move(p)).first->second.data();
+}
+
+const char * io_name(int k, int family, int n, bool input, long i) {
+  Slot * s = slots[k];
+  if (!s) return nullptr;
+  const auto shapes = input ? inputs_of(*s, family, n) : outputs_of(*s, family, n);
+  if (i < 0 || i >= static_cast<long>(shapes.size())) return nullptr;
+  std::lock_guard<std::mutex> guard(s->pattern_lock);
+  auto key = std::make_tuple(family, n, input, i);
+  auto found = s->name_index.find(key);
+  if (found != s->name_index.end()) return found->second;
+  s->names.push_back(name_of(*s, family, input, i));
+  const char * text = s->names.back().c_str();
+  s->name_index.emplace(key, text);
+  return text;
+}
+
+casadi_int count(int k, int family, int n, bool input) {
+  Slot * s = slots[k];
+  if (!s) return 0;
+  return static_cast<casadi_int>(input ? inputs_of(*s, family, n).size() : outputs_of(*s, family, n).size());
+}
+
+}  // namespace
+
+long register_external(const pinocchio::Model & model, const std::string & name) {
+  if (name != "inverse_dynamics" && name != "forward_dynamics")
+    throw std::invalid_argument("no external '" + name + "' (inverse_dynamics, forward_dynamics)");
+  auto slot = std::make_unique<Slot>();
+  slot->model = model;
+  slot->inverse = name == "inverse_dynamics";
+  for (pinocchio::JointIndex j = 1; j < slot->model.joints.size(); ++j) {
+    const auto & joint = slot->model.joints[j];
+    if (joint.nv() == 0) continue;
+    if (joint.nq() == joint.nv()) {
+      auto & runs = slot->runs;
+      if (!runs.empty() && runs.back()[0] + runs.back()[2] == joint.idx_q() &&
+          runs.back()[1] + runs.back()[2] == joint.idx_v())
+        runs.back()[2] += joint.nv();
+      else
+        runs.push_back({joint.idx_q(), joint.idx_v(), joint.nv()});
+      continue;
+    }
+    const std::string kind = joint.shortname();
+    if (kind == "JointModelFreeFlyer")
+      slot->quaternions.push_back({joint.idx_q(), joint.idx_v(), true});
+    else if (kind == "JointModelSpherical")
+      slot->quaternions.push_back({joint.idx_q(), joint.idx_v(), false});
+    else
+      throw std::invalid_argument("no external functions for a model with a " + kind +
+                                  " joint (its configuration is not its velocity's integral)");
+  }
+  slot->data = std::make_unique<pinocchio::Data>(slot->model);
+  std::lock_guard<std::mutex> guard(registry_lock);
+  for (long k = 0; k < kSlots; ++k)
+    if (!slots[k]) {
+      slots[k] = slot.release();  // never freed: CasADi functions may refer to it until exit
+      return k;
+    }
+  throw std::runtime_error("all " + std::to_string(kSlots) + " external-function slots are taken");
+}
+
+long external_slots() { return kSlots; }
+
+void set_tensor_order(int order) { tensor_order = order; }
+
+}  // namespace spacetime_bridge
+
+// ---- the exported symbols: per slot K and family, CasADi's external-function API ----
+
+#define ST_API extern "C" __attribute__((visibility("default")))
+
+#define ST_FUNCTION(PREFIX, K, FAMILY, N)                                                        \
+  ST_API int PREFIX##spacetime_ext##K(const double ** arg, double ** res, casadi_int *, double *, \
+                                      int) {                                                     \
+    return spacetime_bridge::evaluate(K, FAMILY, N, arg, res);                                   \
+  }                                                                                              \
+  ST_API casadi_int PREFIX##spacetime_ext##K##_n_in(void) {                                      \
+    return spacetime_bridge::count(K, FAMILY, N, true);                                          \
+  }                                                                                              \
+  ST_API casadi_int PREFIX##spacetime_ext##K##_n_out(void) {                                     \
+    return spacetime_bridge::count(K, FAMILY, N, false);                                         \
+  }                                                                                              \
+  ST_API const char * PREFIX##spacetime_ext##K##_name_in(casadi_int i) {                         \
+    return spacetime_bridge::io_name(K, FAMILY, N, true, i);                                     \
+  }                                                                                              \
+  ST_API const char * PREFIX##spacetime_ext##K##_name_out(casadi_int i) {                        \
+    return spacetime_bridge::io_name(K, FAMILY, N, false, i);                                    \
+  }                                                                                              \
+  ST_API const casadi_int * PREFIX##spacetime_ext##K##_sparsity_in(casadi_int i) {               \
+    return spacetime_bridge::pattern(K, FAMILY, N, true, i);                                     \
+  }                                                                                              \
+  ST_API const casadi_int * PREFIX##spacetime_ext##K##_sparsity_out(casadi_int i) {              \
+    return spacetime_bridge::pattern(K, FAMILY, N, false, i);                                    \
+  }                                                                                              \
+  ST_API int PREFIX##spacetime_ext##K##_work(casadi_int * sz_arg, casadi_int * sz_res,           \
+                                             casadi_int * sz_iw, casadi_int * sz_w) {            \
+    *sz_arg = spacetime_bridge::count(K, FAMILY, N, true);                                       \
+    *sz_res = spacetime_bridge::count(K, FAMILY, N, false);                                      \
+    *sz_iw = 0;                                                                                  \
+    *sz_w = 0;                                                                                   \
+    return 0;                                                                                    \
+  }
+
+#define ST_SLOT(K)                                          \
+  ST_FUNCTION(, K, spacetime_bridge::F, 1)                  \
+  ST_FUNCTION(jac_, K, spacetime_bridge::JAC, 1)            \
+  ST_FUNCTION(fwd1_, K, spacetime_bridge::FWD, 1)           \
+  ST_FUNCTION(fwd2_, K, spacetime_bridge::FWD, 2)           \
+  ST_FUNCTION(fwd4_, K, spacetime_bridge::FWD, 4)           \
+  ST_FUNCTION(fwd8_, K, spacetime_bridge::FWD, 8)           \
+  ST_FUNCTION(fwd16_, K, spacetime_bridge::FWD, 16)         \
+  ST_FUNCTION(fwd32_, K, spacetime_bridge::FWD, 32)         \
+  ST_FUNCTION(fwd64_, K, spacetime_bridge::FWD, 64)         \
+  ST_FUNCTION(adj1_, K, spacetime_bridge::ADJ, 1)           \
+  ST_FUNCTION(adj2_, K, spacetime_bridge::ADJ, 2)           \
+  ST_FUNCTION(adj4_, K, spacetime_bridge::ADJ, 4)           \
+  ST_FUNCTION(adj8_, K, spacetime_bridge::ADJ, 8)           \
+  ST_FUNCTION(adj16_, K, spacetime_bridge::ADJ, 16)         \
+  ST_FUNCTION(adj32_, K, spacetime_bridge::ADJ, 32)         \
+  ST_FUNCTION(adj64_, K, spacetime_bridge::ADJ, 64)         \
+  ST_FUNCTION(jac_adj1_, K, spacetime_bridge::JAC_ADJ, 1)
+
+#define ST_SLOTS10(A) ST_SLOT(A##0) ST_SLOT(A##1) ST_SLOT(A##2) ST_SLOT(A##3) ST_SLOT(A##4) \
+                      ST_SLOT(A##5) ST_SLOT(A##6) ST_SLOT(A##7) ST_SLOT(A##8) ST_SLOT(A##9)
+
+// slots 0..63 (kSlots)
+ST_SLOT(0) ST_SLOT(1) ST_SLOT(2) ST_SLOT(3) ST_SLOT(4) ST_SLOT(5) ST_SLOT(6) ST_SLOT(7) ST_SLOT(8)
+ST_SLOT(9) ST_SLOTS10(1) ST_SLOTS10(2) ST_SLOTS10(3) ST_SLOTS10(4) ST_SLOTS10(5)
+ST_SLOT(60) ST_SLOT(61) ST_SLOT(62) ST_SLOT(63)
