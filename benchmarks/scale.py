@@ -352,6 +352,7 @@ def external_evaluation(name: str, nodes: int = EVALUATION_NODES, repeats: int =
                 seconds["mapped_hessian"] = _timed(casadi.Function("H", [Q, V, X, W], [hessian]), [q, v, x, weights],
                                                    repeats)
         rows.append({"model": name, "nv": model.nv, "nodes": nodes, "function": function, "seconds": seconds,
+                     **{f"{k}_s": value for k, value in seconds.items()},
                      **{f"{k}_over_pinocchio": seconds[k] / seconds["pinocchio"]
                         for k in ("jacobian_per_node", "mapped_jacobian", "mapped_hessian", "callback_mapped_jacobian")}})
     return rows
@@ -476,7 +477,9 @@ def main(argv=None) -> int:
         for name in EXTERNAL_MODELS:
             rows += external_evaluation(name)
             print(json.dumps(rows[-2:]), flush=True)
-        result = {"external_evaluation": rows}
+        result = {"external_evaluation": rows,
+                  "external_conditions": {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
+                                          "load_average_1_5_15_min": list(os.getloadavg())}}
         if not arguments.no_path_solves:
             result["path_solves"] = path_solves(time_limit=arguments.time_limit)
         if arguments.json:

@@ -77,6 +77,15 @@ struct Slot {
   std::vector<QuaternionJoint> quaternions;
   std::vector<std::array<long, 3>> runs;  // (q start, v start, length) of joints with q' = v
   std::mutex lock;
+  // The last point's derivatives: CasADi asks for a non-power-of-two number of directions as
+  // that many one-direction calls at the same point (External::get_forward), and for a Hessian's
+  // columns the same Jacobian of the reverse sweep once per batch of directions
+  bool first_valid = false, second_valid = false;
+  Eigen::VectorXd first_key, second_key;
+  struct FirstCache {
+    Eigen::MatrixXd dq_tangent, dq, dv, dx;
+  } first;
+  std::vector<Eigen::MatrixXd> second;
   std::mutex pattern_lock;
   std::map<std::tuple<int, int, bool, long>, std::vector<casadi_int>> patterns;
   std::deque<std::string> names;
@@ -239,9 +248,10 @@ MatrixXd contract(const Tensor3 & t, const VectorXd & lambda) {
   return out;
 }
 
-// Tensor index conventions (see rnea-second-order-derivatives.hpp); settable for the tests that
-// pin them down against finite differences.
-int tensor_order = 0;
+// Tensor index conventions (bits: 1 d2tau/dq2, 2 d2tau/dqdv, 4 dM/dq read transposed), pinned
+// down against the traced Hessians and finite differences (tests/test_analytical_external.py):
+// d2tau/dqdv is (r, q, v), not (r, v, q) as rnea-second-order-derivatives.hpp's words say.
+int tensor_order = 2;
 
 // The tangent-space Hessian blocks of mu^T rnea at (q, v, a): Hqq[i, j] (i the Jacobian's column,
 // j the direction), Hqv[j_q, k_v], Hvv, Haq[i_a, j_q] = sum_r mu_r dM[r, i] / dq_j.
@@ -261,7 +271,7 @@ RneaHessian rnea_hessian(Slot & s, const VectorXd & qn, const VectorXd & v, cons
   RneaHessian h;
   h.qq = contract(dqdq, mu);
   if (tensor_order & 1) h.qq.transposeInPlace();
-  // dqdv(r, k_v, j_q) by the header's words: contract gives [k_v, j_q]
+  // dqdv(r, j_q, k_v): contract gives [j_q, k_v]
   h.qv = contract(dqdv, mu);
   if (!(tensor_order & 2)) h.qv.transposeInPlace();
   h.vv = contract(dvdv, mu);
@@ -362,6 +372,23 @@ std::string name_of(const Slot & s, int family, bool input, long i) {
 
 // ---- evaluation ----
 
+// out += J seed (or J^T seed), column by column over the seed's nonzeros: the seeds of an NLP's
+// Jacobian by graph colouring are mostly unit vectors, for which this is a copy of a column.
+void accumulate(MatrixXd & out, const MatrixXd & J, const double * seed, bool transposed) {
+  const long length = transposed ? J.rows() : J.cols();
+  for (long d = 0; d < out.cols(); ++d) {
+    const double * column = seed + d * length;
+    for (long r = 0; r < length; ++r) {
+      const double s = column[r];
+      if (s == 0) continue;
+      if (transposed)
+        out.col(d) += s * J.row(r).transpose();
+      else
+        out.col(d) += s * J.col(r);
+    }
+  }
+}
+
 void write(double * res, const MatrixXd & m) {
   if (res) std::memcpy(res, m.data(), sizeof(double) * m.size());
 }
@@ -380,7 +407,15 @@ int evaluate(int k, int family, int n, const double ** arg, double ** res) {
         write(res[0], pinocchio::aba(s->model, *s->data, in.qn, in.v, in.x));
       return 0;
     }
-    const First d = first_derivatives(*s, in);
+    VectorXd key(nq + 2 * nv);
+    key << in.q, in.v, in.x;
+    if (!s->first_valid || s->first_key.size() != key.size() || s->first_key != key) {
+      const First fresh = first_derivatives(*s, in);
+      s->first = {fresh.dq_tangent, fresh.dq, fresh.dv, fresh.dx};
+      s->first_key = key;
+      s->first_valid = true;
+    }
+    const First d = {s->first.dq_tangent, s->first.dq, s->first.dv, s->first.dx};
     if (family == JAC) {
       write(res[0], d.dq);
       write(res[1], d.dv);
@@ -389,21 +424,32 @@ int evaluate(int k, int family, int n, const double ** arg, double ** res) {
     }
     if (family == FWD) {
       MatrixXd out = MatrixXd::Zero(nv, n);
-      if (arg[4]) out += d.dq * Eigen::Map<const MatrixXd>(arg[4], nq, n);
-      if (arg[5]) out += d.dv * Eigen::Map<const MatrixXd>(arg[5], nv, n);
-      if (arg[6]) out += d.dx * Eigen::Map<const MatrixXd>(arg[6], nv, n);
+      if (arg[4]) accumulate(out, d.dq, arg[4], false);
+      if (arg[5]) accumulate(out, d.dv, arg[5], false);
+      if (arg[6]) accumulate(out, d.dx, arg[6], false);
       write(res[0], out);
       return 0;
     }
-    const MatrixXd seed = arg[4] ? MatrixXd(Eigen::Map<const MatrixXd>(arg[4], nv, n)) : MatrixXd(MatrixXd::Zero(nv, n));
     if (family == ADJ) {
-      write(res[0], d.dq.transpose() * seed);
-      write(res[1], d.dv.transpose() * seed);
-      write(res[2], d.dx.transpose() * seed);
+      const MatrixXd * blocks[3] = {&d.dq, &d.dv, &d.dx};
+      for (int i = 0; i < 3; ++i) {
+        if (!res[i]) continue;
+        MatrixXd out = MatrixXd::Zero(blocks[i]->cols(), n);
+        if (arg[4]) accumulate(out, *blocks[i], arg[4], true);
+        write(res[i], out);
+      }
       return 0;
     }
+    const MatrixXd seed = arg[4] ? MatrixXd(Eigen::Map<const MatrixXd>(arg[4], nv, n)) : MatrixXd(MatrixXd::Zero(nv, n));
     // JAC_ADJ: blocks (adj_q, adj_v, adj_x) x (q, v, x, out_y, adj_y)
     const VectorXd lambda = seed.col(0);
+    VectorXd second_key(key.size() + nv);
+    second_key << key, lambda;
+    if (s->second_valid && s->second_key.size() == second_key.size() && s->second_key == second_key) {
+      for (int i = 0; i < 15; ++i)
+        if (i % 5 != 3) write(res[i], s->second[i]);
+      return 0;
+    }
     const Hessian H = tangent_hessian(*s, in, d, lambda);
     const VectorXd g = d.dq_tangent.transpose() * lambda;  // the tangent gradient
     // q's coordinates: d(adj_q)[c] / du_k = sum_ij P[i, c] Hqq[i, j] P[j, k] + the chart's term
@@ -411,21 +457,27 @@ int evaluate(int k, int family, int n, const double ** arg, double ** res) {
                         chart_term(*s, g, in.q);
     const MatrixXd qv = right_p(*s, H.qv.transpose(), in.q).transpose();  // P^T Hqv (nq x nv)
     const MatrixXd qx = right_p(*s, H.qx.transpose(), in.q).transpose();
+    std::vector<MatrixXd> & out = s->second;
+    out.assign(15, MatrixXd());
     // adj_q rows
-    write(res[0], qq);
-    write(res[1], qv);
-    write(res[2], qx);
-    write(res[4], d.dq.transpose());
+    out[0] = qq;
+    out[1] = qv;
+    out[2] = qx;
+    out[4] = d.dq.transpose();
     // adj_v rows: d adj_v / dq = Hqv^T P
-    write(res[5], right_p(*s, H.qv.transpose(), in.q));
-    write(res[6], H.vv);
-    write(res[7], H.vx);
-    write(res[9], d.dv.transpose());
+    out[5] = right_p(*s, H.qv.transpose(), in.q);
+    out[6] = H.vv;
+    out[7] = H.vx;
+    out[9] = d.dv.transpose();
     // adj_x rows
-    write(res[10], right_p(*s, H.qx.transpose(), in.q));
-    write(res[11], H.vx.transpose());
-    write(res[12], H.xx);
-    write(res[14], d.dx.transpose());
+    out[10] = right_p(*s, H.qx.transpose(), in.q);
+    out[11] = H.vx.transpose();
+    out[12] = H.xx;
+    out[14] = d.dx.transpose();
+    s->second_key = second_key;
+    s->second_valid = true;
+    for (int i = 0; i < 15; ++i)
+      if (i % 5 != 3) write(res[i], out[i]);
     return 0;
   } catch (const std::exception &) {
     return 1;

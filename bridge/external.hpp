@@ -22,7 +22,7 @@ long register_external(const pinocchio::Model & model, const std::string & name)
 long external_slots();
 
 // The index order of Pinocchio's second-order tensors (bits: 1 d2tau/dq2, 2 d2tau/dqdv, 4 dM/dq
-// transposed); 0, the order of the header's documentation, is the one the tests check.
+// read transposed); the default, 2, is the one the tests pin down. For the tests only.
 void set_tensor_order(int order);
 
 }  // namespace spacetime_bridge
