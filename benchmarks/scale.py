@@ -33,15 +33,16 @@ The external functions (`external_evaluation`, `--external`): for the xArm7 (nv 
 the human (42) and Talos (50), inverse and forward dynamics on the analytical path's external
 backend (bridge/external.cpp) at `EVALUATION_NODES` random states, against Pinocchio's
 computeRNEADerivatives / computeABADerivatives called from Python at each state: the Jacobian
-function of one node called as often through casadi.Function.buffer, the whole mapped Jacobian
+function of each node (mapped over the states), the whole mapped Jacobian
 d f / d(q, v, x) as an NLP holds it, and the mapped Hessian of lambda^T f (exact second
 derivatives, which Pinocchio's Python bindings do not have: against its first derivatives);
 the old callback's mapped Jacobian for reference.
 
 The paths' solves and the Hessian choice (`path_solves`, `--paths-solves`): Solo-12's squat and
 Talos's (problem files and the task above) on the symbolic path, the old callbacks (L-BFGS), and
-the external backend with its exact Hessian and with L-BFGS; and the five-link walk
-(problems/five-link-walk.toml) and talos_legs standing (the squat task) for the Hessian choice.
+the external backend with its exact Hessian and with L-BFGS; and the xArm7's swing and talos_reduced
+(Talos without hands and grippers) standing (the squat task) for the Hessian choice (the five-link walk is a walker problem, whose
+file refuses analytical derivatives).
 Paths: "symbolic", "analytical" (external, exact Hessian), "analytical-lbfgs" (external,
 L-BFGS), "callback" (the Python callbacks, L-BFGS).
 """
@@ -64,14 +65,15 @@ TIME_LIMIT_S = 900
 MEMORY_LIMIT_BYTES = 6 * 1024 ** 3
 EVALUATION_NODES = 30
 FEET = {"solo12": ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"], "human": ["left_foot", "right_foot"],
-        "talos_full_v2": ["left_sole_link", "right_sole_link"], "talos_legs": ["left_sole_link", "right_sole_link"]}
+        "talos_full_v2": ["left_sole_link", "right_sole_link"], "talos_reduced": ["left_sole_link", "right_sole_link"]}
 EXTERNAL_MODELS = ("xarm7", "solo12", "human", "talos_full_v2")
 # (task, path): the problem files, or a model of the squat task, on each path
 PATH_SOLVES = (("solo-squat", ("symbolic", "analytical", "analytical-lbfgs", "callback")),
-               ("five-link-walk", ("symbolic", "analytical", "analytical-lbfgs")),
-               ("talos_legs", ("symbolic", "analytical", "analytical-lbfgs")),
-               ("talos_full_v2", ("analytical", "analytical-lbfgs", "callback")))
+               ("xarm7", ("symbolic", "analytical", "analytical-lbfgs")),
+               ("talos_reduced", ("symbolic", "analytical", "analytical-lbfgs")),
+               ("talos_full_v2", ("analytical",)))
 PATH_NODES = 11
+PATH_TIME_LIMIT_S = 300
 # Solo's neutral posture has its legs straight down; it stands with hips and knees bent
 SOLO_STANDING = [0, 0.8, -1.6, 0, 0.8, -1.6, 0, -0.8, 1.6, 0, -0.8, 1.6]
 
@@ -337,9 +339,10 @@ def external_evaluation(name: str, nodes: int = EVALUATION_NODES, repeats: int =
             best = min(best, time.perf_counter() - start)
         seconds = {"pinocchio": best}
         fast = getattr(model, function)
-        qk, vk, xk = columns[0]
-        seconds["jacobian_per_node"] = _timed(fast.jacobian(), [qk, vk, xk, np.array(fast(qk, vk, xk)).ravel()],
-                                              repeats, nodes)
+        # the Jacobian function of each node, mapped (distinct states: the external functions
+        # keep the latest points' derivatives, so one state called again would be a lookup)
+        values = np.column_stack([np.array(fast(*c)).ravel() for c in columns])
+        seconds["jacobian_per_node"] = _timed(fast.jacobian().map(nodes), [q, v, x, values], repeats)
         for label, f in (("mapped_jacobian", fast), ("callback_mapped_jacobian", callbacks[function])):
             Q, V, X = (casadi.MX.sym(s, model.nq if s == "q" else model.nv, nodes) for s in "qvx")
             Z = casadi.vertcat(casadi.vec(Q), casadi.vec(V), casadi.vec(X))
@@ -394,7 +397,7 @@ def path_case(task: str, derivatives: str, nodes: int = PATH_NODES) -> dict:
             "peak_memory_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
-def path_solves(cases=PATH_SOLVES, time_limit: float = TIME_LIMIT_S) -> list[dict]:
+def path_solves(cases=PATH_SOLVES, time_limit: float = PATH_TIME_LIMIT_S) -> list[dict]:
     rows = []
     for task, paths in cases:
         for path in paths:
@@ -473,18 +476,23 @@ def main(argv=None) -> int:
         print(json.dumps(path_case(task, path, int(n))), flush=True)
         return 0
     if arguments.external:
-        rows = []
-        for name in EXTERNAL_MODELS:
-            rows += external_evaluation(name)
-            print(json.dumps(rows[-2:]), flush=True)
-        result = {"external_evaluation": rows,
-                  "external_conditions": {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
-                                          "load_average_1_5_15_min": list(os.getloadavg())}}
+        result = {}
+        if not arguments.no_evaluation:
+            rows = []
+            for name in EXTERNAL_MODELS:
+                rows += external_evaluation(name)
+                print(json.dumps(rows[-2:]), flush=True)
+            result = {"external_evaluation": rows,
+                      "external_conditions": {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
+                                              "load_average_1_5_15_min": list(os.getloadavg())}}
         if not arguments.no_path_solves:
-            result["path_solves"] = path_solves(time_limit=arguments.time_limit)
+            result["path_solves"] = path_solves()
         if arguments.json:
             target = pathlib.Path(arguments.json)
             merged = json.loads(target.read_text()) if target.is_file() else {}
+            if "path_solves" in result:
+                result["path_conditions"] = {"date": time.strftime("%Y-%m-%d %H:%M:%S"),
+                                             "load_average_1_5_15_min": list(os.getloadavg())}
             merged.setdefault("scale", {}).update(result)
             target.write_text(json.dumps(merged, indent=1))
         print(json.dumps(result, indent=1))

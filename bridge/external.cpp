@@ -56,7 +56,7 @@ using Eigen::VectorXd;
 using Tensor3 = pinocchio::Data::Tensor3x;
 
 constexpr int kSlots = 64;
-enum Family { F = 0, JAC = 1, FWD = 2, ADJ = 3, JAC_ADJ = 4 };
+enum Family { F = 0, JAC = 1, FWD = 2, ADJ = 3, JAC_ADJ = 4, FWD_ADJ = 5, ADJ_ADJ = 6 };
 
 // A quaternion joint's coordinates: q index of the quaternion (after a free flyer's position),
 // v index of its angular velocity, and whether a position (free flyer) comes first.
@@ -77,15 +77,12 @@ struct Slot {
   std::vector<QuaternionJoint> quaternions;
   std::vector<std::array<long, 3>> runs;  // (q start, v start, length) of joints with q' = v
   std::mutex lock;
-  // The last point's derivatives: CasADi asks for a non-power-of-two number of directions as
-  // that many one-direction calls at the same point (External::get_forward), and for a Hessian's
-  // columns the same Jacobian of the reverse sweep once per batch of directions
-  bool first_valid = false, second_valid = false;
-  Eigen::VectorXd first_key, second_key;
-  struct FirstCache {
-    Eigen::MatrixXd dq_tangent, dq, dv, dx;
-  } first;
-  std::vector<Eigen::MatrixXd> second;
+  // The derivatives at the latest points (kCached of them, oldest dropped first): CasADi asks
+  // for a non-power-of-two number of directions as that many one-direction calls at one point
+  // (External::get_forward), and for an NLP's Jacobian and Hessian the same node's derivatives
+  // once per batch of directions, node after node
+  std::map<std::string, std::shared_ptr<const std::vector<Eigen::MatrixXd>>> first_cache, second_cache;
+  std::deque<std::string> first_order, second_order;
   std::mutex pattern_lock;
   std::map<std::tuple<int, int, bool, long>, std::vector<casadi_int>> patterns;
   std::deque<std::string> names;
@@ -93,6 +90,29 @@ struct Slot {
 };
 
 Slot * slots[kSlots] = {};
+constexpr std::size_t kCached = 256;
+
+std::string bytes(const VectorXd & a, const VectorXd & b, const VectorXd & c, const double * d = nullptr,
+                  long nd = 0) {
+  std::string key;
+  key.reserve(sizeof(double) * (a.size() + b.size() + c.size() + nd));
+  key.append(reinterpret_cast<const char *>(a.data()), sizeof(double) * a.size());
+  key.append(reinterpret_cast<const char *>(b.data()), sizeof(double) * b.size());
+  key.append(reinterpret_cast<const char *>(c.data()), sizeof(double) * c.size());
+  if (d) key.append(reinterpret_cast<const char *>(d), sizeof(double) * nd);
+  return key;
+}
+
+void remember(std::map<std::string, std::shared_ptr<const std::vector<MatrixXd>>> & cache,
+              std::deque<std::string> & order, const std::string & key,
+              std::shared_ptr<const std::vector<MatrixXd>> value) {
+  cache[key] = std::move(value);
+  order.push_back(key);
+  while (order.size() > kCached) {
+    cache.erase(order.front());
+    order.pop_front();
+  }
+}
 std::mutex registry_lock;
 
 // ---- configuration coordinates ----
@@ -299,7 +319,7 @@ Hessian tangent_hessian(Slot & s, const Inputs & in, const First & d, const Vect
     return H;
   }
   // forward dynamics: rnea(q, v, a(q, v, tau)) = tau twice differentiated; mu = M^-1 lambda
-  const VectorXd a = s.data->ddq;
+  const VectorXd a = pinocchio::aba(s.model, *s.data, in.qn, in.v, in.x);  // d may come from the cache
   const VectorXd mu = d.dx * lambda;
   const MatrixXd & a_q = d.dq_tangent, & a_v = d.dv, & a_tau = d.dx;
   RneaHessian h = rnea_hessian(s, in.qn, in.v, a, mu);
@@ -327,11 +347,15 @@ std::vector<Shape> inputs_of(const Slot & s, int family, int n) {
     in.push_back({nv, n, false});
     return in;
   }
-  in.push_back({nv, n, false});  // the adjoint seed
+  in.push_back({nv, family == ADJ ? n : 1, false});  // the adjoint seed
   if (family == ADJ) return in;
-  in.push_back({nq, 1, false});  // JAC_ADJ: the nominal outputs of adj1
+  in.push_back({nq, 1, false});  // JAC_ADJ, FWD_ADJ, ADJ_ADJ: the nominal outputs of adj1
   in.push_back({nv, 1, false});
   in.push_back({nv, 1, false});
+  if (family == FWD_ADJ)  // seeds of adj1's five inputs
+    for (long rows : {nq, nv, nv, nv, nv}) in.push_back({rows, n, false});
+  if (family == ADJ_ADJ)  // seeds of adj1's three outputs
+    for (long rows : {nq, nv, nv}) in.push_back({rows, n, false});
   return in;
 }
 
@@ -340,7 +364,8 @@ std::vector<Shape> outputs_of(const Slot & s, int family, int n) {
   if (family == F) return {{nv, 1, false}};
   if (family == JAC) return {{nv, nq, false}, {nv, nv, false}, {nv, nv, false}};
   if (family == FWD) return {{nv, n, false}};
-  if (family == ADJ) return {{nq, n, false}, {nv, n, false}, {nv, n, false}};
+  if (family == ADJ || family == FWD_ADJ) return {{nq, n, false}, {nv, n, false}, {nv, n, false}};
+  if (family == ADJ_ADJ) return {{nq, n, false}, {nv, n, false}, {nv, n, false}, {nv, n, false}, {nv, n, false}};
   std::vector<Shape> out;
   const long rows[3] = {nq, nv, nv};
   const long cols[5] = {nq, nv, nv, nv, nv};
@@ -350,6 +375,7 @@ std::vector<Shape> outputs_of(const Slot & s, int family, int n) {
 }
 
 std::string name_of(const Slot & s, int family, bool input, long i) {
+  if (family == FWD_ADJ || family == ADJ_ADJ) return (input ? "i" : "o") + std::to_string(i);
   const std::vector<std::string> base = s.inverse ? std::vector<std::string>{"q", "v", "a"}
                                                   : std::vector<std::string>{"q", "v", "tau"};
   const std::string y = s.inverse ? "tau" : "a";
@@ -407,15 +433,21 @@ int evaluate(int k, int family, int n, const double ** arg, double ** res) {
         write(res[0], pinocchio::aba(s->model, *s->data, in.qn, in.v, in.x));
       return 0;
     }
-    VectorXd key(nq + 2 * nv);
-    key << in.q, in.v, in.x;
-    if (!s->first_valid || s->first_key.size() != key.size() || s->first_key != key) {
-      const First fresh = first_derivatives(*s, in);
-      s->first = {fresh.dq_tangent, fresh.dq, fresh.dv, fresh.dx};
-      s->first_key = key;
-      s->first_valid = true;
+    const std::string key = bytes(in.q, in.v, in.x);
+    auto found = s->first_cache.find(key);
+    std::shared_ptr<const std::vector<MatrixXd>> cached;
+    if (found != s->first_cache.end()) {
+      cached = found->second;
+    } else {
+      First fresh = first_derivatives(*s, in);
+      cached = std::make_shared<const std::vector<MatrixXd>>(
+          std::vector<MatrixXd>{std::move(fresh.dq_tangent), std::move(fresh.dq), std::move(fresh.dv),
+                                std::move(fresh.dx)});
+      remember(s->first_cache, s->first_order, key, cached);
     }
-    const First d = {s->first.dq_tangent, s->first.dq, s->first.dv, s->first.dx};
+    struct {
+      const MatrixXd & dq_tangent, & dq, & dv, & dx;
+    } d = {(*cached)[0], (*cached)[1], (*cached)[2], (*cached)[3]};
     if (family == JAC) {
       write(res[0], d.dq);
       write(res[1], d.dv);
@@ -440,44 +472,70 @@ int evaluate(int k, int family, int n, const double ** arg, double ** res) {
       }
       return 0;
     }
-    const MatrixXd seed = arg[4] ? MatrixXd(Eigen::Map<const MatrixXd>(arg[4], nv, n)) : MatrixXd(MatrixXd::Zero(nv, n));
-    // JAC_ADJ: blocks (adj_q, adj_v, adj_x) x (q, v, x, out_y, adj_y)
-    const VectorXd lambda = seed.col(0);
-    VectorXd second_key(key.size() + nv);
-    second_key << key, lambda;
-    if (s->second_valid && s->second_key.size() == second_key.size() && s->second_key == second_key) {
+    // JAC_ADJ: blocks (adj_q, adj_v, adj_x) x (q, v, x, out_y, adj_y), the Hessian of
+    // lambda^T f and J^T; FWD_ADJ, ADJ_ADJ: those blocks (or their transposes) times seeds
+    const VectorXd lambda = arg[4] ? VectorXd(Eigen::Map<const VectorXd>(arg[4], nv)) : VectorXd(VectorXd::Zero(nv));
+    const std::string second_key = bytes(in.q, in.v, in.x, lambda.data(), nv);
+    auto hit = s->second_cache.find(second_key);
+    std::shared_ptr<const std::vector<MatrixXd>> blocks;
+    if (hit != s->second_cache.end()) blocks = hit->second;
+    if (!blocks) {
+      const First first = {d.dq_tangent, d.dq, d.dv, d.dx};
+      const Hessian H = tangent_hessian(*s, in, first, lambda);
+      const VectorXd g = d.dq_tangent.transpose() * lambda;  // the tangent gradient
+      // q's coordinates: d(adj_q)[c] / du_k = sum_ij P[i, c] Hqq[i, j] P[j, k] + the chart's term
+      const MatrixXd qq = right_p(*s, right_p(*s, H.qq, in.q).transpose(), in.q).transpose() +
+                          chart_term(*s, g, in.q);
+      const MatrixXd qv = right_p(*s, H.qv.transpose(), in.q).transpose();  // P^T Hqv (nq x nv)
+      const MatrixXd qx = right_p(*s, H.qx.transpose(), in.q).transpose();
+      auto result = std::make_shared<std::vector<MatrixXd>>(15);
+      std::vector<MatrixXd> & out = *result;
+      // adj_q rows
+      out[0] = qq;
+      out[1] = qv;
+      out[2] = qx;
+      out[3] = MatrixXd::Zero(nq, nv);  // d adj / d out_y: zero (declared structurally zero)
+      out[8] = MatrixXd::Zero(nv, nv);
+      out[13] = MatrixXd::Zero(nv, nv);
+      out[4] = d.dq.transpose();
+      // adj_v rows: d adj_v / dq = Hqv^T P
+      out[5] = right_p(*s, H.qv.transpose(), in.q);
+      out[6] = H.vv;
+      out[7] = H.vx;
+      out[9] = d.dv.transpose();
+      // adj_x rows
+      out[10] = right_p(*s, H.qx.transpose(), in.q);
+      out[11] = H.vx.transpose();
+      out[12] = H.xx;
+      out[14] = d.dx.transpose();
+      remember(s->second_cache, s->second_order, second_key, result);
+      blocks = result;
+    }
+    const std::vector<MatrixXd> & B = *blocks;
+    if (family == JAC_ADJ) {
       for (int i = 0; i < 15; ++i)
-        if (i % 5 != 3) write(res[i], s->second[i]);
+        if (i % 5 != 3) write(res[i], B[i]);
       return 0;
     }
-    const Hessian H = tangent_hessian(*s, in, d, lambda);
-    const VectorXd g = d.dq_tangent.transpose() * lambda;  // the tangent gradient
-    // q's coordinates: d(adj_q)[c] / du_k = sum_ij P[i, c] Hqq[i, j] P[j, k] + the chart's term
-    const MatrixXd qq = right_p(*s, right_p(*s, H.qq, in.q).transpose(), in.q).transpose() +
-                        chart_term(*s, g, in.q);
-    const MatrixXd qv = right_p(*s, H.qv.transpose(), in.q).transpose();  // P^T Hqv (nq x nv)
-    const MatrixXd qx = right_p(*s, H.qx.transpose(), in.q).transpose();
-    std::vector<MatrixXd> & out = s->second;
-    out.assign(15, MatrixXd());
-    // adj_q rows
-    out[0] = qq;
-    out[1] = qv;
-    out[2] = qx;
-    out[4] = d.dq.transpose();
-    // adj_v rows: d adj_v / dq = Hqv^T P
-    out[5] = right_p(*s, H.qv.transpose(), in.q);
-    out[6] = H.vv;
-    out[7] = H.vx;
-    out[9] = d.dv.transpose();
-    // adj_x rows
-    out[10] = right_p(*s, H.qx.transpose(), in.q);
-    out[11] = H.vx.transpose();
-    out[12] = H.xx;
-    out[14] = d.dx.transpose();
-    s->second_key = second_key;
-    s->second_valid = true;
-    for (int i = 0; i < 15; ++i)
-      if (i % 5 != 3) write(res[i], out[i]);
+    if (family == FWD_ADJ) {  // seeds of (q, v, x, out_y, adj_y) at arg[8..12]
+      for (int o = 0; o < 3; ++o) {
+        if (!res[o]) continue;
+        MatrixXd out = MatrixXd::Zero(B[o * 5].rows(), n);
+        for (int i = 0; i < 5; ++i)
+          if (i != 3 && arg[8 + i]) accumulate(out, B[o * 5 + i], arg[8 + i], false);
+        write(res[o], out);
+      }
+      return 0;
+    }
+    // ADJ_ADJ: seeds of (adj_q, adj_v, adj_x) at arg[8..10]
+    for (int i = 0; i < 5; ++i) {
+      if (!res[i]) continue;
+      MatrixXd out = MatrixXd::Zero(B[i].cols(), n);
+      if (i != 3)
+        for (int o = 0; o < 3; ++o)
+          if (arg[8 + o]) accumulate(out, B[o * 5 + i], arg[8 + o], true);
+      write(res[i], out);
+    }
     return 0;
   } catch (const std::exception &) {
     return 1;
@@ -623,7 +681,21 @@ void set_tensor_order(int order) { tensor_order = order; }
   ST_FUNCTION(adj16_, K, spacetime_bridge::ADJ, 16)         \
   ST_FUNCTION(adj32_, K, spacetime_bridge::ADJ, 32)         \
   ST_FUNCTION(adj64_, K, spacetime_bridge::ADJ, 64)         \
-  ST_FUNCTION(jac_adj1_, K, spacetime_bridge::JAC_ADJ, 1)
+  ST_FUNCTION(jac_adj1_, K, spacetime_bridge::JAC_ADJ, 1)          \
+  ST_FUNCTION(fwd1_adj1_, K, spacetime_bridge::FWD_ADJ, 1)         \
+  ST_FUNCTION(fwd2_adj1_, K, spacetime_bridge::FWD_ADJ, 2)         \
+  ST_FUNCTION(fwd4_adj1_, K, spacetime_bridge::FWD_ADJ, 4)         \
+  ST_FUNCTION(fwd8_adj1_, K, spacetime_bridge::FWD_ADJ, 8)         \
+  ST_FUNCTION(fwd16_adj1_, K, spacetime_bridge::FWD_ADJ, 16)       \
+  ST_FUNCTION(fwd32_adj1_, K, spacetime_bridge::FWD_ADJ, 32)       \
+  ST_FUNCTION(fwd64_adj1_, K, spacetime_bridge::FWD_ADJ, 64)       \
+  ST_FUNCTION(adj1_adj1_, K, spacetime_bridge::ADJ_ADJ, 1)         \
+  ST_FUNCTION(adj2_adj1_, K, spacetime_bridge::ADJ_ADJ, 2)         \
+  ST_FUNCTION(adj4_adj1_, K, spacetime_bridge::ADJ_ADJ, 4)         \
+  ST_FUNCTION(adj8_adj1_, K, spacetime_bridge::ADJ_ADJ, 8)         \
+  ST_FUNCTION(adj16_adj1_, K, spacetime_bridge::ADJ_ADJ, 16)       \
+  ST_FUNCTION(adj32_adj1_, K, spacetime_bridge::ADJ_ADJ, 32)       \
+  ST_FUNCTION(adj64_adj1_, K, spacetime_bridge::ADJ_ADJ, 64)
 
 #define ST_SLOTS10(A) ST_SLOT(A##0) ST_SLOT(A##1) ST_SLOT(A##2) ST_SLOT(A##3) ST_SLOT(A##4) \
                       ST_SLOT(A##5) ST_SLOT(A##6) ST_SLOT(A##7) ST_SLOT(A##8) ST_SLOT(A##9)
