@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import spacetime as st
-from spacetime.model import analytical
+from spacetime.model import analytical as analytical_module
 from spacetime.model.analytical import ANALYTICAL_FUNCTIONS, AnalyticalCheckedFunction
 from spacetime.model.model import ANALYTICAL_FROM_DOF
 
@@ -219,7 +219,7 @@ def test_a_small_problem_solves_to_the_same_optimum_on_both_paths(monkeypatch):
     optimum: the objectives agree to 1e-7 relative, and q to 1e-3 rad, what an objective that
     close allows about a minimum whose curvature is of order one (an L-BFGS run stops at IPOPT's
     tolerance on a less accurate iterate than Newton's)."""
-    monkeypatch.setattr(analytical, "DEFAULT_BACKEND", "callback")
+    monkeypatch.setattr(analytical_module, "DEFAULT_BACKEND", "callback")
     symbolic_problem, guess = _pendulum_problem("symbolic")
     problem, _ = _pendulum_problem("analytical")
     symbolic = st.solve(symbolic_problem, guess, progress=False)
@@ -254,7 +254,7 @@ def test_fingerprint_tells_models_apart_and_matches_a_rebuild():
 def test_a_problem_pickles_and_builds_the_same_nlp(monkeypatch):
     """The callback backend (the external one's: tests/test_analytical_external.py): a Problem on the analytical path pickles (as a process-pool multistart sends it) and the
     copy builds an NLP of the same fingerprint, whose constraints have the same values."""
-    monkeypatch.setattr(analytical, "DEFAULT_BACKEND", "callback")
+    monkeypatch.setattr(analytical_module, "DEFAULT_BACKEND", "callback")
     problem, guess = _pendulum_problem("analytical")
     copy = pickle.loads(pickle.dumps(problem))
     original, rebuilt = problem.build(guess)[0], copy.build(guess)[0]

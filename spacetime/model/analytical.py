@@ -16,8 +16,9 @@ Two backends (`BACKENDS`, `DEFAULT_BACKEND`):
   Pinocchio's computeRNEASecondOrderDerivatives for inverse dynamics and, by differentiating
   rnea(q, v, aba(q, v, tau)) = tau twice, the same tensors for forward dynamics. Pinocchio has
   no second derivatives of frame velocities and accelerations, so the frame functions and the
-  centre of mass are the bridge's traced SX functions on this backend (a frame's kinematics is
-  a chain of a few joints: small traces, exact second derivatives from CasADi, evaluated in C).
+  centre of mass are the bridge's traced SX functions on this backend, of the quaternions
+  normalised (the convention below; a frame's kinematics is a chain of a few joints: small
+  traces, exact second derivatives from CasADi, evaluated in C).
   An NLP on this backend therefore has an exact Hessian; it is never compiled to C (the generated
   code would call symbols of the bridge), see `holds_externals`.
 - "callback": the Python `casadi.Callback`s below, first derivatives only, for every function of
@@ -639,12 +640,51 @@ def _backend(recipe: Recipe) -> str:
     return backend
 
 
+def _quaternions(archive: str) -> list[int] | None:
+    """The q index of every quaternion (free flyer, spherical joint) of a model; None when a joint
+    has a configuration that is neither its velocity's integral nor a quaternion."""
+    model = pin.Model()
+    model.loadFromString(archive)
+    found = []
+    for joint in model.joints[1:]:
+        if joint.nq == joint.nv:
+            continue
+        kind = joint.shortname()
+        if kind == "JointModelFreeFlyer":
+            found.append(joint.idx_q + 3)
+        elif kind == "JointModelSpherical":
+            found.append(joint.idx_q)
+        else:
+            return None
+    return found
+
+
+def _normalised_traced(recipe: Recipe, quaternions: list[int]) -> casadi.Function:
+    """The traced function of the quaternions normalised: the analytical path's convention (values
+    at the normalised q, no derivative along a quaternion) with CasADi's exact second derivatives."""
+    traced = _traced(recipe)
+    inputs = [casadi.SX.sym(traced.name_in(i), traced.sparsity_in(i)) for i in range(traced.n_in())]
+    q = inputs[0]
+    pieces, start = [], 0
+    for index in quaternions:
+        pieces += [q[start:index], q[index:index + 4] / casadi.norm_2(q[index:index + 4])]
+        start = index + 4
+    pieces.append(q[start:])
+    outputs = traced.call([casadi.vertcat(*pieces), *inputs[1:]])
+    return casadi.Function(f"{recipe.name}_normalised_{recipe.digest}", inputs, outputs,
+                           traced.name_in(), traced.name_out())
+
+
 def _build(recipe: Recipe, backend: str) -> casadi.Function:
     label = recipe.label or recipe.name
     if backend == "callback":
         return AnalyticalFunction(recipe)
     if recipe.name not in EXTERNAL_FUNCTIONS:
-        return _traced(recipe)  # frames and the centre of mass: see the module's docstring
+        # frames and the centre of mass: see the module's docstring
+        quaternions = _quaternions(recipe.archive)
+        if quaternions is None:
+            return AnalyticalFunction(recipe)
+        return _normalised_traced(recipe, quaternions) if quaternions else _traced(recipe)
     try:
         return external_function(recipe.archive, recipe.name, label, recipe.source)
     except ModelError:
