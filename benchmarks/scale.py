@@ -297,6 +297,9 @@ def _timed(function, arguments, repeats: int, calls: int = 1) -> float:
     evaluate()
     best = np.inf
     for _ in range(repeats):
+        # a new point each round, as each IPOPT iteration has: the external functions keep the
+        # latest points' derivatives, which a repeated point would only look up
+        arrays[1] += 1e-9
         start = time.perf_counter()
         for _ in range(calls):
             evaluate()
