@@ -350,7 +350,9 @@ def two_stage(loaded, approach_iterations: int = 250):
     analytical = st.Model.from_urdf(ROOT / "models" / "human_walker.urdf", root="free-flyer", derivatives="analytical")
     approach = dataclasses.replace(loaded.problem, model=analytical)
     ipopt = {key: value for key, value in loaded.ipopt.items() if key != "constr_mult_init_max"}
+    # L-BFGS said outright: the analytical path now has exact Hessians too (external functions)
     first = st.solve(approach, loaded.guess, {**ipopt, "max_iter": approach_iterations,
+                                              "hessian_approximation": "limited-memory",
                                               "limited_memory_max_history": 30},
                      progress=False, check_discretisation=False)
     return st.solve(loaded.problem, loaded.guess, loaded.ipopt, x0=first.x, progress=False,

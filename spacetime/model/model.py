@@ -105,9 +105,10 @@ class Model:
 
     `derivatives` says how the functions are differentiated (DERIVATIVES): "symbolic", Pinocchio's
     algorithms traced on casadi.SX and differentiated by CasADi (exact Hessians, compiled C);
-    "analytical", Pinocchio's numeric algorithms with its analytical first derivatives
-    (`spacetime.model.analytical`: cheap Jacobians at humanoid size, a quasi-Newton Hessian, no
-    C); "auto" (the default), analytical from ANALYTICAL_FROM_DOF degrees of freedom on
+    "analytical", Pinocchio's numeric algorithms with its analytical derivatives
+    (`spacetime.model.analytical`: cheap Jacobians at humanoid size; the dynamics as the bridge's
+    external C functions with exact second derivatives, or Python callbacks with a quasi-Newton
+    Hessian where the bridge has no external form; the NLP itself is not compiled); "auto" (the default), analytical from ANALYTICAL_FROM_DOF degrees of freedom on
     (`derivative_path` says which).
     """
 
