@@ -72,7 +72,18 @@ class LoadedProblem(NamedTuple):
             return solve_multistart(self.problem, self.guess, settings["durations"], self.ipopt, progress,
                                     compiled=compiled, workers=workers, certify=certify, executor=executor,
                                     **chosen)
-        return solve(self.problem, self.guess, self.ipopt, progress, compiled=compiled, **chosen)
+        x0 = None
+        if settings.get("approach"):  # [solver.approach]: a first solve whose end, reached or not, starts this one
+            if progress:
+                print("approach solve ([solver.approach]):", flush=True)
+            # a quasi-Newton approach has no Hessian to compile: compiled=True is for the file's solve
+            first = solve(self.problem, self.guess, {**self.ipopt, **settings["approach"]}, progress,
+                          compiled=None if compiled is True else compiled, check_discretisation=False)
+            x0 = first.x
+            if progress:
+                print(f"approach ended {first.status} after {first.iterations} iterations at objective "
+                      f"{first.objective:.6g}; the file's solve starts there", flush=True)
+        return solve(self.problem, self.guess, self.ipopt, progress, compiled=compiled, x0=x0, **chosen)
 
 
 def read_text(path: pathlib.Path) -> str:
@@ -510,8 +521,16 @@ class Reader:
         if durations is not None and not settings.multistart:
             raise self.error("solver.durations", "start durations need multistart = true")
         options = check_problem_file(name, dict(settings.options), "solver.options", self.overrides, self.error)
-        return {"name": name, "multistart": settings.multistart,
-                "durations": None if durations is None else [float(d) for d in durations], "options": options}
+        approach = None
+        if settings.approach is not None:
+            if name != "ipopt" or settings.multistart:
+                raise self.error("solver.approach", "an approach solve goes before one IPOPT solve: it needs "
+                                 "name = \"ipopt\" and no multistart")
+            approach = check_problem_file("ipopt", dict(settings.approach), "solver.approach", self.overrides,
+                                          self.error)
+        chosen = {"name": name, "multistart": settings.multistart,
+                  "durations": None if durations is None else [float(d) for d in durations], "options": options}
+        return chosen if approach is None else {**chosen, "approach": approach}
 
     def ipopt(self) -> dict[str, int | float | str]:
         return check_problem_file("ipopt", dict(self.validated().ipopt), "ipopt", self.overrides, self.error)

@@ -234,6 +234,11 @@ class SolverSection(Table):
     options: dict[str, Value | bool] = Field(
         default_factory=dict, description="the chosen solver's options",
         json_schema_extra={"accepts": "a table ([solver.options])", "values": "a number, a string or a boolean"})
+    approach: dict[str, Value] | None = Field(
+        default=None, description="IPOPT options of a first solve from the guess whose end starts the "
+                                  "file's solve, e.g. a quasi-Newton approach before the exact Hessian "
+                                  "(its status is not required to be a success)",
+        json_schema_extra={"accepts": "a table ([solver.approach])", "values": "a number or a string"})
 
 
 IPOPT = Field(default_factory=dict, description="IPOPT options over spacetime.solvers.ipopt.DEFAULT_IPOPT",

@@ -101,7 +101,7 @@ class SolverCache:
             if key in self.solvers:
                 self.solvers.move_to_end(key)
                 return self.solvers[key], use_compiled
-            functions = self.derivatives.get((fingerprint, use_compiled))
+            functions = _complete(self.derivatives.get((fingerprint, use_compiled)), options)
             if use_compiled and functions is None:
                 functions = self._compiled(name, nlp, fingerprint, options, compiled is True, worth_compiling)
                 if functions is None:
@@ -124,7 +124,7 @@ class SolverCache:
         """The compiled derivatives of `nlp` from the disk cache, built there when `required` or
         `worth_compiling`; None when not cached and not worth it, or when compiling fails."""
         def generate():
-            plain = self.derivatives.get((fingerprint, False))
+            plain = _complete(self.derivatives.get((fingerprint, False)), {})
             if plain is None:
                 solver = self._nlpsol(name, nlp, options, None)
                 plain = {f: solver.get_function(f) for f in DERIVATIVES if solver.has_function(f)}
@@ -205,3 +205,11 @@ def refused_options(where: str, nlpsol: casadi.Function, stats: dict) -> None:
                           "hsllib or pardisolib, could not be loaded, or a choice this IPOPT lacks); "
                           "spacetime.solvers.options.available_linear_solvers() lists the linear solvers here")
 
+
+def _complete(functions: dict | None, options: dict) -> dict | None:
+    """Cached derivatives if they serve a solve with `options`: a solve with IPOPT's
+    limited-memory Hessian caches no Hessian of the Lagrangian, which a later exact solve of the
+    same NLP (a [solver.approach] before the file's solve) must then build (None)."""
+    if functions is None or options.get("hessian_approximation", "exact") != "exact":
+        return functions
+    return functions if all(f in functions for f in DERIVATIVES) else None
