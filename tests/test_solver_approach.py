@@ -1,6 +1,7 @@
 """[solver.approach]: a first IPOPT solve from the guess (with its own options, for example a
-quasi-Newton Hessian) whose end starts the file's solve (problems/human-walk.toml needs one: a
-single IPOPT run from its guess diverges with the exact Hessian and stalls with L-BFGS)."""
+quasi-Newton Hessian) whose end starts the file's solve (problems/human-walk.toml's guide shows why: a
+single IPOPT run from its guess diverges with the exact Hessian and stalls with L-BFGS, and its
+recipe is such a pair of solves)."""
 
 import pathlib
 import shutil
