@@ -575,8 +575,9 @@ def test_muscle_driven_reach_uses_the_agonist(arm):
 
 
 def test_muscles_element_refuses_a_model_without_muscles(tmp_path):
-    """A model without muscles, or with compliant tendons not made rigid, is refused in one line naming
-    the element (and the muscles); ignore_tendon_compliance=True makes the tendons rigid."""
+    """A model without muscles is refused in one line naming the element; a file with compliant
+    tendons gives each muscle the normalised tendon force as a state (tests/test_tendons.py checks
+    its dynamics), and ignore_tendon_compliance=True makes the tendons rigid (no such state)."""
     from spacetime.problem.forces import Muscles
 
     model = st.Model.from_osim(DATA / "pendulum.osim")
@@ -585,13 +586,11 @@ def test_muscles_element_refuses_a_model_without_muscles(tmp_path):
     path = tmp_path / "compliant_arm.osim"
     path.write_text(ARM.read_text().replace("<ignore_tendon_compliance>true", "<ignore_tendon_compliance>false"))
     compliant = st.Model.from_osim(path)
-    with pytest.raises(st.errors.ProblemError) as excinfo:
-        Muscles("muscles").dynamics(compliant)
-    message = str(excinfo.value)
-    assert "\n" not in message and "force element 'muscles'" in message and "flexor, extensor" in message
-    assert "ignore_tendon_compliance=True" in message
-    rigid = Muscles("muscles", ignore_tendon_compliance=True).dynamics(compliant)
-    assert rigid.numel_out(1) == compliant.nv
+    assert Muscles("muscles").states(compliant) == ["flexor/activation", "flexor/normalized_tendon_force",
+                                                    "extensor/activation", "extensor/normalized_tendon_force"]
+    rigid = Muscles("muscles", ignore_tendon_compliance=True)
+    assert rigid.states(compliant) == ["flexor/activation", "extensor/activation"]
+    assert rigid.dynamics(compliant).numel_out(1) == compliant.nv
 
 
 def test_a_module_bounds_a_muscle_quantity_like_a_spasticity_limit(arm):

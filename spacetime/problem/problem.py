@@ -14,7 +14,7 @@ import numpy as np
 from spacetime.problem import constraints as _constraints  # noqa: F401  (registers the built-in modules)
 from spacetime.problem import objectives as _objectives  # noqa: F401
 from spacetime.problem.contacts import Contact, add_contacts, check_contacts
-from spacetime.problem.forces.base import ForceElement, check_elements, force_dynamics
+from spacetime.problem.forces.base import ForceElement, check_elements, force_dynamics, impose_residuals
 from spacetime.errors import ProblemError
 from spacetime.limits import MAX_ANGLE, MAX_DISTANCE, MAX_DURATION, check_bound
 from spacetime.model.model import Model
@@ -174,6 +174,7 @@ class Problem:
             nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf))
         else:
             nodes = self.transcription.transcribe(self.model, nlp, guess, (MIN_TIME_STEP, math.inf), forces=forces)
+            nodes = impose_residuals(nlp, nodes, forces)  # the elements' algebraic equations, every scheme alike
         if self.contacts:
             nodes = add_contacts(self, nodes, nlp)
         unactuated = [i for i in range(self.model.nv)

@@ -76,6 +76,9 @@ class Nodes:
     control_names: tuple[str, ...] = ()
     # name -> casadi.Function (q, v, x, u) -> values, the elements' named outputs (`quantity`)
     quantities: dict = field(default_factory=dict)
+    # the controls that are states' time derivatives (ForceDynamics.derivative_controls), which
+    # effort objectives leave out
+    derivative_controls: tuple[str, ...] = ()
 
     @property
     def duration(self) -> casadi.SX:
@@ -150,6 +153,13 @@ class ForceDynamics:
     control_guess: np.ndarray  # (controls,)
     dynamics: casadi.Function
     quantities: dict = field(default_factory=dict)  # name -> casadi.Function (q, v, x, u) -> values
+    # Algebraic equations to hold at every node, imposed by the problem (not the scheme) after
+    # transcribing: element name -> casadi.Function (q, v, x, u) -> residuals (a column), and the
+    # residuals' names per element. Empty when no element declares any.
+    residuals: dict = field(default_factory=dict)
+    residual_names: dict = field(default_factory=dict)
+    # Controls that are states' time derivatives (an implicit tendon's dF~T/dt), not inputs
+    derivative_controls: tuple[str, ...] = ()
 
 
 def _element_blocks(forces: ForceDynamics):

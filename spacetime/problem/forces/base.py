@@ -9,10 +9,18 @@ Newton's laws, tau_ID(q, v, a) = motor torques + sum of the elements' tau (+ con
 every transcription integrates the states (`spacetime.transcriptions.base.ForceDynamics`).
 `force_dynamics` checks a problem's elements and joins them into the one function a
 transcription reads.
+
+An element whose states obey a differential-algebraic system also declares `residuals`:
+algebraic equations r(q, v, x, u) = 0 that `Problem.build` imposes at every node of every
+transcription (`impose_residuals`), beside the rates it integrates. Moco's implicit tendon is
+the pattern: the normalised tendon force is a state, its time derivative a control (a
+"derivative control", `derivative_controls`, whose rate equation is xdot = u), and the
+fibre-tendon force equilibrium the residual. Elements without residuals add nothing.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 import casadi
 import numpy as np
@@ -36,6 +44,14 @@ class ForceElement:
       the generalized forces the element applies (positive: along the coordinate, as a motor's).
     - `quantities(model)`: named outputs, name -> casadi.Function (q, v, x, u) -> values (a column),
       read by modules through `nodes.quantity(name)` ("soleus_r/fiber_velocity", "heel_r/force").
+    - `residuals(model)`: algebraic equations, name -> casadi.Function (q, v, x, u) -> values (a
+      column) to be zero at every node (default none): the algebraic half of a
+      differential-algebraic element ("soleus_r/equilibrium", Moco's implicit tendon), each name
+      unique in the problem.
+    - `derivative_controls(model)`: the names of those of its controls that are time derivatives of
+      its states rather than inputs (Moco's "auxiliary derivatives": dF~T/dt of an implicit tendon),
+      default none. Effort objectives leave them out (`ControlSquared` without a pattern), as
+      Moco's MocoControlGoal does.
     """
 
     name: str
@@ -65,6 +81,12 @@ class ForceElement:
 
     def quantities(self, model) -> dict[str, casadi.Function]:
         return {}
+
+    def residuals(self, model) -> dict[str, casadi.Function]:
+        return {}
+
+    def derivative_controls(self, model) -> list[str]:
+        return []
 
 
 def middle(lower, upper) -> np.ndarray:
@@ -134,8 +156,8 @@ def force_dynamics(problem) -> ForceDynamics | None:
         return None
     check_elements(problem)
     model = problem.model
-    taken_states, taken_controls, taken_quantities = {}, {}, {}
-    states, controls, parts, quantities = [], [], [], {}
+    taken_states, taken_controls, taken_quantities, taken_residuals = {}, {}, {}, {}
+    states, controls, parts, quantities, derivative_controls = [], [], [], {}, []
     bounds = {"state_lower": [], "state_upper": [], "control_lower": [], "control_upper": [],
               "state_guess": [], "control_guess": []}
     for element in problem.forces:
@@ -162,13 +184,26 @@ def force_dynamics(problem) -> ForceDynamics | None:
         for name, quantity in found.items():
             _names(problem, element, "quantity", [name], taken_quantities)
             _check_function(element, f"quantity '{name}'", quantity, model, k, m, None)
+        equations = element.residuals(model)
+        if not isinstance(equations, dict):
+            raise ProblemError(f"force element '{element.name}': residuals must be a dict of name -> "
+                               f"casadi.Function, got {type(equations).__name__}")
+        for name, residual in equations.items():
+            _names(problem, element, "residual", [name], taken_residuals)
+            _check_function(element, f"residual '{name}'", residual, model, k, m, None)
+        derivatives = list(element.derivative_controls(model))
+        unknown = [name for name in derivatives if name not in u_names]
+        if unknown:
+            raise ProblemError(f"force element '{element.name}': derivative control '{unknown[0]}' is not one of its "
+                               f"controls ({', '.join(u_names) or 'none'})")
         states += x_names
         controls += u_names
-        parts.append((function, k, m, found))
+        derivative_controls += derivatives
+        parts.append((element, function, k, m, found, equations))
     q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
     x, u = casadi.SX.sym("x", len(states)), casadi.SX.sym("u", len(controls))
-    rates, tau, i, j = [], casadi.SX.zeros(model.nv), 0, 0
-    for function, k, m, found in parts:
+    rates, tau, i, j, residuals, residual_names = [], casadi.SX.zeros(model.nv), 0, 0, {}, {}
+    for element, function, k, m, found, equations in parts:
         xi, ui = x[i:i + k], u[j:j + m]
         xdot, element_tau = function(q, v, xi, ui)
         rates.append(casadi.reshape(xdot, k, 1))
@@ -178,9 +213,34 @@ def force_dynamics(problem) -> ForceDynamics | None:
             quantities[name] = casadi.Function(name.replace("/", "_"), [q, v, x, u],
                                                [casadi.reshape(value, value.numel(), 1)], ["q", "v", "x", "u"],
                                                ["value"])
+        rows = []
+        for name, residual in equations.items():
+            value = residual(q, v, xi, ui)
+            rows.append(casadi.reshape(value, value.numel(), 1))
+            names = [name] if value.numel() == 1 else [f"{name}[{r}]" for r in range(value.numel())]
+            residual_names.setdefault(element.name, []).extend(names)
+        if rows:
+            residuals[element.name] = casadi.Function("force_element_residuals", [q, v, x, u],
+                                                      [casadi.vertcat(*rows)], ["q", "v", "x", "u"], ["residual"])
         i, j = i + k, j + m
     dynamics = casadi.Function("force_elements", [q, v, x, u], [casadi.vertcat(casadi.SX(0, 1), *rates), tau],
                                ["q", "v", "x", "u"], ["xdot", "tau"])
     return ForceDynamics(states=tuple(states), controls=tuple(controls),
                          **{key: np.concatenate(values) if values else np.zeros(0) for key, values in bounds.items()},
-                         dynamics=dynamics, quantities=quantities)
+                         dynamics=dynamics, quantities=quantities, residuals=residuals,
+                         residual_names={name: tuple(rows) for name, rows in residual_names.items()},
+                         derivative_controls=tuple(derivative_controls))
+
+
+def impose_residuals(nlp, nodes, forces: ForceDynamics | None):
+    """The force elements' residuals r(q, v, x, u) = 0 at every node of `nodes` (all the instants where
+    the transcription holds their states and evaluates their rates; on finite differences the two
+    end nodes too, whose rates enter the trapezoidal defects of x), and `nodes` with the derivative
+    controls' names. Without residuals nothing is added to `nlp`: an element without them leaves
+    the NLP as it was."""
+    if forces is None:
+        return nodes
+    for name, residual in forces.residuals.items():  # one block per element, named after it
+        nlp.constrain(f"{name}(residuals)", residual.map(nodes.n)(nodes.q, nodes.v, nodes.x, nodes.u),
+                      nodes=range(nodes.n))
+    return dataclasses.replace(nodes, derivative_controls=tuple(forces.derivative_controls))

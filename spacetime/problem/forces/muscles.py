@@ -1,24 +1,37 @@
-"""A model's DeGroote-Fregly 2016 muscles as one force element: activations as states, excitations as controls.
+"""A model's DeGroote-Fregly 2016 muscles as one force element: activations (and compliant tendons'
+forces) as states, excitations (and those forces' time derivatives) as controls.
 
 `Muscles("muscles")` in `Problem(forces=[...])` adds, for each muscle of `model.muscles` (a model
 read from an .osim file), the state "<muscle>/activation" and the control "<muscle>/excitation",
 both bounded by the muscle's min_control and max_control (as Moco bounds them), OpenSim's
-activation dynamics as the states' rates, and the muscles' moments R(q)^T F(q, v, a) as generalized
+activation dynamics as the states' rates, and the muscles' moments R(q)^T F as generalized
 forces in Newton's laws (with any coordinate actuators of the problem added). A muscle with
-ignore_activation_dynamics has no state: its activation is its excitation.
+ignore_activation_dynamics has no activation state: its activation is its excitation.
+
+Tendons. A muscle whose file says ignore_tendon_compliance true has a rigid tendon. One whose file
+says false has a compliant tendon in Moco's implicit form (De Groote et al. 2016's formulation 3,
+OpenSim's tendon_compliance_dynamics_mode "implicit", the one Moco recommends for optimal control):
+- the state "<muscle>/normalized_tendon_force" F~T, in [0, 5] (Moco's bounds; 0 is a slack tendon),
+  whose tendon force F~T F_max is what the muscle applies;
+- the control "<muscle>/normalized_tendon_force_derivative", dF~T/dt, in [-1000, 1000] /s (Moco's
+  implicit_auxiliary_derivative_bounds), the state's rate: a derivative control
+  (`ForceElement.derivative_controls`), so that effort goals leave it out, as Moco's do;
+- the residual "<muscle>/equilibrium", F~T - (a f_L f_V + f_PE + damping v~) cos(alpha), zero at
+  every node: the fibre, whose velocity follows from the tendon's, balances the tendon.
+The guesses are Moco's default ("bounds": the middle of each range), so F~T starts at 2.5 and
+dF~T/dt at 0; a guess from a previous solution or `Guess(x=...)` does better.
+The file's tendon_compliance_dynamics_mode (explicit, OpenSim's default for simulation) is not
+followed: the explicit form's fibre velocity comes from inverting the force-velocity curve at
+a f_L, ill-conditioned where activation or f_L is small or the tendon goes slack. The two forms
+describe the same motion when fibre damping is zero (with damping OpenSim's explicit form leaves it
+out of the balance). `ignore_tendon_compliance=True` makes every tendon rigid (Moco's
+ModOpIgnoreTendonCompliance, as Moco's 2-D walking example does).
 
 Quantities for modules, per muscle, "<muscle>/<quantity>" for each name of
 `spacetime.model.muscles.QUANTITIES` (fibre length and velocity, normalised, pennation angle, force
-multipliers, active and passive fibre forces, tendon force, ...): a spasticity limit bounds
+multipliers, active and passive fibre forces, tendon force, ...), and with a compliant tendon also
+"<muscle>/tendon_velocity" and "<muscle>/equilibrium_residual": a spasticity limit bounds
 "<muscle>/normalized_fiber_velocity", a co-contraction measure reads "<muscle>/active_fiber_force".
-
-Tendons are rigid; `ignore_tendon_compliance=True` makes every tendon rigid for a file that asks
-for compliant ones (Moco's ModOpIgnoreTendonCompliance, as Moco's 2-D walking example does);
-otherwise such a file is refused. The MuscleSet has compliant tendons in both forms
-(`explicit_tendon`, `implicit_tendon`), but this element does not use them yet: the explicit form
-is ill-conditioned where the tendon goes slack (its fibre velocity comes from inverting the
-force-velocity curve at a f_L), and the implicit form, the one Moco recommends, needs the
-equilibrium residual as a path constraint, which a force element cannot add yet.
 """
 
 from __future__ import annotations
@@ -30,12 +43,19 @@ import numpy as np
 
 from spacetime.errors import ModelError, ProblemError
 from spacetime.model.muscles import QUANTITIES
+from spacetime.model.muscles.degroote import MAX_NORMALIZED_TENDON_FORCE, MIN_NORMALIZED_TENDON_FORCE
 from spacetime.problem.forces.base import ForceElement
+
+# Moco's bounds on an implicit tendon's dF~T/dt (MocoCasADiSolver's implicit_auxiliary_derivative_bounds)
+TENDON_FORCE_DERIVATIVE_BOUND = 1000.0
+COMPLIANT_EXTRAS = ("tendon_velocity", "equilibrium_residual")
 
 
 @dataclass(frozen=True)
 class Muscles(ForceElement):
-    """Every muscle of the problem's model (model.muscles), driven by excitations through activation dynamics."""
+    """Every muscle of the problem's model (model.muscles), driven by excitations through activation
+    dynamics, with each tendon rigid or compliant as its file says (all rigid with
+    `ignore_tendon_compliance`)."""
 
     ignore_tendon_compliance: bool = False
 
@@ -49,50 +69,112 @@ class Muscles(ForceElement):
     def _with_dynamics(self, model) -> list[bool]:
         return [not p.ignore_activation_dynamics for p in self._set(model).parameters]
 
+    def _compliant(self, model) -> list[bool]:
+        return [not p.ignore_tendon_compliance for p in self._set(model).parameters]
+
     def states(self, model):
         muscles = self._set(model)
-        return [f"{name}/activation" for name, has in zip(muscles.names, self._with_dynamics(model)) if has]
+        names = []
+        for name, has, compliant in zip(muscles.names, self._with_dynamics(model), self._compliant(model)):
+            names += [f"{name}/activation"] * has + [f"{name}/normalized_tendon_force"] * compliant
+        return names
 
     def controls(self, model):
-        return [f"{name}/excitation" for name in self._set(model).names]
+        muscles = self._set(model)
+        return [f"{name}/excitation" for name in muscles.names] + self.derivative_controls(model)
+
+    def derivative_controls(self, model):
+        muscles = self._set(model)
+        return [f"{name}/normalized_tendon_force_derivative"
+                for name, compliant in zip(muscles.names, self._compliant(model)) if compliant]
 
     def control_bounds(self, model):
         muscles = self._set(model)
-        return muscles.parameter("min_control"), muscles.parameter("max_control")
+        derivatives = len(self.derivative_controls(model))
+        bound = np.full(derivatives, TENDON_FORCE_DERIVATIVE_BOUND)
+        return (np.concatenate([muscles.parameter("min_control"), -bound]),
+                np.concatenate([muscles.parameter("max_control"), bound]))
 
     def state_bounds(self, model):
-        lower, upper = self.control_bounds(model)
-        has = np.array(self._with_dynamics(model), dtype=bool)
-        return lower[has], upper[has]
+        muscles = self._set(model)
+        lower, upper = [], []
+        for p, has, compliant in zip(muscles.parameters, self._with_dynamics(model), self._compliant(model)):
+            lower += [p.min_control] * has + [MIN_NORMALIZED_TENDON_FORCE] * compliant
+            upper += [p.max_control] * has + [MAX_NORMALIZED_TENDON_FORCE] * compliant
+        return np.array(lower, dtype=float), np.array(upper, dtype=float)
 
     def _symbols(self, model):
-        """q, v, x, u and each muscle's activation as an expression of them."""
+        """q, v, x, u and each muscle's activation, F~T and dF~T/dt (None with a rigid tendon) as
+        expressions of them."""
         muscles = self._set(model)
-        has = self._with_dynamics(model)
+        has, compliant = self._with_dynamics(model), self._compliant(model)
         q, v = casadi.SX.sym("q", model.nq), casadi.SX.sym("v", model.nv)
-        x, u = casadi.SX.sym("x", sum(has)), casadi.SX.sym("u", len(muscles))
-        activation, k = [], 0
-        for i, with_state in enumerate(has):
-            activation.append(x[k] if with_state else u[i])
-            k += with_state
-        return muscles, q, v, x, u, casadi.vertcat(*activation)
+        x = casadi.SX.sym("x", sum(has) + sum(compliant))
+        u = casadi.SX.sym("u", len(muscles) + sum(compliant))
+        activation, force, derivative, k, j = [], [], [], 0, len(muscles)
+        for i in range(len(muscles)):
+            activation.append(x[k] if has[i] else u[i])
+            k += has[i]
+            force.append(x[k] if compliant[i] else None)
+            derivative.append(u[j] if compliant[i] else None)
+            k, j = k + compliant[i], j + compliant[i]
+        return muscles, q, v, x, u, activation, force, derivative
+
+    def _values(self, model):
+        """The symbols and, per muscle, every fibre and tendon quantity by name (`rigid_tendon` or
+        `compliant_tendon` of its parameters, the implicit form), on the set's path functions."""
+        muscles, q, v, x, u, activation, force, derivative = self._symbols(model)
+        lengths, velocities = muscles.lengths(q), muscles.velocities(q, v)
+        values = []
+        for i, p in enumerate(muscles.parameters):
+            if force[i] is None:
+                values.append(p.rigid_tendon(lengths[i], velocities[i], activation[i]))
+            else:
+                values.append(p.compliant_tendon(lengths[i], velocities[i], activation[i], force[i], derivative[i]))
+        return muscles, q, v, x, u, activation, values
 
     def dynamics(self, model):
-        muscles, q, v, x, u, a = self._symbols(model)
+        muscles, q, v, x, u, activation, values = self._values(model)
         has = self._with_dynamics(model)
-        try:
-            tau = muscles.generalized_forces(q, v, a)
-        except ModelError as exc:
-            raise ProblemError(f"force element '{self.name}': {exc}; or Muscles(..., ignore_tendon_compliance=True)") \
-                from None
-        rates = muscles.activation_rate(u, a)
-        xdot = casadi.vertcat(casadi.SX(0, 1), *[rates[i] for i, with_state in enumerate(has) if with_state])
-        return casadi.Function(f"{self.name}_dynamics", [q, v, x, u], [xdot, tau], ["q", "v", "x", "u"],
-                               ["xdot", "tau"])
+        a = casadi.vertcat(*activation)
+        if any(self._compliant(model)):
+            tendon = casadi.vertcat(*[value["tendon_force"] for value in values])
+            tau = casadi.mtimes(muscles.moment_arms(q).T, tendon)
+        else:  # every tendon rigid: the set's own function, as before compliant tendons existed
+            try:
+                tau = muscles.generalized_forces(q, v, a)
+            except ModelError as exc:
+                raise ProblemError(f"force element '{self.name}': {exc}") from None
+        rates = muscles.activation_rate(u[:len(muscles)], a)
+        xdot = []
+        for i, value in enumerate(values):
+            xdot += [rates[i]] * has[i]
+            if "normalized_tendon_force_rate" in value:
+                xdot.append(value["normalized_tendon_force_rate"])  # the derivative control itself
+        return casadi.Function(f"{self.name}_dynamics", [q, v, x, u], [casadi.vertcat(casadi.SX(0, 1), *xdot), tau],
+                               ["q", "v", "x", "u"], ["xdot", "tau"])
+
+    def residuals(self, model):
+        muscles, q, v, x, u, _, values = self._values(model)
+        return {f"{name}/equilibrium": casadi.Function(f"{name}_equilibrium", [q, v, x, u],
+                                                       [value["equilibrium_residual"]], ["q", "v", "x", "u"],
+                                                       ["residual"])
+                for name, value in zip(muscles.names, values) if "equilibrium_residual" in value}
 
     def quantities(self, model):
-        muscles, q, v, x, u, a = self._symbols(model)
-        values = dict(zip(QUANTITIES, muscles.quantities(q, v, a)))
+        if not any(self._compliant(model)):
+            return self._rigid_quantities(model)
+        muscles, q, v, x, u, _, values = self._values(model)
+        found = {}
+        for name, value in zip(muscles.names, values):
+            for key in QUANTITIES + (COMPLIANT_EXTRAS if "equilibrium_residual" in value else ()):
+                found[f"{name}/{key}"] = casadi.Function(f"{name}_{key}", [q, v, x, u], [value[key]],
+                                                         ["q", "v", "x", "u"], ["value"])
+        return found
+
+    def _rigid_quantities(self, model):
+        muscles, q, v, x, u, activation, _, _ = self._symbols(model)
+        values = dict(zip(QUANTITIES, muscles.quantities(q, v, casadi.vertcat(*activation))))
         found = {}
         for i, name in enumerate(muscles.names):
             for key in QUANTITIES:

@@ -15,7 +15,8 @@ from spacetime.problem.modules import Objective, motion_integral, register
 @dataclass(frozen=True)
 class ControlSquared(Objective):
     """Effort: sum over the controls matching `pattern` (a regular expression over their whole
-    names, ".*/excitation"; default None: every control) of the time integral of
+    names, ".*/excitation"; default None: every control but the derivative controls, such as an
+    implicit tendon's dF~T/dt, as Moco's MocoControlGoal) of the time integral of
     |u|^exponent, by the transcription's quadrature over every node (the controls are decisions at
     every node). `exponent` is an integer >= 2 (Moco's effort exponent; 2: squared excitations);
     with `divide_by_displacement` the integral is divided by that coordinate's change over the
@@ -43,8 +44,14 @@ class ControlSquared(Objective):
 
     def integrand(self, problem, nodes):
         """|u|^exponent, one row per matching control, at every node."""
-        u = nodes.u[matching(self.name, "control", ".*" if self.pattern is None else self.pattern,
-                             nodes.control_names), :]
+        if self.pattern is None:  # every control that is an input, not a state's derivative
+            rows = [i for i, name in enumerate(nodes.control_names) if name not in nodes.derivative_controls]
+            if not rows:  # no control at all (or only derivatives): say so as a pattern that matches none
+                matching(self.name, "control", ".*", tuple(n for n in nodes.control_names
+                                                         if n not in nodes.derivative_controls))
+        else:
+            rows = matching(self.name, "control", self.pattern, nodes.control_names)
+        u = nodes.u[rows, :]
         return u**self.exponent if self.exponent % 2 == 0 else (u**2) ** (self.exponent / 2)
 
     def add(self, problem, nodes, nlp):
