@@ -192,8 +192,9 @@ class MuscleSet:
         function = self._functions.get(name)
         if function is None:
             raise ModelError(f"{self.source}: muscles {', '.join(self._compliant)} have compliant tendons "
-                             "(ignore_tendon_compliance false), which are not implemented yet: use "
-                             "muscles.with_rigid_tendons() (Moco's ModOpIgnoreTendonCompliance)")
+                             "(ignore_tendon_compliance false), whose force needs the normalised tendon force "
+                             "as a state: in a problem use spacetime.forces.Muscles (implicit tendon "
+                             "equilibrium), or muscles.with_rigid_tendons() (Moco's ModOpIgnoreTendonCompliance)")
         return function
 
     @property
