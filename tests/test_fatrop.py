@@ -9,6 +9,7 @@ to the tolerance said in each test): walkers have several local minima, and two 
 methods from one guess may well end in two of them.
 """
 
+import pathlib
 from dataclasses import dataclass
 
 import casadi
@@ -312,3 +313,21 @@ def test_fatrop_stays_at_ipopts_optimum_of_solos_squat():
     assert by_fatrop.max_constraint_violation < 1e-8
     if not by_fatrop.success:
         pytest.xfail(f"FATROP stays at IPOPT's optimum of Solo's squat but ends with {by_fatrop.status}")
+
+
+def test_fatrop_refuses_hermite_simpson_with_interpolated_controls_naming_them():
+    """With interpolate_controls, Hermite-Simpson's force-element controls are decisions at the
+    mesh points only, not per node: the stage-wise layout refuses them in one line that says so
+    (it used to name B-spline control points only)."""
+    from spacetime.problem.forces import Muscles
+
+    model = st.Model.from_osim(pathlib.Path(__file__).parent / "data" / "osim" / "muscle_arm.osim")
+    problem = st.Problem(model=model, transcription=st.transcriptions.HermiteSimpson(5, interpolate_controls=True),
+                         actuated=[], forces=[Muscles("muscles", ignore_tendon_compliance=True)],
+                         constraints=[st.constraints.Duration(0.5, 0.5)],
+                         objectives=[st.objectives.ControlSquared()])
+    guess = st.Guess(q=np.zeros((1, 9)), dt=0.5 / 8)  # 5 mesh points and 4 midpoints
+    with pytest.raises(st.ProblemError) as caught:
+        solve(problem, guess, progress=False, solver="fatrop", compiled=False)
+    message = str(caught.value)
+    assert "\n" not in message and "not per node" in message and "interpolate_controls" in message, message

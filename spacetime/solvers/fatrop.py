@@ -70,7 +70,8 @@ def stage_nodes(nlp: NLP, nodes) -> tuple[dict, int]:
             found[name] = None
         else:
             raise ProblemError(f"stage-wise layout: the decisions '{name}' ({columns} columns) are not per node "
-                               f"({nodes.n} nodes); a B-spline's control points have no stages: solve with ipopt")
+                               f"({nodes.n} nodes), as a B-spline's control points or Hermite-Simpson's controls "
+                               "with interpolate_controls (at the mesh points only) are not: solve with ipopt")
     return found, nodes.n
 
 
